@@ -1,0 +1,1 @@
+"""flexrr: robust execution of plans that consume continuous resources."""

@@ -1,0 +1,438 @@
+"""Text to syntax tree: the Lark grammar, a pre-pass for clear errors, and the transformer.
+
+The pre-pass rejects, with a precise location, what a parser generator reports
+badly: empty and binary files, unbalanced parentheses, expressions nested so
+deeply that a recursive transformer would overflow, and numbers that do not
+parse. Lark (LALR) then parses the lower-cased text and the transformer builds
+the nodes of :mod:`flexrr.lang.syntax`. Nothing read is ever evaluated.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable
+
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from flexrr.errors import InputError
+from flexrr.lang import syntax as s
+
+MAX_DEPTH = 200
+MAX_BYTES = 64 * 1024 * 1024
+
+_WORD = re.compile(r"[^\s()\[\]{};,]+")
+_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
+_LOOKS_NUMERIC = re.compile(r"[+-]?\.?\d")
+
+
+@lru_cache(maxsize=1)
+def _parser() -> Lark:
+    grammar = resources.files("flexrr.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
+
+
+def read_text(path: str | Path) -> str:
+    """Read a source file as text, rejecting missing, empty and binary files."""
+    name = str(path)
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise InputError(name, 1, 1, "no such file") from None
+    except IsADirectoryError:
+        raise InputError(name, 1, 1, "is a directory, not a file") from None
+    except OSError as exc:
+        raise InputError(name, 1, 1, f"cannot read file: {exc.strerror}") from None
+    if len(data) > MAX_BYTES:
+        raise InputError(name, 1, 1, f"file is larger than {MAX_BYTES // (1024 * 1024)} MiB")
+    if b"\x00" in data:
+        raise InputError(name, 1, 1, "binary file (contains NUL bytes), expected PDDL text")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise InputError(name, line, column, "not UTF-8 text, expected PDDL text") from None
+    if not text.strip():
+        raise InputError(name, 1, 1, "empty file")
+    return text
+
+
+def _position(text: str, offset: int) -> tuple[int, int]:
+    line = text.count("\n", 0, offset) + 1
+    column = offset - (text.rfind("\n", 0, offset) + 1) + 1
+    return line, column
+
+
+def precheck(text: str, path: str) -> None:
+    """Check parentheses, nesting depth and number syntax before parsing."""
+    stack: list[int] = []
+    i = 0
+    n = len(text)
+    while i < n:
+        ch = text[i]
+        if ch == ";":
+            nl = text.find("\n", i)
+            i = n if nl < 0 else nl
+            continue
+        if ch == "(":
+            stack.append(i)
+            if len(stack) > MAX_DEPTH:
+                raise InputError(path, *_position(text, i), f"nested more than {MAX_DEPTH} levels deep")
+        elif ch == ")":
+            if not stack:
+                raise InputError(path, *_position(text, i), "unbalanced parentheses: ')' closes nothing")
+            stack.pop()
+        elif not ch.isspace():
+            match = _WORD.match(text, i)
+            if match:
+                word = match.group(0)
+                if _LOOKS_NUMERIC.match(word) and not _NUMBER.fullmatch(word):
+                    raise InputError(path, *_position(text, i), f"'{word}' is not a number")
+                i = match.end()
+                continue
+        i += 1
+    if stack:
+        raise InputError(path, *_position(text, stack[-1]), "unbalanced parentheses: '(' is never closed")
+
+
+_FRIENDLY = {
+    "NAME": "a name",
+    "VARIABLE": "a ?variable",
+    "NUMBER": "a number",
+    "MODALITY_LABEL": "a modality label (name:)",
+    "REQUIREMENT": "a :requirement",
+    "COMPARE": "a comparison (< <= = >= >)",
+    "ARITH": "an operator (+ * /)",
+    "ASSIGN_OP": "an assignment (assign increase decrease scale-up scale-down)",
+    "OPTIMISATION": "minimize or maximize",
+}
+
+
+def _describe_expected(parser: Lark, names: Iterable[str]) -> str:
+    patterns = {t.name: t.pattern for t in parser.terminals}
+    shown: list[str] = []
+    for name in sorted(names):
+        if name in _FRIENDLY:
+            shown.append(_FRIENDLY[name])
+        elif name in patterns and patterns[name].type == "str":
+            shown.append(f"'{patterns[name].value}'")
+        elif name == "$END":
+            shown.append("end of file")
+        else:
+            shown.append(name.lower())
+    unique = sorted(set(shown))
+    if len(unique) > 8:
+        unique = unique[:8] + ["..."]
+    return ", ".join(unique)
+
+
+def _syntax_error(parser: Lark, exc: UnexpectedInput, path: str, text: str) -> InputError:
+    if isinstance(exc, UnexpectedToken):
+        token = exc.token
+        if token.type == "$END":
+            line, column = _position(text, len(text))
+            return InputError(path, line, column, "unexpected end of file")
+        expected = _describe_expected(parser, exc.accepts or exc.expected)
+        shown = str(token)
+        return InputError(
+            path, token.line or 1, token.column or 1, f"unexpected '{shown}'; expected {expected}"
+        )
+    if isinstance(exc, UnexpectedCharacters):
+        char = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else "?"
+        return InputError(path, exc.line, exc.column, f"unexpected character '{char}'")
+    if isinstance(exc, UnexpectedEOF):
+        line, column = _position(text, len(text))
+        return InputError(path, line, column, "unexpected end of file")
+    return InputError(path, getattr(exc, "line", 1), getattr(exc, "column", 1), str(exc))
+
+
+def parse_text(text: str, path: str = "<string>") -> s.SDomain | s.SProblem:
+    """Parse a PDDL domain or problem from ``text``; ``path`` names it in errors."""
+    precheck(text, path)
+    parser = _parser()
+    try:
+        tree = parser.parse(text.lower())
+    except UnexpectedInput as exc:
+        raise _syntax_error(parser, exc, path, text) from None
+    node = _Builder(path).transform(tree)
+    assert isinstance(node, (s.SDomain, s.SProblem))
+    return node
+
+
+def parse_file(path: str | Path) -> s.SDomain | s.SProblem:
+    """Parse a PDDL domain or problem file."""
+    return parse_text(read_text(path), str(path))
+
+
+def _pos(item: Any) -> s.Pos:
+    if isinstance(item, Token):
+        return s.Pos(item.line or 1, item.column or 1)
+    meta = getattr(item, "meta", item)
+    if getattr(meta, "empty", True):
+        return s.Pos(1, 1)
+    return s.Pos(meta.line, meta.column)
+
+
+def _term(token: Token) -> s.STerm:
+    return s.STerm(str(token), _pos(token))
+
+
+@v_args(meta=True)
+class _Builder(Transformer[Token, Any]):
+    """Build syntax nodes from the Lark tree; one small method per grammar rule."""
+
+    def __init__(self, path: str) -> None:
+        super().__init__()
+        self.path = path
+
+    # -- shared pieces
+    def start(self, meta: Any, children: list[Any]) -> Any:
+        return children[0]
+
+    def names(self, meta: Any, children: list[Token]) -> list[Token]:
+        return children
+
+    vars = names
+
+    def type(self, meta: Any, children: list[Token]) -> tuple[str, ...]:
+        return (str(children[0]),)
+
+    def either_type(self, meta: Any, children: list[Token]) -> tuple[str, ...]:
+        return tuple(str(c) for c in children)
+
+    def typed_names(self, meta: Any, children: list[Any]) -> tuple[s.STyped, ...]:
+        out: list[s.STyped] = []
+        pending: list[Token] = []
+        for child in children:
+            if isinstance(child, list):
+                pending = child
+                out.extend(s.STyped(str(t), (), _pos(t)) for t in pending)
+            else:  # a type closes the names just before it
+                for k in range(len(out) - len(pending), len(out)):
+                    out[k] = s.STyped(out[k].name, child, out[k].pos)
+                pending = []
+        return tuple(out)
+
+    typed_vars = typed_names
+
+    def skeleton(self, meta: Any, children: list[Any]) -> s.SSkeleton:
+        name, params = children
+        return s.SSkeleton(str(name), params, _pos(name))
+
+    def function_decl(self, meta: Any, children: list[Any]) -> s.SSkeleton:
+        skeleton: s.SSkeleton = children[0]
+        if len(children) > 1 and str(children[1]) != "number":
+            tok = children[1]
+            raise InputError(
+                self.path, tok.line, tok.column, f"function type must be 'number', not '{tok}'"
+            )
+        return skeleton
+
+    # -- domain
+    def requirements(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+        return ("requirements", tuple((str(t), _pos(t)) for t in children))
+
+    def types(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("types", children[0])
+
+    def constants(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("constants", children[0])
+
+    def predicates(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("predicates", tuple(children))
+
+    def functions(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("functions", tuple(children))
+
+    def domain(self, meta: Any, children: list[Any]) -> s.SDomain:
+        name = children[0]
+        parts: dict[str, Any] = {}
+        sections: list[tuple[str, s.Pos]] = []
+        actions: list[s.SAction] = []
+        for child in children[1:]:
+            if isinstance(child, s.SAction):
+                actions.append(child)
+                continue
+            key, value = child
+            sections.append((key, s.Pos(meta.line, meta.column)))
+            if key in parts:
+                parts[key] = parts[key] + value
+            else:
+                parts[key] = value
+        return s.SDomain(
+            name=str(name),
+            requirements=parts.get("requirements", ()),
+            types=parts.get("types", ()),
+            constants=parts.get("constants", ()),
+            predicates=parts.get("predicates", ()),
+            functions=parts.get("functions", ()),
+            actions=tuple(actions),
+            sections=tuple(sections),
+            pos=_pos(meta),
+        )
+
+    # -- actions
+    def action(self, meta: Any, children: list[Any]) -> s.SAction:
+        name = children[0]
+        return s.SAction(str(name), tuple(children[1:]), _pos(name))
+
+    def parameters(self, meta: Any, children: list[Any]) -> s.SField:
+        return s.SField("parameters", children[0] if children else (), _pos(meta))
+
+    def precondition(self, meta: Any, children: list[Any]) -> s.SField:
+        return s.SField("precondition", children[0], _pos(meta))
+
+    def effect(self, meta: Any, children: list[Any]) -> s.SField:
+        return s.SField("effect", children[0], _pos(meta))
+
+    def canonical_modalities(self, meta: Any, children: list[Any]) -> s.SField:
+        return s.SField("modalities", tuple(children), _pos(meta))
+
+    def inline_modalities(self, meta: Any, children: list[Any]) -> s.SField:
+        return s.SField("modality-names", children[0], _pos(meta))
+
+    def modality_names(self, meta: Any, children: list[Token]) -> tuple[tuple[str, s.Pos], ...]:
+        return tuple((str(t), _pos(t)) for t in children)
+
+    def modality_def(self, meta: Any, children: list[Any]) -> s.SModalityDef:
+        name = children[0]
+        pre: s.SCond | None = None
+        eff: s.SEff | None = None
+        for field in children[1:]:
+            if field.keyword == "precondition":
+                if pre is not None:
+                    raise InputError(self.path, field.pos.line, field.pos.column, "second :precondition in modality")
+                pre = field.value
+            else:
+                if eff is not None:
+                    raise InputError(self.path, field.pos.line, field.pos.column, "second :effect in modality")
+                eff = field.value
+        return s.SModalityDef(str(name), pre, eff, _pos(name))
+
+    def num_precondition(self, meta: Any, children: list[Any]) -> s.SField:
+        return s.SField("numprecondition", tuple(children), _pos(meta))
+
+    def num_effect(self, meta: Any, children: list[Any]) -> s.SField:
+        return s.SField("numeffect", tuple(children), _pos(meta))
+
+    def over_all_condition(self, meta: Any, children: list[Any]) -> s.SField:
+        return s.SField("condition", children[0], _pos(meta))
+
+    def over_all(self, meta: Any, children: list[Any]) -> tuple[s.SCond, ...]:
+        return (children[0],)
+
+    def over_all_and(self, meta: Any, children: list[Any]) -> tuple[s.SCond, ...]:
+        return tuple(c for group in children for c in group)
+
+    # -- conditions
+    def atom(self, meta: Any, children: list[Token]) -> s.SAtom:
+        return s.SAtom(str(children[0]), tuple(_term(t) for t in children[1:]), _pos(meta))
+
+    def and_gd(self, meta: Any, children: list[Any]) -> s.SAnd:
+        return s.SAnd(tuple(children), _pos(meta))
+
+    def empty_gd(self, meta: Any, children: list[Any]) -> s.SAnd:
+        return s.SAnd((), _pos(meta))
+
+    def not_gd(self, meta: Any, children: list[Any]) -> s.SNot:
+        return s.SNot(children[0], _pos(meta))
+
+    def or_gd(self, meta: Any, children: list[Any]) -> s.SUnsupported:
+        return s.SUnsupported("or", _pos(meta))
+
+    def imply_gd(self, meta: Any, children: list[Any]) -> s.SUnsupported:
+        return s.SUnsupported("imply", _pos(meta))
+
+    def comparison(self, meta: Any, children: list[Any]) -> s.SCompare:
+        op, lhs, rhs = children
+        return s.SCompare(str(op), lhs, rhs, _pos(meta))
+
+    def modality_gd(self, meta: Any, children: list[Any]) -> s.SModalityCond:
+        return s.SModalityCond(str(children[0])[:-1], tuple(children[1:]), _pos(meta))
+
+    # -- effects
+    def and_eff(self, meta: Any, children: list[Any]) -> s.SAndEff:
+        return s.SAndEff(tuple(children), _pos(meta))
+
+    def empty_eff(self, meta: Any, children: list[Any]) -> s.SAndEff:
+        return s.SAndEff((), _pos(meta))
+
+    def add_eff(self, meta: Any, children: list[Any]) -> s.SAdd:
+        return s.SAdd(children[0], _pos(meta))
+
+    def del_eff(self, meta: Any, children: list[Any]) -> s.SDel:
+        return s.SDel(children[0], _pos(meta))
+
+    def num_eff(self, meta: Any, children: list[Any]) -> s.SNumEff:
+        op, fluent, expr = children
+        return s.SNumEff(str(op), fluent, expr, _pos(meta))
+
+    def modality_eff(self, meta: Any, children: list[Any]) -> s.SModalityEff:
+        return s.SModalityEff(str(children[0])[:-1], tuple(children[1:]), _pos(meta))
+
+    # -- expressions
+    def number(self, meta: Any, children: list[Token]) -> s.SNumber:
+        return s.SNumber(float(children[0]), _pos(children[0]))
+
+    def arith(self, meta: Any, children: list[Any]) -> s.SArith:
+        return s.SArith(str(children[0]), tuple(children[1:]), _pos(meta))
+
+    def minus(self, meta: Any, children: list[Any]) -> s.SArith:
+        return s.SArith("-", tuple(children), _pos(meta))
+
+    def f_head(self, meta: Any, children: list[Token]) -> s.SFluent:
+        return s.SFluent(str(children[0]), tuple(_term(t) for t in children[1:]), _pos(meta))
+
+    def bare_function(self, meta: Any, children: list[Token]) -> s.SFluent:
+        return s.SFluent(str(children[0]), (), _pos(children[0]), bare=True)
+
+    def bare_variable(self, meta: Any, children: list[Token]) -> s.SVarExpr:
+        return s.SVarExpr(_term(children[0]), _pos(children[0]))
+
+    # -- problem
+    def objects(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("objects", children[0])
+
+    def init(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("init", tuple(children))
+
+    def ground_atom(self, meta: Any, children: list[Token]) -> s.SAtom:
+        return s.SAtom(str(children[0]), tuple(_term(t) for t in children[1:]), _pos(meta))
+
+    def init_value(self, meta: Any, children: list[Any]) -> tuple[s.SFluent, s.SNumber]:
+        fluent, number = children
+        return (fluent, s.SNumber(float(number), _pos(number)))
+
+    def goal(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("goal", children[0])
+
+    def metric(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("metric", (str(children[0]), children[1], _pos(meta)))
+
+    def problem(self, meta: Any, children: list[Any]) -> s.SProblem:
+        name, domain_name = children[0], children[1]
+        parts: dict[str, Any] = {}
+        sections: list[tuple[str, s.Pos]] = []
+        for key, value in children[2:]:
+            if key in parts and key in ("goal", "metric"):
+                raise InputError(self.path, meta.line, meta.column, f"the problem has two :{key} sections")
+            sections.append((key, _pos(meta)))
+            parts[key] = parts[key] + value if key in parts else value
+        init = parts.get("init", ())
+        return s.SProblem(
+            name=str(name),
+            domain_name=str(domain_name),
+            domain_pos=_pos(domain_name),
+            requirements=parts.get("requirements", ()),
+            objects=parts.get("objects", ()),
+            init_atoms=tuple(i for i in init if isinstance(i, s.SAtom)),
+            init_values=tuple(i for i in init if isinstance(i, tuple)),
+            goal=parts.get("goal"),
+            metric=parts.get("metric"),
+            sections=tuple(sections),
+            pos=_pos(meta),
+        )

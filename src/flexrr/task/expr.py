@@ -1,0 +1,167 @@
+"""Compiled numeric expressions, conditions and effects over fluent ids.
+
+Grounding compiles every expression once. Static fluents are already numbers,
+so most expressions become a :class:`Linear` form ``c0 + Σ cᵢ·xᵢ`` over the
+dynamic fluents (thesis §5.4: invariant analysis turns ``distance * burn``
+into a constant). What stays non-linear (a product of two changing fluents, a
+division by one) is a small :class:`NonLinear` tree. An undefined value is
+``nan``; it propagates, and every comparison with it is false, which is how
+an undefined read makes an action inapplicable (PDDL 2.1). Division by zero
+gives ``nan`` as well.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Union
+
+NAN = math.nan
+
+
+@dataclass(frozen=True, slots=True)
+class Linear:
+    """``const + Σ coef·values[id]`` with terms sorted by fluent id, no zero coefficients."""
+
+    const: float
+    terms: tuple[tuple[int, float], ...] = ()
+
+    def evaluate(self, values: Sequence[float]) -> float:
+        total = self.const
+        for fid, coef in self.terms:
+            total += coef * values[fid]
+        return total
+
+    @property
+    def is_constant(self) -> bool:
+        return not self.terms
+
+    def fluents(self) -> frozenset[int]:
+        return frozenset(fid for fid, _ in self.terms)
+
+    def scaled(self, k: float) -> Linear:
+        if k == 0:
+            return Linear(0.0)
+        return Linear(self.const * k, tuple((f, c * k) for f, c in self.terms))
+
+    def plus(self, other: Linear) -> Linear:
+        coefs = dict(self.terms)
+        for f, c in other.terms:
+            coefs[f] = coefs.get(f, 0.0) + c
+        return Linear(self.const + other.const, tuple(sorted((f, c) for f, c in coefs.items() if c != 0)))
+
+
+@dataclass(frozen=True, slots=True)
+class NonLinear:
+    """A product, quotient or sum that is not linear in the dynamic fluents."""
+
+    op: str  # "+", "*", "/"
+    args: tuple[NumExpr, ...]
+
+    def evaluate(self, values: Sequence[float]) -> float:
+        if self.op == "+":
+            return sum(a.evaluate(values) for a in self.args)
+        if self.op == "*":
+            result = 1.0
+            for a in self.args:
+                result *= a.evaluate(values)
+            return result
+        num, den = (a.evaluate(values) for a in self.args)
+        if den == 0 or math.isnan(den):
+            return NAN
+        return num / den
+
+    def fluents(self) -> frozenset[int]:
+        out: frozenset[int] = frozenset()
+        for a in self.args:
+            out |= a.fluents()
+        return out
+
+
+NumExpr = Union[Linear, NonLinear]
+
+
+def add(a: NumExpr, b: NumExpr) -> NumExpr:
+    if isinstance(a, Linear) and isinstance(b, Linear):
+        return a.plus(b)
+    return NonLinear("+", (a, b))
+
+
+def scale(a: NumExpr, k: float) -> NumExpr:
+    if isinstance(a, Linear):
+        return a.scaled(k)
+    return NonLinear("*", (Linear(k), a))
+
+
+def multiply(a: NumExpr, b: NumExpr) -> NumExpr:
+    if isinstance(a, Linear) and a.is_constant:
+        return scale(b, a.const)
+    if isinstance(b, Linear) and b.is_constant:
+        return scale(a, b.const)
+    return NonLinear("*", (a, b))
+
+
+def divide(a: NumExpr, b: NumExpr) -> NumExpr:
+    """``a / b``; raises ZeroDivisionError when ``b`` is the constant 0."""
+    if isinstance(b, Linear) and b.is_constant:
+        if b.const == 0:
+            raise ZeroDivisionError
+        return scale(a, 1.0 / b.const)
+    return NonLinear("/", (a, b))
+
+
+@dataclass(frozen=True, slots=True)
+class NumCondition:
+    """``expr op 0`` where ``expr`` is lhs − rhs; ``text`` is the ground PDDL condition.
+
+    With tolerance ``tol`` two values closer than ``tol`` count as equal, so
+    ``>=`` holds for ``e ≥ −tol``, ``>`` only for ``e > tol`` (the negation of
+    ``<=``), and ``=`` for ``|e| ≤ tol``.
+    """
+
+    expr: NumExpr
+    op: str
+    text: str
+
+    def holds(self, values: Sequence[float], tol: float) -> bool:
+        e = self.expr.evaluate(values)
+        op = self.op
+        if op == ">=":
+            return e >= -tol
+        if op == "<=":
+            return e <= tol
+        if op == ">":
+            return e > tol
+        if op == "<":
+            return e < -tol
+        return abs(e) <= tol
+
+
+@dataclass(frozen=True, slots=True)
+class NumEffect:
+    """``(op target expr)`` on a dynamic fluent id."""
+
+    op: str
+    target: int
+    expr: NumExpr
+    text: str
+
+
+def apply_effects(values: Sequence[float], effects: Sequence[NumEffect]) -> list[float]:
+    """Apply numeric effects with PDDL 2.1 semantics: every right-hand side reads ``values``."""
+    rhs = [e.expr.evaluate(values) for e in effects]
+    new = list(values)
+    for e, r in zip(effects, rhs, strict=True):
+        op = e.op
+        if op == "increase":
+            new[e.target] += r
+        elif op == "decrease":
+            new[e.target] -= r
+        elif op == "assign":
+            new[e.target] = r
+        elif op == "scale-up":
+            new[e.target] *= r
+        else:
+            new[e.target] /= r if r != 0 else NAN
+    return new
