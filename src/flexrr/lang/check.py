@@ -16,11 +16,31 @@ from flexrr.lang import model as m
 from flexrr.lang import syntax as s
 
 KNOWN_REQUIREMENTS = frozenset(
-    ":strips :typing :negative-preconditions :disjunctive-preconditions :equality "
-    ":existential-preconditions :universal-preconditions :quantified-preconditions "
-    ":conditional-effects :fluents :numeric-fluents :object-fluents :adl :durative-actions "
-    ":duration-inequalities :continuous-effects :derived-predicates :timed-initial-literals "
-    ":preferences :constraints :action-costs :multi-modality :modalities".split()
+    [
+        ":strips",
+        ":typing",
+        ":negative-preconditions",
+        ":disjunctive-preconditions",
+        ":equality",
+        ":existential-preconditions",
+        ":universal-preconditions",
+        ":quantified-preconditions",
+        ":conditional-effects",
+        ":fluents",
+        ":numeric-fluents",
+        ":object-fluents",
+        ":adl",
+        ":durative-actions",
+        ":duration-inequalities",
+        ":continuous-effects",
+        ":derived-predicates",
+        ":timed-initial-literals",
+        ":preferences",
+        ":constraints",
+        ":action-costs",
+        ":multi-modality",
+        ":modalities",
+    ]
 )
 
 # ``total-time`` may be used in a metric without being declared (IPC convention).
@@ -103,7 +123,7 @@ class _Checker:
                 raise self.error(t.pos, f"type '{t.name}' is declared twice")
             self.types[t.name] = parent
             declared.append((t.name, parent))
-        for name, parent in declared:
+        for _, parent in declared:
             if parent not in self.types:
                 self.types[parent] = "object"
         for name, _ in declared:  # no cycles
@@ -117,7 +137,9 @@ class _Checker:
                 current = self.types.get(current, "")
         return tuple(declared)
 
-    def declare_objects(self, typed: tuple[s.STyped, ...], into: dict[str, str], what: str) -> list[tuple[str, str]]:
+    def declare_objects(
+        self, typed: tuple[s.STyped, ...], into: dict[str, str], what: str
+    ) -> list[tuple[str, str]]:
         out: list[tuple[str, str]] = []
         for obj in typed:
             if obj.name.startswith("?"):
@@ -188,8 +210,9 @@ class _Checker:
             return m.Term(t.text), (scope.objects[t.text],), True
         raise self.error(t.pos, f"unknown object '{t.text}'")
 
-    def arguments(self, name: str, sig: m.Signature, args: tuple[s.STerm, ...], pos: s.Pos, scope: _Scope,
-                  what: str) -> tuple[m.Term, ...]:
+    def arguments(
+        self, name: str, sig: m.Signature, args: tuple[s.STerm, ...], pos: s.Pos, scope: _Scope, what: str
+    ) -> tuple[m.Term, ...]:
         if len(args) != sig.arity:
             raise self.error(pos, f"{what} '{name}' takes {sig.arity} argument(s), got {len(args)}")
         out: list[m.Term] = []
@@ -242,8 +265,15 @@ class _Checker:
             return s.STerm(e.name, e.pos)
         return None
 
-    def condition(self, c: s.SCond, scope: _Scope, parts: _Parts, positive: bool = True,
-                  modality: str | None = None, allow_modalities: bool = False) -> None:
+    def condition(
+        self,
+        c: s.SCond,
+        scope: _Scope,
+        parts: _Parts,
+        positive: bool = True,
+        modality: str | None = None,
+        allow_modalities: bool = False,
+    ) -> None:
         if isinstance(c, s.SAnd):
             if not positive and len(c.items) > 1:
                 raise self.error(c.pos, "a negated conjunction is a disjunction, which is not supported")
@@ -252,13 +282,19 @@ class _Checker:
         elif isinstance(c, s.SNot):
             self.condition(c.item, scope, parts, not positive, modality, allow_modalities)
         elif isinstance(c, s.SUnsupported):
-            raise self.error(c.pos, f"'{c.keyword}' is not supported: conditions must be conjunctions "
-                                    "of literals and comparisons (PDDL 2.1 level 2)")
+            raise self.error(
+                c.pos,
+                f"'{c.keyword}' is not supported: conditions must be conjunctions "
+                "of literals and comparisons (PDDL 2.1 level 2)",
+            )
         elif isinstance(c, s.SAtom):
             if modality is not None:
-                raise self.error(c.pos, f"modality '{modality}' has propositional content "
-                                        f"({c.predicate} ...): the propositional part is shared by every "
-                                        "modality (Def. 3)")
+                raise self.error(
+                    c.pos,
+                    f"modality '{modality}' has propositional content "
+                    f"({c.predicate} ...): the propositional part is shared by every "
+                    "modality (Def. 3)",
+                )
             parts.literals.append(m.Literal(self.atom(c, scope), positive))
         elif isinstance(c, s.SCompare):
             left, right = self._as_object_term(c.lhs, scope), self._as_object_term(c.rhs, scope)
@@ -287,11 +323,15 @@ class _Checker:
         else:  # pragma: no cover - the parser builds nothing else
             raise TypeError(c)
 
-    def modality_label(self, label: str, pos: s.Pos, scope: _Scope, allowed: bool, outer: str | None,
-                       positive: bool = True) -> None:
+    def modality_label(
+        self, label: str, pos: s.Pos, scope: _Scope, allowed: bool, outer: str | None, positive: bool = True
+    ) -> None:
         if not allowed:
-            raise self.error(pos, f"modality block '{label}:' is only allowed in an action that declares "
-                                  ":modalities (name, ...)")
+            raise self.error(
+                pos,
+                f"modality block '{label}:' is only allowed in an action that declares "
+                ":modalities (name, ...)",
+            )
         if outer is not None:
             raise self.error(pos, f"modality block '{label}:' inside modality block '{outer}:'")
         if not positive:
@@ -301,16 +341,25 @@ class _Checker:
             raise self.error(pos, f"unknown modality '{label}' (declared: {declared})")
 
     # ------------------------------------------------------------ effects
-    def effect(self, e: s.SEff, scope: _Scope, parts: _Parts, modality: str | None = None,
-               allow_modalities: bool = False) -> None:
+    def effect(
+        self,
+        e: s.SEff,
+        scope: _Scope,
+        parts: _Parts,
+        modality: str | None = None,
+        allow_modalities: bool = False,
+    ) -> None:
         if isinstance(e, s.SAndEff):
             for item in e.items:
                 self.effect(item, scope, parts, modality, allow_modalities)
         elif isinstance(e, (s.SAdd, s.SDel)):
             if modality is not None:
-                raise self.error(e.pos, f"modality '{modality}' has a propositional effect "
-                                        f"({e.atom.predicate} ...): the propositional part is shared by every "
-                                        "modality (Def. 3)")
+                raise self.error(
+                    e.pos,
+                    f"modality '{modality}' has a propositional effect "
+                    f"({e.atom.predicate} ...): the propositional part is shared by every "
+                    "modality (Def. 3)",
+                )
             (parts.add if isinstance(e, s.SAdd) else parts.delete).append(self.atom(e.atom, scope))
         elif isinstance(e, s.SNumEff):
             effect = m.NumericEffect(e.op, self.fluent(e.fluent, scope), self.expr(e.expr, scope))
@@ -352,7 +401,9 @@ class _Checker:
         for key, allow in (("numprecondition", True), ("numeffect", True)):
             if key in fields:
                 if not inline:
-                    raise self.error(fields[key].pos, f":{key} needs :modalities (name, ...) in action '{sa.name}'")
+                    raise self.error(
+                        fields[key].pos, f":{key} needs :modalities (name, ...) in action '{sa.name}'"
+                    )
                 for item in fields[key].value:  # type: ignore[attr-defined]
                     if key == "numprecondition":
                         self.condition(item, scope, parts, allow_modalities=allow)
@@ -379,7 +430,9 @@ class _Checker:
             for name in scope.modalities:
                 effs = parts.modal_eff.get(name, [])
                 modal_eff_pos[name] = effs
-                modalities.append(m.Modality(name, tuple(parts.modal_pre.get(name, [])), tuple(e for e, _ in effs)))
+                modalities.append(
+                    m.Modality(name, tuple(parts.modal_pre.get(name, [])), tuple(e for e, _ in effs))
+                )
         else:
             modalities.append(m.Modality(m.DEFAULT_MODALITY))
 
@@ -387,8 +440,11 @@ class _Checker:
         for name, effs in modal_eff_pos.items():
             for e, pos in effs:
                 if e.fluent in common_targets:
-                    raise self.error(pos, f"modality '{name}' of action '{sa.name}' changes "
-                                          f"({e.fluent.function} ...), which a common effect also changes")
+                    raise self.error(
+                        pos,
+                        f"modality '{name}' of action '{sa.name}' changes "
+                        f"({e.fluent.function} ...), which a common effect also changes",
+                    )
 
         over_all: list[m.Condition] = []
         if "condition" in fields:
@@ -423,8 +479,10 @@ class _Checker:
     def problem(self, node: s.SProblem, domain: m.Domain) -> m.Problem:
         self.load_domain_names(domain)
         if node.domain_name != domain.name:
-            raise self.error(node.domain_pos, f"problem is for domain '{node.domain_name}', "
-                                              f"but the domain is '{domain.name}'")
+            raise self.error(
+                node.domain_pos,
+                f"problem is for domain '{node.domain_name}', but the domain is '{domain.name}'",
+            )
         self.requirements(node.requirements)
         objects: dict[str, str] = dict(self.constants)
         declared = self.declare_objects(node.objects, objects, "object")
@@ -442,8 +500,11 @@ class _Checker:
         for sf, number in node.init_values:
             fluent = self.fluent(sf, scope)
             if fluent in values and values[fluent] != number.value:
-                raise self.error(sf.pos, f"fluent ({sf.name} {' '.join(a.text for a in sf.args)}) is given two "
-                                         "different initial values")
+                raise self.error(
+                    sf.pos,
+                    f"fluent ({sf.name} {' '.join(a.text for a in sf.args)}) is given two "
+                    "different initial values",
+                )
             values[fluent] = number.value
         goal: list[m.Condition] = []
         if node.goal is not None:

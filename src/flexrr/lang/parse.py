@@ -10,10 +10,11 @@ the nodes of :mod:`flexrr.lang.syntax`. Nothing read is ever evaluated.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
@@ -126,7 +127,7 @@ def _describe_expected(parser: Lark, names: Iterable[str]) -> str:
             shown.append(name.lower())
     unique = sorted(set(shown))
     if len(unique) > 8:
-        unique = unique[:8] + ["..."]
+        unique = [*unique[:8], "..."]
     return ", ".join(unique)
 
 
@@ -142,7 +143,8 @@ def _syntax_error(parser: Lark, exc: UnexpectedInput, path: str, text: str) -> I
             path, token.line or 1, token.column or 1, f"unexpected '{shown}'; expected {expected}"
         )
     if isinstance(exc, UnexpectedCharacters):
-        char = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else "?"
+        offset = exc.pos_in_stream or 0
+        char = text[offset] if offset < len(text) else "?"
         return InputError(path, exc.line, exc.column, f"unexpected character '{char}'")
     if isinstance(exc, UnexpectedEOF):
         line, column = _position(text, len(text))
@@ -227,9 +229,7 @@ class _Builder(Transformer[Token, Any]):
         skeleton: s.SSkeleton = children[0]
         if len(children) > 1 and str(children[1]) != "number":
             tok = children[1]
-            raise InputError(
-                self.path, tok.line, tok.column, f"function type must be 'number', not '{tok}'"
-            )
+            raise InputError(self.path, tok.line, tok.column, f"function type must be 'number', not '{tok}'")
         return skeleton
 
     # -- domain
@@ -305,11 +305,15 @@ class _Builder(Transformer[Token, Any]):
         for field in children[1:]:
             if field.keyword == "precondition":
                 if pre is not None:
-                    raise InputError(self.path, field.pos.line, field.pos.column, "second :precondition in modality")
+                    raise InputError(
+                        self.path, field.pos.line, field.pos.column, "second :precondition in modality"
+                    )
                 pre = field.value
             else:
                 if eff is not None:
-                    raise InputError(self.path, field.pos.line, field.pos.column, "second :effect in modality")
+                    raise InputError(
+                        self.path, field.pos.line, field.pos.column, "second :effect in modality"
+                    )
                 eff = field.value
         return s.SModalityDef(str(name), pre, eff, _pos(name))
 

@@ -118,8 +118,12 @@ def _mma_action(a: m.Action) -> str:
     text = "\n".join(lines)
     if a.over_all:
         text += _over_all(a)
-    if not (a.is_plain and a.modalities[0].name == m.DEFAULT_MODALITY and not a.modalities[0].preconditions
-            and not a.modalities[0].effects):
+    if not (
+        a.is_plain
+        and a.modalities[0].name == m.DEFAULT_MODALITY
+        and not a.modalities[0].preconditions
+        and not a.modalities[0].effects
+    ):
         mods = []
         for mod in a.modalities:
             pre = _conjunction([condition_text(c) for c in mod.preconditions], "        ")
@@ -165,8 +169,10 @@ def write_pddl_domain(d: m.Domain) -> str:
         mod = a.modalities[0]
         pre = [*_action_pre(a), *(condition_text(c) for c in mod.preconditions)]
         eff = [*_action_eff(a), *(effect_text(e) for e in mod.effects)]
-        text = (f"(:action {a.name}\n  :parameters ({_params(a.parameters)})\n"
-                f"  :precondition {_conjunction(pre, '  ')}\n  :effect {_conjunction(eff, '  ')})")
+        text = (
+            f"(:action {a.name}\n  :parameters ({_params(a.parameters)})\n"
+            f"  :precondition {_conjunction(pre, '  ')}\n  :effect {_conjunction(eff, '  ')})"
+        )
         if a.over_all:
             over = " ".join(condition_text(c) for c in a.over_all)
             text = f"; over all: {over}\n" + text

@@ -21,7 +21,7 @@ from itertools import product
 from flexrr.lang import model as m
 from flexrr.lang.write import atom_text, condition_text, effect_text, fluent_text
 from flexrr.task import expr as x
-from flexrr.task.task import DEFAULT_TOLERANCE, GroundAction, GroundModality, Goal, State, Task
+from flexrr.task.task import DEFAULT_TOLERANCE, Goal, GroundAction, GroundModality, State, Task
 
 
 class _Undefined(Exception):
@@ -109,8 +109,9 @@ class _Context:
         return x.NumEffect(e.op, fid, self.compile(e.expr, binding), effect_text(e, binding))
 
     # ---------------------------------------------------------------- actions
-    def modality(self, action: m.Action, mod: m.Modality, binding: dict[str, str],
-                 tol: float) -> tuple[GroundModality, bool]:
+    def modality(
+        self, action: m.Action, mod: m.Modality, binding: dict[str, str], tol: float
+    ) -> tuple[GroundModality, bool]:
         """Compile one modality; the flag says whether it can ever run."""
         conditions: list[x.NumCondition] = []
         effects: list[x.NumEffect] = []
@@ -141,8 +142,9 @@ class _Context:
         name = ground_name(lit.atom.predicate, self.bind(lit.atom.args, binding))
         return (name in self.static_true) == lit.positive
 
-    def action(self, action: m.Action, args: tuple[str, ...], strict: bool,
-               tol: float) -> GroundAction | None:
+    def action(
+        self, action: m.Action, args: tuple[str, ...], strict: bool, tol: float
+    ) -> GroundAction | None:
         """Ground ``action`` with ``args``; ``strict`` drops what can never run instead of explaining it."""
         binding = {p.name: a for p, a in zip(action.parameters, args, strict=True)}
         blocked: list[str] = []
@@ -242,7 +244,9 @@ class _Facts:
         for key in [k for k in self.indexes if k[0] in predicates]:
             del self.indexes[key]
 
-    def lookup(self, predicate: str, positions: tuple[int, ...], key: tuple[str, ...]) -> list[tuple[str, ...]]:
+    def lookup(
+        self, predicate: str, positions: tuple[int, ...], key: tuple[str, ...]
+    ) -> list[tuple[str, ...]]:
         index = self.indexes.get((predicate, positions))
         if index is None:
             index = {}
@@ -264,8 +268,10 @@ def _objects_of_type(domain: m.Domain, objects: dict[str, str]) -> dict[str, fro
 
 
 def _join_plan(action: m.Action, ctx: _Context) -> _Join:
-    allowed = [frozenset().union(*(ctx.objects_of_type.get(t, frozenset()) for t in p.types))
-               for p in action.parameters]
+    allowed = [
+        frozenset().union(*(ctx.objects_of_type.get(t, frozenset()) for t in p.types))
+        for p in action.parameters
+    ]
     index = {p.name: i for i, p in enumerate(action.parameters)}
     static_atoms: list[tuple[str, tuple[tuple[bool, int | str], ...]]] = []
     dynamic_atoms: list[tuple[str, tuple[tuple[bool, int | str], ...]]] = []
@@ -274,8 +280,7 @@ def _join_plan(action: m.Action, ctx: _Context) -> _Join:
             spec = tuple((True, index[t.name]) if t.is_variable else (False, t.name) for t in lit.atom.args)
             static = lit.atom.predicate in ctx.static_predicates
             (static_atoms if static else dynamic_atoms).append((lit.atom.predicate, spec))
-    return _Join(action, allowed, static_atoms + dynamic_atoms,
-                 frozenset(p for p, _ in dynamic_atoms))
+    return _Join(action, allowed, static_atoms + dynamic_atoms, frozenset(p for p, _ in dynamic_atoms))
 
 
 def _bindings(join: _Join, facts: _Facts) -> Iterator[tuple[str, ...]]:
@@ -336,8 +341,16 @@ def _context(domain: m.Domain, problem: m.Problem) -> _Context:
     init_values: dict[str, float] = {}
     for f, v in problem.init_values:
         (static_values if f.function in static_functions else init_values)[fluent_text(f)] = v
-    return _Context(domain, problem, static_predicates, static_functions, _objects_of_type(domain, objects),
-                    static_true, static_values, init_values)
+    return _Context(
+        domain,
+        problem,
+        static_predicates,
+        static_functions,
+        _objects_of_type(domain, objects),
+        static_true,
+        static_values,
+        init_values,
+    )
 
 
 def ground(domain: m.Domain, problem: m.Problem, *, tolerance: float = DEFAULT_TOLERANCE) -> Task:
@@ -381,11 +394,23 @@ def ground(domain: m.Domain, problem: m.Problem, *, tolerance: float = DEFAULT_T
     atoms = tuple(sorted(ctx.atom_ids, key=ctx.atom_ids.__getitem__))
     fluents = tuple(sorted(ctx.fluent_ids, key=ctx.fluent_ids.__getitem__))
     init = State(
-        frozenset(ctx.atom_ids[atom_text(a)] for a in problem.init_atoms if a.predicate not in ctx.static_predicates),
+        frozenset(
+            ctx.atom_ids[atom_text(a)] for a in problem.init_atoms if a.predicate not in ctx.static_predicates
+        ),
         tuple(ctx.init_values.get(f, math.nan) for f in fluents),
     )
-    return Task(domain, problem, atoms, fluents, frozenset(ctx.static_true), dict(ctx.static_values),
-                tuple(actions.values()), init, goal, tolerance)
+    return Task(
+        domain,
+        problem,
+        atoms,
+        fluents,
+        frozenset(ctx.static_true),
+        dict(ctx.static_values),
+        tuple(actions.values()),
+        init,
+        goal,
+        tolerance,
+    )
 
 
 def _goal(ctx: _Context, problem: m.Problem, tol: float) -> Goal:

@@ -1,0 +1,139 @@
+"""The predictor (§4.3, §6.3): simulate the rest of a plan and classify it (Def. 10).
+
+From the observed state Sⁱ before step i, the remaining steps are simulated
+with their current modalities. A failed propositional precondition, or a
+propositional goal not reached, makes the plan **invalid**. If the
+propositional part holds but a numeric precondition or the numeric goal
+fails, the plan is **partially valid**: it could be repaired by changing
+modalities. Otherwise it is **valid**.
+
+After a numeric precondition fails, simulation goes on for the
+propositional part (to tell partially valid from invalid); numeric values go
+on as the effects would make them, which is what the report shows.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+from flexrr.simulate.apply import apply, goal_violation, numeric_violation, propositional_violation
+from flexrr.task.plan import Plan
+from flexrr.task.task import State, Task
+
+
+class Status(Enum):
+    VALID = "valid"
+    PARTIALLY_VALID = "partially-valid"
+    INVALID = "invalid"
+
+
+@dataclass(frozen=True, slots=True)
+class Failure:
+    """Where and why a plan is not valid. ``step`` is None for the goal."""
+
+    step: int | None
+    action: str | None
+    kind: str  # "propositional" | "numeric" | "undefined"
+    condition: str
+    undefined: tuple[str, ...] = ()
+
+    def describe(self) -> str:
+        where = "the goal" if self.step is None else f"step {self.step} {self.action}"
+        if self.kind == "undefined":
+            extra = f" (undefined: {', '.join(self.undefined)})" if self.undefined else ""
+            return f"{where}: {self.condition} cannot be evaluated{extra}"
+        what = "propositional" if self.kind == "propositional" else "numeric"
+        return f"{where}: {what} condition {self.condition} does not hold"
+
+    def as_json(self) -> dict[str, object]:
+        return {
+            "step": self.step,
+            "action": self.action,
+            "kind": self.kind,
+            "condition": self.condition,
+            "undefined": list(self.undefined),
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Prediction:
+    """The predicted outcome of running the plan from step ``start``."""
+
+    status: Status
+    failure: Failure | None
+    final_state: State
+    trace: tuple[State, ...] | None
+    start: int
+
+    @property
+    def valid(self) -> bool:
+        return self.status is Status.VALID
+
+
+def predict(
+    task: Task, plan: Plan, state: State | None = None, start: int = 0, trace: bool = False
+) -> Prediction:
+    """Simulate ``plan[start:]`` from ``state`` (default: the initial state) and classify it."""
+    if not 0 <= start <= len(plan):
+        raise ValueError(f"step {start} is outside the plan (0..{len(plan)})")
+    current = task.init if state is None else state
+    states: list[State] | None = [current] if trace else None
+    numeric_failure: Failure | None = None
+    for index in range(start, len(plan)):
+        step = plan[index]
+        action, modality = step.action, step.modality
+        violation = propositional_violation(task, current, action)
+        if violation is not None:
+            failure = Failure(index, step.text(), violation.kind, violation.condition)
+            return Prediction(
+                Status.INVALID, failure, current, tuple(states) if states is not None else None, start
+            )
+        if numeric_failure is None:
+            violation = numeric_violation(task, current, modality)
+            if violation is not None:
+                numeric_failure = Failure(
+                    index, step.text(), violation.kind, violation.condition, violation.undefined
+                )
+        current = apply(current, action, modality)
+        if states is not None:
+            states.append(current)
+    final_trace = tuple(states) if states is not None else None
+    violation = goal_violation(task, current)
+    if violation is not None and violation.kind == "propositional":
+        return Prediction(
+            Status.INVALID,
+            Failure(None, None, "propositional", violation.condition),
+            current,
+            final_trace,
+            start,
+        )
+    if numeric_failure is not None:
+        return Prediction(Status.PARTIALLY_VALID, numeric_failure, current, final_trace, start)
+    if violation is not None:
+        return Prediction(
+            Status.PARTIALLY_VALID,
+            Failure(None, None, violation.kind, violation.condition, violation.undefined),
+            current,
+            final_trace,
+            start,
+        )
+    return Prediction(Status.VALID, None, current, final_trace, start)
+
+
+def is_valid(task: Task, plan: Plan, state: State | None = None, start: int = 0) -> bool:
+    """True when ``plan[start:]`` reaches the goal from ``state`` (Def. 10, valid)."""
+    return predict(task, plan, state, start).valid
+
+
+def goal_fluents(task: Task) -> list[str]:
+    """The dynamic fluents the numeric goal reads, in id order (what the report shows)."""
+    ids: set[int] = set()
+    for cond in task.goal.numeric:
+        ids |= cond.expr.fluents()
+    return [task.fluents[i] for i in sorted(ids)]
+
+
+def defined(value: float) -> float | None:
+    return None if math.isnan(value) else value

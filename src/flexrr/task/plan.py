@@ -1,0 +1,131 @@
+"""MMA plans bound to a task: each step a ground action and one of its modalities."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from flexrr.errors import InputError
+from flexrr.lang.flatten import flattening_map
+from flexrr.lang.model import DEFAULT_MODALITY
+from flexrr.lang.planfile import PlanLine
+from flexrr.task.ground import ground_name, ground_step
+from flexrr.task.task import GroundAction, GroundModality, Task
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    """``action`` performed in ``modality``."""
+
+    action: GroundAction
+    modality: GroundModality
+
+    def text(self) -> str:
+        if len(self.action.modalities) == 1 and self.modality.name == DEFAULT_MODALITY:
+            return self.action.name
+        return f"{self.action.name} @{self.modality.name}"
+
+
+Plan = tuple[Step, ...]
+
+
+def plan_text(plan: Plan) -> str:
+    """The plan in the plan-file format, one step per line."""
+    return "".join(step.text() + "\n" for step in plan)
+
+
+def with_modality(step: Step, name: str) -> Step:
+    """The same action in another modality."""
+    mod = step.action.modality(name)
+    if mod is None:
+        raise ValueError(f"{step.action.name} has no modality {name}")
+    return Step(step.action, mod)
+
+
+def bind_plan(task: Task, lines: list[PlanLine], path: str = "<plan>") -> Plan:
+    """Resolve plan lines to ground steps of ``task``.
+
+    A step names an MMA (then ``@modality`` is needed unless it has only one)
+    or a flattened action (``drive_cruise``, whose modality is implied). A step
+    that reads a static fluent the problem leaves undefined is bad input.
+    """
+    domain = task.domain
+    fmap = flattening_map(domain)
+    objects = {**dict(domain.constants), **dict(task.problem.objects)}
+    steps: list[Step] = []
+    for line in lines:
+        schema = domain.action(line.name)
+        implied: str | None = None
+        if schema is None:
+            found = fmap.lookup(line.name)
+            if found is None:
+                raise InputError(path, line.pos.line, line.pos.column + 1, f"unknown action '{line.name}'")
+            schema = domain.action(found[0])
+            implied = found[1]
+        assert schema is not None
+        if len(line.args) != len(schema.parameters):
+            raise InputError(
+                path,
+                line.pos.line,
+                line.pos.column,
+                f"action '{schema.name}' takes {len(schema.parameters)} argument(s), got {len(line.args)}",
+            )
+        for arg, param in zip(line.args, schema.parameters, strict=True):
+            if arg not in objects:
+                raise InputError(
+                    path, line.pos.line, line.pos.column, f"unknown object '{arg}' in {line.text()}"
+                )
+            if not any(domain.is_subtype(objects[arg], t) for t in param.types):
+                raise InputError(
+                    path,
+                    line.pos.line,
+                    line.pos.column,
+                    f"object '{arg}' has type {objects[arg]}, but {param.name} of "
+                    f"'{schema.name}' needs {' or '.join(param.types)}",
+                )
+        mod_name = line.modality
+        if implied is not None:
+            if mod_name is not None and mod_name != implied:
+                pos = line.modality_pos or line.pos
+                raise InputError(
+                    path,
+                    pos.line,
+                    pos.column,
+                    f"'{line.name}' is modality '{implied}' of '{schema.name}', not '{mod_name}'",
+                )
+            mod_name = implied
+        elif mod_name is None:
+            if len(schema.modalities) > 1:
+                names = ", ".join(m.name for m in schema.modalities)
+                raise InputError(
+                    path,
+                    line.pos.line,
+                    line.pos.column,
+                    f"step {line.text()} needs a modality: '{schema.name}' has {names} "
+                    f"(write '@{schema.modalities[0].name}')",
+                )
+            mod_name = schema.modalities[0].name
+        if schema.modality(mod_name) is None:
+            pos = line.modality_pos or line.pos
+            names = ", ".join(m.name for m in schema.modalities)
+            raise InputError(
+                path,
+                pos.line,
+                pos.column,
+                f"unknown modality '{mod_name}' of '{schema.name}' (it has: {names})",
+            )
+        action = task.action_index.get(ground_name(schema.name, line.args))
+        modality = action.modality(mod_name) if action is not None else None
+        if action is None or modality is None:
+            action = ground_step(task, schema, line.args)
+            modality = action.modality(mod_name)
+            assert modality is not None
+        for reason in modality.blocked:
+            if "undefined" in reason:
+                raise InputError(
+                    path,
+                    line.pos.line,
+                    line.pos.column,
+                    f"step {len(steps)} {line.text()} {reason} in {task.problem.path}",
+                )
+        steps.append(Step(action, modality))
+    return tuple(steps)
