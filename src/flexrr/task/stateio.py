@@ -153,6 +153,10 @@ def _or_nan(value: float | None) -> float:
     return math.nan if value is None else value
 
 
+def _or_nan(value: float | None) -> float:
+    return math.nan if value is None else value
+
+
 def state_from_observation(task: Task, obs: Observation) -> State | None:
     """Bind an observation to ``task``'s ids; None when it changes what the task took as static or unknown."""
     if frozenset(a for a in obs.atoms if a not in task.atom_ids) != task.static_atoms:
@@ -160,8 +164,8 @@ def state_from_observation(task: Task, obs: Observation) -> State | None:
     for name, value in task.static_values.items():
         if obs.fluents.get(name) != value:
             return None
-    for name, value in obs.fluents.items():
-        if name not in task.fluent_ids and name not in task.static_values and value is not None:
+    for name, observed in obs.fluents.items():
+        if name not in task.fluent_ids and name not in task.static_values and observed is not None:
             return None
-    values = tuple(math.nan if (v := obs.fluents.get(name)) is None else v for name in task.fluents)
+    values = tuple(_or_nan(obs.fluents.get(name)) for name in task.fluents)
     return State(frozenset(task.atom_ids[a] for a in obs.atoms if a in task.atom_ids), values)
