@@ -153,10 +153,6 @@ def _or_nan(value: float | None) -> float:
     return math.nan if value is None else value
 
 
-def _or_nan(value: float | None) -> float:
-    return math.nan if value is None else value
-
-
 def state_from_observation(task: Task, obs: Observation) -> State | None:
     """Bind an observation to ``task``'s ids; None when it changes what the task took as static or unknown."""
     if frozenset(a for a in obs.atoms if a not in task.atom_ids) != task.static_atoms:
