@@ -44,7 +44,8 @@ def propositional_violation(task: Task, state: State, action: GroundAction) -> V
 def numeric_violation(task: Task, state: State, modality: GroundModality) -> Violation | None:
     """The first numeric precondition of ``modality`` that fails in ``state``, or an undefined read."""
     if modality.blocked:
-        return Violation("undefined", modality.blocked[0])
+        reason = modality.blocked[0]
+        return Violation("undefined" if "undefined" in reason else "numeric", reason)
     values = state.values
     tol = task.tolerance
     for cond in modality.preconditions:

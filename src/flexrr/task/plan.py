@@ -119,7 +119,7 @@ def bind_plan(task: Task, lines: list[PlanLine], path: str = "<plan>") -> Plan:
             action = ground_step(task, schema, line.args)
             modality = action.modality(mod_name)
             assert modality is not None
-        for reason in modality.blocked:
+        for reason in () if action.blocked else modality.blocked:  # an impossible step is just invalid
             if "undefined" in reason:
                 raise InputError(
                     path,

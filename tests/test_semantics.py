@@ -1,0 +1,176 @@
+"""PDDL 2.1 semantics of the simulator and Def. 10 classification, on toy tasks."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from flexrr.simulate.apply import apply, applicable_modalities, is_applicable
+from flexrr.simulate.predict import Status, predict
+from flexrr.task.expr import Linear, NumCondition
+from flexrr.task.task import State
+from toy import toy_plan, toy_task
+
+
+def test_static_fluents_fold_into_linear_forms() -> None:
+    task = toy_task()
+    drive = task.action_index["(drive r1 a b)"]
+    fast = drive.modality("fast")
+    assert fast is not None
+    # (>= (power r1) (* 3 (dist a b))) with dist static: power - 30 >= 0
+    cond = fast.preconditions[0].expr
+    assert isinstance(cond, Linear)
+    assert cond.const == -30 and cond.terms == ((task.fluent_ids["(power r1)"], 1.0),)
+    # (dist a b) / (speed r1) is the constant 2
+    time_effect = fast.effects[1].expr
+    assert isinstance(time_effect, Linear) and time_effect.const == 2 and not time_effect.terms
+    assert "(dist a b)" in task.static_values and "(dist a b)" not in task.fluent_ids
+
+
+def test_reachability_keeps_only_reachable_actions() -> None:
+    task = toy_task()
+    assert "(drive r1 a b)" in task.action_index and "(drive r1 b c)" in task.action_index
+    assert "(drive r1 a c)" not in task.action_index  # no road
+    assert "(drive r1 c a)" not in task.action_index
+
+
+def test_effects_read_the_state_before_the_action() -> None:
+    task = toy_task()
+    plan = toy_plan(task, "(swap)\n")
+    after = apply(task.init, plan[0].action, plan[0].modality)
+    assert task.value(after, "(x)") == 2 and task.value(after, "(y)") == 1
+
+
+def test_scale_up_and_down() -> None:
+    task = toy_task()
+    plan = toy_plan(task, "(scale)\n")
+    after = apply(task.init, plan[0].action, plan[0].modality)
+    assert task.value(after, "(x)") == 3 and task.value(after, "(y)") == 1
+
+
+def test_an_atom_added_and_deleted_stays_true() -> None:
+    task = toy_task()
+    plan = toy_plan(task, "(stay r1 a)\n")
+    after = apply(task.init, plan[0].action, plan[0].modality)
+    assert task.atom_ids["(in r1 a)"] in after.atoms
+
+
+def test_division_by_zero_makes_the_action_inapplicable() -> None:
+    task = toy_task()
+    plan = toy_plan(task, "(ratio)\n" + PLAN)
+    assert not is_applicable(task, task.init, plan[0].action, plan[0].modality)
+    prediction = predict(task, plan)
+    assert prediction.status is Status.PARTIALLY_VALID
+    assert prediction.failure is not None and prediction.failure.step == 0
+
+
+def test_undefined_value_makes_the_action_inapplicable() -> None:
+    task = toy_task()
+    power = task.fluent_ids["(power r1)"]
+    values = list(task.init.values)
+    values[power] = math.nan
+    state = State(task.init.atoms, tuple(values))
+    drive = task.action_index["(drive r1 a b)"]
+    assert applicable_modalities(task, state, drive) == ()
+    prediction = predict(task, toy_plan(task, PLAN), state)
+    assert prediction.failure is not None and prediction.failure.kind == "undefined"
+    assert prediction.failure.undefined == ("(power r1)",)
+
+
+def test_negative_precondition() -> None:
+    task = toy_task()
+    busy = task.atom_ids.get("(busy r1)")
+    drive = task.action_index["(drive r1 a b)"]
+    assert busy is not None and busy in drive.pre_neg
+    state = State(task.init.atoms | {busy}, task.init.values)
+    assert applicable_modalities(task, state, drive) == ()
+
+
+@pytest.mark.parametrize(
+    "op,value,holds",
+    [(">=", -1e-12, True), (">=", -1e-6, False), (">", 1e-12, False), (">", 1e-6, True),
+     ("<=", 1e-12, True), ("<", -1e-12, False), ("<", -1e-6, True), ("=", 5e-10, True), ("=", 2e-9, False)],
+)
+def test_tolerance(op: str, value: float, holds: bool) -> None:
+    cond = NumCondition(Linear(value), op, "test")
+    assert cond.holds((), 1e-9) is holds
+
+
+def test_negation_of_a_comparison_is_its_complement_under_tolerance() -> None:
+    pairs = [("<", ">="), ("<=", ">"), (">", "<="), (">=", "<")]
+    for value in (-1.0, -1e-9, -5e-10, 0.0, 5e-10, 1e-9, 1.0):
+        for a, b in pairs:
+            assert NumCondition(Linear(value), a, "").holds((), 1e-9) != NumCondition(Linear(value), b, "").holds((), 1e-9)
+
+
+PLAN = "(drive r1 a b) @slow\n(drive r1 b c) @fast\n(look r1 c)\n"
+
+
+def test_classification_valid() -> None:
+    task = toy_task()
+    prediction = predict(task, toy_plan(task, PLAN))
+    assert prediction.status is Status.VALID and prediction.failure is None
+    # power 100 - 10 - 60 = 30; time 4 + 4 + 1 = 9
+    assert task.value(prediction.final_state, "(power r1)") == 30
+    assert task.value(prediction.final_state, "(time)") == 9
+
+
+def test_classification_partially_valid_on_a_numeric_goal() -> None:
+    task = toy_task(PROBLEM_GOAL_TIME := PROBLEM_TEMPLATE.format(goal="(<= (time) 5)"))
+    assert "time" in PROBLEM_GOAL_TIME
+    prediction = predict(task, toy_plan(task, PLAN))
+    assert prediction.status is Status.PARTIALLY_VALID
+    assert prediction.failure is not None and prediction.failure.step is None
+    assert prediction.failure.condition == "(<= (time) 5)"
+
+
+def test_classification_partially_valid_on_a_numeric_precondition() -> None:
+    task = toy_task(PROBLEM_TEMPLATE.format(goal="(>= (time) 0)").replace("(power r1) 100", "(power r1) 50"))
+    prediction = predict(task, toy_plan(task, PLAN))
+    assert prediction.status is Status.PARTIALLY_VALID
+    assert prediction.failure is not None and prediction.failure.step == 1
+    assert prediction.failure.condition == "(>= (power r1) (* 3 (dist b c)))"
+
+
+def test_classification_invalid_when_a_later_propositional_precondition_fails() -> None:
+    task = toy_task(PROBLEM_TEMPLATE.format(goal="(>= (time) 0)").replace("(power r1) 100", "(power r1) 50"))
+    prediction = predict(task, toy_plan(task, PLAN + "(drive r1 a b) @slow\n"))
+    assert prediction.status is Status.INVALID
+    assert prediction.failure is not None and prediction.failure.step == 3
+    assert prediction.failure.condition == "(in r1 a)"
+
+
+def test_classification_invalid_when_the_propositional_goal_fails() -> None:
+    task = toy_task()
+    prediction = predict(task, toy_plan(task, "(drive r1 a b) @slow\n"))
+    assert prediction.status is Status.INVALID
+    assert prediction.failure is not None and prediction.failure.step is None
+    assert prediction.failure.condition == "(seen c)"
+
+
+def test_prediction_from_a_later_step_and_state() -> None:
+    task = toy_task()
+    plan = toy_plan(task, PLAN)
+    s1 = apply(task.init, plan[0].action, plan[0].modality)
+    full = predict(task, plan)
+    tail = predict(task, plan, s1, start=1, trace=True)
+    assert tail.final_state == full.final_state
+    assert tail.trace is not None and len(tail.trace) == 3 and tail.trace[0] == s1
+
+
+def test_unreachable_plan_step_is_reported_not_crashed() -> None:
+    task = toy_task()
+    prediction = predict(task, toy_plan(task, "(drive r1 a c) @slow\n(look r1 c)\n"))
+    assert prediction.status is Status.INVALID
+    assert prediction.failure is not None and prediction.failure.condition == "(road a c)"
+
+
+PROBLEM_TEMPLATE = """
+(define (problem toy-2) (:domain toy-rover)
+ (:objects r1 - robot a b c - site)
+ (:init (in r1 a) (road a b) (road b c)
+        (= (power r1) 100) (= (time) 0) (= (dist a b) 10) (= (dist b c) 20) (= (speed r1) 5)
+        (= (x) 1) (= (y) 2) (= (k) 0))
+ (:goal (and (seen c) {goal})))
+"""
