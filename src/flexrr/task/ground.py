@@ -445,3 +445,19 @@ def ground_step(task: Task, schema: m.Action, args: tuple[str, ...]) -> GroundAc
     ga = ctx.action(schema, args, strict=False, tol=task.tolerance)
     assert ga is not None  # non-strict grounding keeps every modality
     return ga
+
+
+def compile_expression(task: Task, expression: m.Expr) -> x.NumExpr:
+    """Compile a ground expression over ``task``'s fluents (static ones become numbers).
+
+    Raises ValueError when it reads a fluent that is undefined or unknown to the task.
+    """
+    ctx = _context(task.domain, task.problem)
+    ctx.fluent_ids = dict(task.fluent_ids)
+    ctx.create = False
+    try:
+        return ctx.compile(expression, {})
+    except _Undefined as exc:
+        raise ValueError(f"{exc.fluent} is undefined in this task") from None
+    except ZeroDivisionError:
+        raise ValueError("the expression divides by zero") from None

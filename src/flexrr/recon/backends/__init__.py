@@ -1,0 +1,32 @@
+"""ReCon backends: every one solves a :class:`~flexrr.recon.dmap.DmapInstance` behind one protocol.
+
+The registry is an explicit dict; a backend is replaceable without touching
+the supervisor, which asks for one by name.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from flexrr.recon.dmap import DmapInstance
+from flexrr.recon.result import BackendAnswer, Request
+
+
+class Backend(Protocol):
+    """Solve a DMAP instance within ``request.timeout_s`` (to within 10 %)."""
+
+    name: str
+
+    def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer: ...
+
+
+def registry() -> dict[str, Backend]:
+    """Every backend by name (imported lazily: z3 and HiGHS load only when used)."""
+    from flexrr.recon.backends.milp import MilpBackend
+    from flexrr.recon.backends.search import SearchBackend
+    from flexrr.recon.backends.smt import SmtBackend
+
+    return {"search": SearchBackend(), "smt": SmtBackend(), "milp": MilpBackend()}
+
+
+BACKEND_NAMES = ("search", "smt", "milp", "portfolio")

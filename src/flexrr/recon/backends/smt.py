@@ -1,0 +1,170 @@
+"""SMT ReCon backend: z3 over linear real arithmetic, exact rationals (Ch. 5 encoding).
+
+Layer 0 is the observation (constants); each later layer has a real variable
+for each fluent the step may change, the others are shared with the layer
+before (frame constraints compiled away). A step's modality is an integer
+variable; every precondition and transition is an implication from it.
+Fewest changes and objectives use z3's ``Optimize``; an infeasibility is
+explained by an unsat core over the goal conditions and the preconditions.
+Strict comparisons are encoded with a margin of STRICT_MARGIN·tolerance so
+that an exact answer also passes the float simulation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+from flexrr.recon.dmap import STRICT_MARGIN, Condition, DmapInstance
+from flexrr.recon.result import Answer, BackendAnswer, Request
+from flexrr.task import expr as x
+
+
+def _num(z3: Any, value: float) -> Any:
+    return z3.RealVal(repr(float(value)))
+
+
+def _expr(z3: Any, e: x.NumExpr, layer: Sequence[Any]) -> Any:
+    if isinstance(e, x.Linear):
+        terms = [_num(z3, c) * layer[v] for v, c in e.terms]
+        if not terms:
+            return _num(z3, e.const)
+        total = terms[0] if len(terms) == 1 else z3.Sum(terms)
+        return total + _num(z3, e.const) if e.const else total
+    args = [_expr(z3, a, layer) for a in e.args]
+    if e.op == "+":
+        return z3.Sum(args)
+    if e.op == "*":
+        result = args[0]
+        for a in args[1:]:
+            result = result * a
+        return result
+    return args[0] / args[1]
+
+
+def _comparison(z3: Any, c: Condition, layer: Sequence[Any], tol: float) -> Any:
+    e = _expr(z3, c.expr, layer)
+    margin = _num(z3, STRICT_MARGIN * tol)
+    if c.op == ">=":
+        return e >= 0
+    if c.op == ">":
+        return e >= margin
+    if c.op == "<=":
+        return e <= 0
+    if c.op == "<":
+        return e <= -margin
+    return e == 0
+
+
+class SmtBackend:
+    name = "smt"
+
+    def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
+        import z3
+
+        if instance.infeasible is not None:
+            return BackendAnswer(
+                Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
+            )
+        if any(math.isnan(v) for v in instance.initial):
+            return BackendAnswer(
+                Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
+            )
+        ctx = z3.main_ctx()
+        timeout_ms = max(1, int(request.timeout_s * 1000))
+        optimise = request.minimal_change or request.objective is not None
+        solver: Any = z3.Optimize(ctx=ctx) if optimise else z3.Solver(ctx=ctx)
+        solver.set("timeout", timeout_ms)
+        mods, _, final = self._encode(z3, ctx, instance, solver, track=False)
+        changes = z3.Sum(
+            [
+                z3.If(m != c, z3.IntVal(1, ctx), z3.IntVal(0, ctx))
+                if m is not None
+                else z3.IntVal(0 if c == 0 else 1, ctx)
+                for m, c in zip(mods, instance.current, strict=True)
+            ]
+            + [z3.IntVal(0, ctx)]
+        )
+        if request.objective is not None:
+            objective = _expr(z3, request.objective.expr, final)
+            if request.objective.direction == "minimize":
+                solver.minimize(objective)
+            else:
+                solver.maximize(objective)
+        if request.minimal_change or request.objective is not None:
+            solver.minimize(changes)
+        result = solver.check()
+        if result == z3.sat:
+            model = solver.model()
+            assignment = tuple(
+                model.eval(m, model_completion=True).as_long() if m is not None else 0 for m in mods
+            )
+            value = None
+            if request.objective is not None:
+                v = model.eval(_expr(z3, request.objective.expr, final), model_completion=True)
+                value = (
+                    float(v.as_fraction()) if z3.is_rational_value(v) else float(v.as_decimal(12).rstrip("?"))
+                )
+            return BackendAnswer(Answer.RECONFIGURED, assignment, True if optimise else None, value)
+        if result == z3.unsat:
+            return BackendAnswer(
+                Answer.INFEASIBLE, conflict=self._core(z3, instance, timeout_ms), detail="unsat"
+            )
+        return BackendAnswer(Answer.TIMEOUT, detail=str(solver.reason_unknown()))
+
+    def _encode(
+        self, z3: Any, ctx: Any, inst: DmapInstance, solver: Any, track: bool
+    ) -> tuple[list[Any], dict[str, str], list[Any]]:
+        tol = inst.tolerance
+        layer: list[Any] = [_num(z3, v) for v in inst.initial]
+        mods: list[Any] = []
+        tracked: dict[str, str] = {}
+
+        def add(constraint: Any, label: str) -> None:
+            if track:
+                name = f"c{len(tracked)}"
+                tracked[name] = label
+                solver.assert_and_track(constraint, z3.Bool(name, ctx))
+            else:
+                solver.add(constraint)
+
+        for k, options in enumerate(inst.choices):
+            step = inst.start + k
+            m = z3.Int(f"m{step}", ctx) if len(options) > 1 else None
+            if m is not None:
+                solver.add(m >= 0, m < len(options))
+            mods.append(m)
+            for j, choice in enumerate(options):
+                chosen = (m == j) if m is not None else z3.BoolVal(True, ctx)
+                for cond in choice.conditions:
+                    add(
+                        z3.Implies(chosen, _comparison(z3, cond, layer, tol)),
+                        f"step {step} @{choice.name}: {cond.text}",
+                    )
+            touched = sorted({v for choice in options for v, _ in choice.effects})
+            if touched:
+                nxt = list(layer)
+                for v in touched:
+                    nxt[v] = z3.Real(f"v{step + 1}_{v}", ctx)
+                for j, choice in enumerate(options):
+                    chosen = (m == j) if m is not None else z3.BoolVal(True, ctx)
+                    effects = dict(choice.effects)
+                    for v in touched:
+                        value = _expr(z3, effects[v], layer) if v in effects else layer[v]
+                        solver.add(z3.Implies(chosen, nxt[v] == value))
+                layer = nxt
+        for cond in inst.goal:
+            add(_comparison(z3, cond, layer, tol), f"goal: {cond.text}")
+        return mods, tracked, layer
+
+    def _core(self, z3: Any, inst: DmapInstance, timeout_ms: int) -> tuple[str, ...]:
+        """Re-solve with tracked constraints and name the ones in an (approximately minimal) unsat core."""
+        ctx = z3.main_ctx()
+        solver = z3.Solver(ctx=ctx)
+        solver.set("timeout", timeout_ms)
+        solver.set("core.minimize", True)
+        _, tracked, _ = self._encode(z3, ctx, inst, solver, track=True)
+        if solver.check() != z3.unsat:
+            return ()
+        return tuple(sorted(tracked[str(b)] for b in solver.unsat_core()))

@@ -1,0 +1,309 @@
+"""The Dynamic Modality Allocation Problem (Def. 11-12) as a backend-independent model (Ch. 5).
+
+:class:`Dmap` compiles a plan once (Alg. 2, line 1): for every step and every
+modality of its action, the numeric preconditions and the *composed*
+transition of each fluent it changes (PDDL 2.1: every right-hand side reads
+the state before the step). :meth:`Dmap.at` then derives the instance for the
+observed state Sⁱ before step i (Alg. 3's update, with executed steps in the
+``exec`` modality dropped from the decision):
+
+* invariant analysis (§5.4.1): fluents that no modality of a remaining step
+  changes are constants, substituted away; a product such as
+  ``distance * burn`` becomes a number, a comparison between constants is
+  decided at once, a modality whose precondition becomes a false constant is
+  pruned, and a goal that becomes false proves the DMAP infeasible;
+* normalisation (§5.4.3): every remaining expression is a linear form over the
+  *variable* fluents (a :class:`~flexrr.task.expr.Linear`), or a small
+  non-linear tree where no substitution could linearise it.
+
+Backends (:mod:`flexrr.recon.backends`) read the :class:`DmapInstance` only.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from flexrr.task import expr as x
+from flexrr.task.plan import Plan
+from flexrr.task.task import State, Task
+
+# Strict comparisons are encoded with this margin (in units of the tolerance) by
+# the exact backends, so that their answers also pass the float simulation.
+STRICT_MARGIN = 2.0
+
+
+@dataclass(frozen=True, slots=True)
+class Condition:
+    """``expr op 0`` over the variables of an instance; ``text`` is the ground PDDL condition."""
+
+    expr: x.NumExpr
+    op: str
+    text: str
+
+    def holds(self, values: Sequence[float], tol: float) -> bool:
+        return x.NumCondition(self.expr, self.op, self.text).holds(values, tol)
+
+
+@dataclass(frozen=True, slots=True)
+class Choice:
+    """One modality of one remaining step: conditions on the layer before, new values after.
+
+    ``effects`` maps a variable index to its value after the step, as an
+    expression over the layer before; variables not listed keep their value.
+    """
+
+    name: str
+    conditions: tuple[Condition, ...]
+    effects: tuple[tuple[int, x.NumExpr], ...]
+
+
+@dataclass(frozen=True, slots=True)
+class DmapStats:
+    steps: int
+    modality_variables: int
+    numeric_variables: int
+    constraints: int
+    invariant_fluents: int
+    pruned_modalities: int
+    decided_conditions: int
+    build_s: float
+    update_s: float
+
+    def as_json(self) -> dict[str, float | int]:
+        return {
+            "steps": self.steps,
+            "modality_variables": self.modality_variables,
+            "numeric_variables": self.numeric_variables,
+            "constraints": self.constraints,
+            "invariant_fluents": self.invariant_fluents,
+            "pruned_modalities": self.pruned_modalities,
+            "decided_conditions": self.decided_conditions,
+            "build_s": self.build_s,
+            "update_s": self.update_s,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class DmapInstance:
+    """The DMAP ⟨π, i, Sⁱ, G_num⟩ after invariant analysis and normalisation.
+
+    ``choices[k]`` are the modalities still possible for plan step ``start + k``;
+    ``current[k]`` is the index among them of the step's modality in the plan
+    (-1 when invariant analysis pruned it). ``infeasible`` holds the reason when
+    the instance is proved infeasible without search (a false constant goal,
+    or a step left with no modality).
+    """
+
+    start: int
+    variables: tuple[str, ...]
+    initial: tuple[float, ...]
+    choices: tuple[tuple[Choice, ...], ...]
+    current: tuple[int, ...]
+    goal: tuple[Condition, ...]
+    tolerance: float
+    infeasible: str | None
+    stats: DmapStats
+
+    @property
+    def steps(self) -> int:
+        return len(self.choices)
+
+    @property
+    def linear(self) -> bool:
+        """True when every condition and transition is a linear form (what the MILP backend needs)."""
+        exprs: list[x.NumExpr] = [c.expr for c in self.goal]
+        for options in self.choices:
+            for choice in options:
+                exprs.extend(c.expr for c in choice.conditions)
+                exprs.extend(e for _, e in choice.effects)
+        return all(isinstance(e, x.Linear) for e in exprs)
+
+    def simulate(self, assignment: Sequence[int]) -> tuple[float, ...] | None:
+        """The final values under ``assignment`` (choice indices), or None if a condition fails."""
+        values = list(self.initial)
+        tol = self.tolerance
+        for options, j in zip(self.choices, assignment, strict=True):
+            choice = options[j]
+            for cond in choice.conditions:
+                if not cond.holds(values, tol):
+                    return None
+            if choice.effects:
+                new = list(values)
+                for var, e in choice.effects:
+                    new[var] = e.evaluate(values)
+                values = new
+        for cond in self.goal:
+            if not cond.holds(values, tol):
+                return None
+        return tuple(values)
+
+    def changes(self, assignment: Sequence[int]) -> int:
+        """How many steps ``assignment`` puts in another modality than the plan's."""
+        return sum(1 for j, c in zip(assignment, self.current, strict=True) if j != c)
+
+
+def _compose(effects: Sequence[x.NumEffect]) -> dict[int, x.NumExpr]:
+    """Each changed fluent's value after the effects, as an expression over the state before."""
+    out: dict[int, x.NumExpr] = {}
+    for e in effects:
+        current = out.get(e.target, x.Linear(0.0, ((e.target, 1.0),)))
+        if e.op == "increase":
+            out[e.target] = x.add(current, e.expr)
+        elif e.op == "decrease":
+            out[e.target] = x.add(current, x.scale(e.expr, -1.0))
+        elif e.op == "assign":
+            out[e.target] = e.expr
+        elif e.op == "scale-up":
+            out[e.target] = x.multiply(current, e.expr)
+        else:
+            out[e.target] = x.NonLinear("/", (current, e.expr))
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class _CompiledModality:
+    name: str
+    conditions: tuple[x.NumCondition, ...]
+    transitions: tuple[tuple[int, x.NumExpr], ...]
+    blocked: bool
+
+
+class Dmap:
+    """A plan compiled once for reconfiguration; :meth:`at` gives the DMAP at any step."""
+
+    def __init__(self, task: Task, plan: Plan) -> None:
+        started = time.perf_counter()
+        self.task = task
+        self.plan = plan
+        self.steps: list[tuple[_CompiledModality, ...]] = []
+        for step in plan:
+            self.steps.append(
+                tuple(
+                    _CompiledModality(
+                        m.name, m.preconditions, tuple(sorted(_compose(m.effects).items())), bool(m.blocked)
+                    )
+                    for m in step.action.modalities
+                )
+            )
+        self.build_s = time.perf_counter() - started
+
+    def at(self, start: int, state: State) -> DmapInstance:
+        """The DMAP for the steps ``start..`` from the observed ``state`` (before step ``start``)."""
+        if not 0 <= start <= len(self.plan):
+            raise ValueError(f"step {start} is outside the plan (0..{len(self.plan)})")
+        started = time.perf_counter()
+        task = self.task
+        changed: set[int] = set()
+        for options in self.steps[start:]:
+            for mod in options:
+                changed.update(f for f, _ in mod.transitions)
+        variables = sorted(changed)
+        index = {f: k for k, f in enumerate(variables)}
+        values = state.values
+        tol = task.tolerance
+        invariant = len(task.fluents) - len(variables)
+
+        def subst(e: x.NumExpr) -> x.NumExpr:
+            if isinstance(e, x.Linear):
+                const = e.const
+                terms: list[tuple[int, float]] = []
+                for f, c in e.terms:
+                    k = index.get(f)
+                    if k is None:
+                        const += c * values[f]
+                    else:
+                        terms.append((k, c))
+                return x.Linear(const, tuple(terms))
+            args = tuple(subst(a) for a in e.args)
+            if all(isinstance(a, x.Linear) and a.is_constant for a in args):
+                return x.Linear(x.NonLinear(e.op, args).evaluate(()))
+            if e.op == "+":
+                result: x.NumExpr = args[0]
+                for a in args[1:]:
+                    result = x.add(result, a)
+                return result
+            if e.op == "*":
+                result = args[0]
+                for a in args[1:]:
+                    result = x.multiply(result, a)
+                return result
+            den = args[1]
+            if isinstance(den, x.Linear) and den.is_constant and den.const != 0:
+                return x.scale(args[0], 1.0 / den.const)
+            return x.NonLinear("/", args)
+
+        pruned = decided = 0
+        infeasible: str | None = None
+        choices: list[tuple[Choice, ...]] = []
+        current: list[int] = []
+        constraints = 0
+        numeric_variables = len(variables)
+        for offset, options in enumerate(self.steps[start:]):
+            step = self.plan[start + offset]
+            kept: list[Choice] = []
+            cur = -1
+            touched: set[int] = set()
+            for mod in options:
+                if mod.blocked:
+                    pruned += 1
+                    continue
+                conds: list[Condition] = []
+                possible = True
+                for c in mod.conditions:
+                    e = subst(c.expr)
+                    if isinstance(e, x.Linear) and e.is_constant:
+                        decided += 1
+                        if x.NumCondition(e, c.op, c.text).holds((), tol):
+                            continue
+                        possible = False
+                        break
+                    conds.append(Condition(e, c.op, c.text))
+                if not possible:
+                    pruned += 1
+                    continue
+                effects = tuple((index[f], subst(e)) for f, e in mod.transitions)
+                touched.update(k for k, _ in effects)
+                if mod.name == step.modality.name:
+                    cur = len(kept)
+                kept.append(Choice(mod.name, tuple(conds), effects))
+                constraints += len(conds) + len(effects)
+            if not kept and infeasible is None:
+                infeasible = f"no modality of step {start + offset} {step.action.name} can run"
+            numeric_variables += len(touched)
+            choices.append(tuple(kept))
+            current.append(cur)
+
+        goal: list[Condition] = []
+        for c in task.goal.numeric:
+            e = subst(c.expr)
+            if isinstance(e, x.Linear) and e.is_constant:
+                decided += 1
+                if not x.NumCondition(e, c.op, c.text).holds((), tol) and infeasible is None:
+                    infeasible = f"the goal {c.text} cannot hold: no remaining step changes what it reads"
+                continue
+            goal.append(Condition(e, c.op, c.text))
+        constraints += len(goal) + len(variables)  # goal, and layer 0 fixed to the observation
+        stats = DmapStats(
+            steps=len(choices),
+            modality_variables=len(choices),
+            numeric_variables=numeric_variables,
+            constraints=constraints,
+            invariant_fluents=invariant,
+            pruned_modalities=pruned,
+            decided_conditions=decided,
+            build_s=self.build_s,
+            update_s=time.perf_counter() - started,
+        )
+        return DmapInstance(
+            start=start,
+            variables=tuple(task.fluents[f] for f in variables),
+            initial=tuple(values[f] for f in variables),
+            choices=tuple(choices),
+            current=tuple(current),
+            goal=tuple(goal),
+            tolerance=tol,
+            infeasible=infeasible,
+            stats=stats,
+        )

@@ -1,0 +1,76 @@
+"""What a reconfiguration returns: answers with a status enum, never ``None`` for "did not work"."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+from flexrr.task import expr as x
+from flexrr.task.plan import Plan
+
+
+class Answer(Enum):
+    RECONFIGURED = "reconfigured"
+    INFEASIBLE = "infeasible"
+    TIMEOUT = "timeout"
+    ALREADY_VALID = "already-valid"
+    INVALID = "invalid"  # the plan is propositionally broken: only replanning can help
+    UNSUPPORTED = "unsupported"  # the backend cannot encode this instance (e.g. non-linear for MILP)
+
+
+@dataclass(frozen=True, slots=True)
+class Objective:
+    """Minimise or maximise a linear form over the last layer (§7.4); ``expr`` is over the instance's variables."""
+
+    direction: str  # "minimize" | "maximize"
+    expr: x.NumExpr
+    text: str
+
+    def __post_init__(self) -> None:
+        if self.direction not in ("minimize", "maximize"):
+            raise ValueError(f"direction must be minimize or maximize, not {self.direction!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Request:
+    """What a backend is asked: within ``timeout_s``, any / fewest-changes / optimal assignment."""
+
+    timeout_s: float = 30.0
+    minimal_change: bool = True
+    objective: Objective | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class BackendAnswer:
+    """A backend's raw answer: choice indices per remaining step, or why there are none."""
+
+    status: Answer
+    assignment: tuple[int, ...] | None = None
+    optimal: bool | None = None
+    objective_value: float | None = None
+    conflict: tuple[str, ...] = ()
+    nodes: int = 0
+    detail: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class ReconResult:
+    """The answer of :func:`~flexrr.recon.reconfigure.reconfigure`.
+
+    For ``RECONFIGURED`` the plan has the new modalities and has been re-checked
+    by the predictor; ``changed`` counts the steps whose modality changed.
+    ``optimal`` says whether the requested optimum (fewest changes, or the
+    objective) was proven, ``None`` when none was asked. ``conflict`` names the
+    goal and precondition constraints an infeasibility proof rests on, where
+    the backend can tell.
+    """
+
+    status: Answer
+    plan: Plan | None
+    backend: str
+    changed: int | None = None
+    optimal: bool | None = None
+    objective_value: float | None = None
+    conflict: tuple[str, ...] = ()
+    detail: str = ""
+    stats: dict[str, float | int] = field(default_factory=dict)
