@@ -1,0 +1,30 @@
+; Fig. 6.7: three persons, four cities, one plane. Numbers not given in the
+; thesis (distances, burns, speeds, capacity) are chosen in ../README.md.
+(define (problem fig6-7)
+  (:domain zeno-travel)
+  (:objects f1 - aircraft
+            p1 p2 p3 - person
+            a0 a1 a2 a3 - city)
+  (:init
+    (located f1 a1)
+    (located p1 a1) (located p2 a1) (located p3 a2)
+    (= (distance a0 a1) 800)  (= (distance a1 a0) 800)
+    (= (distance a0 a2) 900)  (= (distance a2 a0) 900)
+    (= (distance a0 a3) 1100) (= (distance a3 a0) 1100)
+    (= (distance a1 a2) 1000) (= (distance a2 a1) 1000)
+    (= (distance a1 a3) 1200) (= (distance a3 a1) 1200)
+    (= (distance a2 a3) 500)  (= (distance a3 a2) 500)
+    (= (fuel f1) 8000)
+    (= (capacity f1) 10000)
+    (= (cruise-burn f1) 4)
+    (= (zoom-burn f1) 7)
+    (= (inv-cruise-speed f1) 12)
+    (= (inv-zoom-speed f1) 8)
+    (= (onboard f1) 0)
+    (= (total-fuel-used) 0)
+    (= (time-spent) 0)
+    (= (cost) 0))
+  (:goal (and (located p2 a2) (located p1 a3) (located p3 a3)
+              (< (time-spent) 21000)
+              (< (total-fuel-used) 10000)
+              (> (fuel f1) 0))))

@@ -1,0 +1,120 @@
+"""ReCon: every backend agrees with brute force, returns valid plans (Theorem 1), and changes the fewest modalities."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
+
+from flexrr.recon.dmap import Dmap
+from flexrr.recon.reconfigure import reconfigure
+from flexrr.recon.result import Answer
+from flexrr.simulate.predict import Status, predict
+from recon_cases import brute_force, chain_case, compacted_zeno, state_before, zeno_problems
+from flexrr.task.plan import Plan
+from flexrr.task.task import State, Task
+from toy import PROBLEM, toy_plan, toy_task
+
+BACKENDS = ["search", "smt", "milp"]
+SLOW_SLOW = "(drive r1 a b) @slow\n(drive r1 b c) @slow\n(look r1 c)\n"
+
+
+@pytest.mark.parametrize("backend", [*BACKENDS, "portfolio"])
+@pytest.mark.parametrize("limit,changes", [(9, 1), (8, 2), (6, None)])
+def test_toy_time_limits(backend: str, limit: int, changes: int | None) -> None:
+    task = toy_task(PROBLEM.replace("(<= (time) 100)", f"(<= (time) {limit})"))
+    plan = toy_plan(task, SLOW_SLOW)
+    result = reconfigure(task, plan, 0, task.init, backend=backend)
+    if changes is None:
+        assert result.status is Answer.INFEASIBLE and result.plan is None
+    else:
+        assert result.status is Answer.RECONFIGURED and result.changed == changes and result.optimal
+        assert result.plan is not None and predict(task, result.plan).status is Status.VALID
+
+
+def test_already_valid_and_invalid_are_not_dmaps() -> None:
+    task = toy_task()
+    plan = toy_plan(task, SLOW_SLOW)
+    assert reconfigure(task, plan, 0, task.init).status is Answer.ALREADY_VALID
+    broken = toy_plan(task, "(drive r1 a b) @slow\n(look r1 c)\n")
+    assert reconfigure(task, broken, 0, task.init).status is Answer.INVALID
+
+
+def test_smt_names_the_conflicting_goal() -> None:
+    task = toy_task(PROBLEM.replace("(<= (time) 100)", "(<= (time) 6)"))
+    result = reconfigure(task, toy_plan(task, SLOW_SLOW), 0, task.init, backend="smt")
+    assert result.status is Answer.INFEASIBLE
+    assert "goal: (<= (time) 6)" in result.conflict
+
+
+def test_invariant_analysis_proves_infeasibility_without_search() -> None:
+    # power is only changed by the drives; once they are done the goal on power is a constant
+    task = toy_task(PROBLEM.replace("(>= (power r1) 0)", "(>= (power r1) 95)"))
+    plan = toy_plan(task, SLOW_SLOW)
+    state = state_before(task, plan, 2, {})
+    instance = Dmap(task, plan).at(2, state)
+    assert instance.infeasible is not None and "power" in instance.infeasible
+    assert instance.stats.invariant_fluents >= 1
+    for backend in BACKENDS:
+        result = reconfigure(task, plan, 2, state, backend=backend)
+        assert result.status is Answer.INFEASIBLE
+
+
+def test_optimise_a_final_layer_expression() -> None:
+    from flexrr.task.ground import compile_expression
+    from flexrr.lang.model import FluentTerm
+
+    task = toy_task(PROBLEM.replace("(<= (time) 100)", "(<= (time) 11)"))
+    plan = toy_plan(task, SLOW_SLOW)
+    time_expr = compile_expression(task, FluentTerm("time", ()))
+    for backend in BACKENDS:
+        result = reconfigure(task, plan, 0, task.init, backend=backend, objective=("minimize", time_expr, "(time)"))
+        assert result.status is Answer.RECONFIGURED and result.optimal, backend
+        assert result.objective_value == pytest.approx(7.0), backend  # fast, fast: 2 + 4 + 1
+        assert result.plan is not None and task.value(predict(task, result.plan).final_state, "(time)") == 7
+
+
+PROBLEMS = zeno_problems()
+
+
+@pytest.mark.skipif(not PROBLEMS, reason="benchmarks not present")
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(data=st.data())
+def test_backends_agree_with_brute_force(data: st.DataObject) -> None:
+    problem = data.draw(st.sampled_from(PROBLEMS))
+    task, plan = compacted_zeno(problem)
+    start = data.draw(st.integers(max(0, len(plan) - 8), len(plan) - 1))
+    planes = sorted(name for name in task.fluents if name.startswith("(fuel "))
+    factors = {p: data.draw(st.floats(0.05, 1.5)) for p in planes}
+    state = state_before(task, plan, start, factors)
+    status = predict(task, plan, state, start).status
+    assume(status is Status.PARTIALLY_VALID)
+    _check_against_brute_force(task, plan, start, state)
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(seed=st.integers(0, 10**6), sites=st.integers(2, 5), data=st.data())
+def test_backends_agree_with_brute_force_on_random_chains(seed: int, sites: int, data: st.DataObject) -> None:
+    task, plan = chain_case(seed, sites)
+    start = data.draw(st.integers(0, len(plan) - 1))
+    factors = {"(power)": data.draw(st.floats(0.3, 1.3)), "(time)": data.draw(st.floats(0.5, 2.0))}
+    state = state_before(task, plan, start, factors)
+    assume(predict(task, plan, state, start).status is Status.PARTIALLY_VALID)
+    _check_against_brute_force(task, plan, start, state)
+
+
+def _check_against_brute_force(task: Task, plan: Plan, start: int, state: State) -> None:
+    best = brute_force(task, plan, start, state)
+    event("infeasible" if best is None else f"{best} change(s)")
+    dmap = Dmap(task, plan)
+    for backend in BACKENDS:
+        result = reconfigure(task, plan, start, state, backend=backend, dmap=dmap)
+        if best is None:
+            assert result.status is Answer.INFEASIBLE, (backend, result.detail)
+        else:
+            assert result.status is Answer.RECONFIGURED, (backend, result.detail)
+            assert result.plan is not None
+            assert predict(task, result.plan, state, start).status is Status.VALID  # Theorem 1
+            assert result.plan[:start] == plan[:start]
+            assert [s.action for s in result.plan] == [s.action for s in plan]  # same causal structure
+            assert result.changed == best, backend
