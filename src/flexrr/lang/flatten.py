@@ -18,8 +18,12 @@ a group ``drive_safe, drive_cruise`` becomes ``drive`` with modalities
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TypeVar
 
 from flexrr.lang import model as m
+
+T = TypeVar("T")
+MODALITY_REQUIREMENTS = (":multi-modality", ":modalities")
 
 
 def flat_name(action: m.Action, modality: str) -> str:
@@ -77,7 +81,8 @@ def flatten(domain: m.Domain) -> tuple[m.Domain, FlatteningMap]:
                     modalities=(m.Modality(m.DEFAULT_MODALITY),),
                 )
             )
-    return replace(domain, actions=tuple(actions)), fmap
+    requirements = tuple(r for r in domain.requirements if r not in MODALITY_REQUIREMENTS)
+    return replace(domain, requirements=requirements, actions=tuple(actions)), fmap
 
 
 # ---------------------------------------------------------------- compacting
@@ -140,6 +145,15 @@ def _group_name(names: list[str]) -> tuple[str, list[str]]:
     return names[0], list(names)
 
 
+def _common_prefix(sequences: list[tuple[T, ...]]) -> tuple[T, ...]:
+    prefix: list[T] = []
+    for items in zip(*sequences, strict=False):
+        if any(item != items[0] for item in items[1:]):
+            break
+        prefix.append(items[0])
+    return tuple(prefix)
+
+
 def compact(domain: m.Domain) -> m.Domain:
     """Group plain actions with the same abstraction into MMAs (Fig. 3.2, right to left)."""
     for a in domain.actions:
@@ -155,15 +169,23 @@ def compact(domain: m.Domain) -> m.Domain:
             continue
         first = group[0]
         name, mod_names = _group_name([a.name for a in group])
-        modalities: list[m.Modality] = []
-        for a, mod_name in zip(group, mod_names, strict=True):
+        parts: list[tuple[tuple[m.Comparison, ...], tuple[m.NumericEffect, ...]]] = []
+        for a in group:
             names = {p.name: q.name for p, q in zip(a.parameters, first.parameters, strict=True)}
-            pre = tuple(
-                _rename_condition(c, names) for c in (*a.num_preconditions, *a.modalities[0].preconditions)
-            )
+            pre = tuple(_rename_condition(c, names) for c in (*a.num_preconditions, *a.modalities[0].preconditions))
             eff = tuple(_rename_effect(e, names) for e in (*a.num_effects, *a.modalities[0].effects))
-            modalities.append(m.Modality(mod_name, pre, eff))  # type: ignore[arg-type]
-        actions.append(
-            replace(first, name=name, num_preconditions=(), num_effects=(), modalities=tuple(modalities))
+            parts.append((pre, eff))  # type: ignore[arg-type]
+        # what every modality starts with is common to the MMA (flattening puts the common part first)
+        common_pre = _common_prefix([pre for pre, _ in parts])
+        common_eff = _common_prefix([eff for _, eff in parts])
+        modalities = tuple(
+            m.Modality(mod_name, pre[len(common_pre) :], eff[len(common_eff) :])
+            for mod_name, (pre, eff) in zip(mod_names, parts, strict=True)
         )
-    return replace(domain, actions=tuple(actions))
+        actions.append(
+            replace(first, name=name, num_preconditions=common_pre, num_effects=common_eff, modalities=modalities)
+        )
+    requirements = domain.requirements
+    if any(not a.is_plain for a in actions) and not set(requirements) & set(MODALITY_REQUIREMENTS):
+        requirements = (*requirements, MODALITY_REQUIREMENTS[0])
+    return replace(domain, requirements=requirements, actions=tuple(actions))
