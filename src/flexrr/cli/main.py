@@ -20,6 +20,7 @@ from flexrr import domains
 from flexrr.errors import FlexrrError, InputError, UsageError
 from flexrr.lang.flatten import compact, flatten
 from flexrr.lang.load import load_domain, load_problem
+from flexrr.lang.parse import section_position
 from flexrr.lang.planfile import PlanLine, read_plan_file
 from flexrr.lang.write import write_mma_domain, write_pddl_domain
 from flexrr.simulate.predict import Prediction, Status, goal_fluents, predict
@@ -95,6 +96,9 @@ def _check_undefined_input(
     prediction: Prediction, start_state: State, task: Task, lines: list[PlanLine], plan_path: str, source: str
 ) -> None:
     """An undefined fluent that the plan reads and the input never defined is bad input (exit 2)."""
+    for reason in task.goal.blocked:  # a static fluent the goal reads is undefined
+        if reason.endswith("which is undefined"):
+            raise InputError(source, *section_position(source, "goal"), f"the goal: {reason} in {source}")
     failure = prediction.failure
     if failure is None or failure.kind != "undefined" or not failure.undefined:
         return
@@ -102,7 +106,11 @@ def _check_undefined_input(
     if not never:
         return
     if failure.step is None:
-        raise InputError(source, 1, 1, f"the goal reads {', '.join(never)}, which {source} leaves undefined")
+        raise InputError(
+            source,
+            *section_position(source, "goal"),
+            f"the goal reads {', '.join(never)}, which {source} leaves undefined",
+        )
     pos = lines[failure.step].pos
     raise InputError(
         plan_path,
@@ -294,8 +302,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         code: int = args.func(args)
         return code
-    except InputError as exc:
-        print(f"{exc}", file=sys.stderr)
+    except InputError as exc:  # one line, whatever the message echoes from the file
+        message = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(exc))
+        print(message, file=sys.stderr)
         return EXIT_INPUT
     except FlexrrError as exc:
         print(f"flexrr: error: {exc}", file=sys.stderr)

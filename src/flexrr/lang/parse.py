@@ -9,7 +9,9 @@ the nodes of :mod:`flexrr.lang.syntax`. Nothing read is ever evaluated.
 
 from __future__ import annotations
 
+import math
 import re
+import string
 from collections.abc import Iterable
 from functools import lru_cache
 from importlib import resources
@@ -17,7 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+from lark.exceptions import (
+    UnexpectedCharacters,
+    UnexpectedEOF,
+    UnexpectedInput,
+    UnexpectedToken,
+    VisitError,
+)
 
 from flexrr.errors import InputError
 from flexrr.lang import syntax as s
@@ -28,6 +36,9 @@ MAX_BYTES = 64 * 1024 * 1024
 _WORD = re.compile(r"[^\s()\[\]{};,]+")
 _NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
 _LOOKS_NUMERIC = re.compile(r"[+-]?\.?\d")
+# Only ASCII letters are folded: str.lower() may change the length of other
+# characters and so shift every position Lark reports after them.
+_ASCII_LOWER = str.maketrans(string.ascii_uppercase, string.ascii_lowercase)
 
 
 @lru_cache(maxsize=1)
@@ -36,8 +47,12 @@ def _parser() -> Lark:
     return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
 
 
-def read_text(path: str | Path) -> str:
-    """Read a source file as text, rejecting missing, empty and binary files."""
+def read_text(path: str | Path, kind: str = "PDDL text") -> str:
+    """Read a source file as text, rejecting missing, empty and binary files.
+
+    ``kind`` names what the file should hold, for the messages. A UTF-8 byte
+    order mark is dropped.
+    """
     name = str(path)
     try:
         data = Path(path).read_bytes()
@@ -50,16 +65,33 @@ def read_text(path: str | Path) -> str:
     if len(data) > MAX_BYTES:
         raise InputError(name, 1, 1, f"file is larger than {MAX_BYTES // (1024 * 1024)} MiB")
     if b"\x00" in data:
-        raise InputError(name, 1, 1, "binary file (contains NUL bytes), expected PDDL text")
+        nul = data.index(b"\x00")
+        line = data.count(b"\n", 0, nul) + 1
+        raise InputError(
+            name, line, _char_column(data, nul), f"binary file (contains NUL bytes), expected {kind}"
+        )
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
-        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
-        raise InputError(name, line, column, "not UTF-8 text, expected PDDL text") from None
+        byte = data[exc.start]
+        raise InputError(
+            name, line, _char_column(data, exc.start), f"not UTF-8 text (byte 0x{byte:02x}), expected {kind}"
+        ) from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
     if not text.strip():
         raise InputError(name, 1, 1, "empty file")
     return text
+
+
+def _char_column(data: bytes, offset: int) -> int:
+    """The 1-based column, in characters, of byte ``offset`` (the bytes before it on its line decode)."""
+    start = data.rfind(b"\n", 0, offset) + 1
+    before = data[start:offset].decode("utf-8", errors="replace")
+    if start == 0 and before.startswith("\ufeff"):
+        before = before[1:]
+    return len(before) + 1
 
 
 def _position(text: str, offset: int) -> tuple[int, int]:
@@ -69,8 +101,19 @@ def _position(text: str, offset: int) -> tuple[int, int]:
 
 
 def precheck(text: str, path: str) -> None:
-    """Check parentheses, nesting depth and number syntax before parsing."""
+    """Check parentheses, nesting depth and number syntax before parsing.
+
+    Sections such as ``(:predicates`` only ever open directly inside the
+    ``(define ...)``: when one opens deeper, the paren left open before it is
+    the one that is never closed, and that is where the error is reported
+    (rather than at the ``(define`` that ends up unclosed). When the
+    definition is closed and more text follows, a ``)`` too many came before.
+    """
     stack: list[int] = []
+    suspect: int | None = None  # the '(' left open when a section opened too deep
+    closed_at: int | None = None  # the ')' that closed the top-level form
+    first_open = 0
+    content = False
     i = 0
     n = len(text)
     while i < n:
@@ -79,7 +122,27 @@ def precheck(text: str, path: str) -> None:
             nl = text.find("\n", i)
             i = n if nl < 0 else nl
             continue
+        if closed_at is not None and ch == "(":
+            line, column = _position(text, first_open)
+            raise InputError(
+                path,
+                *_position(text, closed_at),
+                f"unbalanced parentheses: this ')' closes the definition opened at {line}:{column}, "
+                "but more follows (one ')' too many before here?)",
+            )
+        if closed_at is not None and not ch.isspace() and ch != ")":
+            junk = _WORD.match(text, i)
+            shown = junk.group(0) if junk else ch
+            raise InputError(
+                path, *_position(text, i), f"unexpected '{shown}' after the end of the definition"
+            )
+        if not ch.isspace():
+            content = True
         if ch == "(":
+            if suspect is None and len(stack) >= 2 and text.startswith(":", i + 1):
+                suspect = stack[-1]
+            if not stack:
+                first_open = i
             stack.append(i)
             if len(stack) > MAX_DEPTH:
                 raise InputError(path, *_position(text, i), f"nested more than {MAX_DEPTH} levels deep")
@@ -87,17 +150,25 @@ def precheck(text: str, path: str) -> None:
             if not stack:
                 raise InputError(path, *_position(text, i), "unbalanced parentheses: ')' closes nothing")
             stack.pop()
+            if not stack:
+                closed_at = i
         elif not ch.isspace():
             match = _WORD.match(text, i)
             if match:
                 word = match.group(0)
-                if _LOOKS_NUMERIC.match(word) and not _NUMBER.fullmatch(word):
-                    raise InputError(path, *_position(text, i), f"'{word}' is not a number")
+                if _LOOKS_NUMERIC.match(word):
+                    if not _NUMBER.fullmatch(word):
+                        raise InputError(path, *_position(text, i), f"'{word}' is not a number")
+                    if not math.isfinite(float(word)):
+                        raise InputError(path, *_position(text, i), f"number '{word}' is out of range")
                 i = match.end()
                 continue
         i += 1
     if stack:
-        raise InputError(path, *_position(text, stack[-1]), "unbalanced parentheses: '(' is never closed")
+        where = suspect if suspect is not None else stack[-1]
+        raise InputError(path, *_position(text, where), "unbalanced parentheses: '(' is never closed")
+    if not content:
+        raise InputError(path, 1, 1, "empty file (nothing but comments)")
 
 
 _FRIENDLY = {
@@ -131,12 +202,59 @@ def _describe_expected(parser: Lark, names: Iterable[str]) -> str:
     return ", ".join(unique)
 
 
+# PDDL constructs beyond PDDL 2.1 level 2 that the grammar does not know: a
+# parse error right after one of them is reported as "not supported" there.
+_UNSUPPORTED = {
+    "forall": "universal conditions and effects ('forall')",
+    "exists": "existential conditions ('exists')",
+    "when": "conditional effects ('when')",
+    "preference": "preferences",
+}
+_UNSUPPORTED_SECTIONS = {
+    ":durative-action": "durative actions (':durative-action')",
+    ":derived": "derived predicates (':derived')",
+    ":constraints": "constraints (':constraints')",
+}
+_TIMED = "timed conditions and effects ('at start', 'at end')"
+_OPENING_WORD = re.compile(r"\(\s*([^\s()]+)(?:\s+([^\s()]+))?\s*$")
+
+
+def _unsupported(text: str, token: Token, path: str) -> InputError | None:
+    """A clear message when the parse failed just after a construct flexrr does not support."""
+    word = str(token)
+    if word in _UNSUPPORTED_SECTIONS:
+        return InputError(
+            path,
+            token.line or 1,
+            token.column or 1,
+            f"{_UNSUPPORTED_SECTIONS[word]} are not supported (PDDL 2.1 level 2 with modalities)",
+        )
+    start = token.start_pos if token.start_pos is not None else 0
+    before = _OPENING_WORD.search(text, max(0, start - 200), start)
+    if before is None:
+        return None
+    first, second = before.group(1).lower(), (before.group(2) or "").lower()
+    what = _UNSUPPORTED.get(first) if not second else None
+    if first == "at" and second in ("start", "end"):
+        what = _TIMED
+    if what is not None:
+        return InputError(
+            path,
+            *_position(text, before.start()),
+            f"{what} are not supported (PDDL 2.1 level 2 with modalities)",
+        )
+    return None
+
+
 def _syntax_error(parser: Lark, exc: UnexpectedInput, path: str, text: str) -> InputError:
     if isinstance(exc, UnexpectedToken):
         token = exc.token
         if token.type == "$END":
             line, column = _position(text, len(text))
             return InputError(path, line, column, "unexpected end of file")
+        unsupported = _unsupported(text, token, path)
+        if unsupported is not None:
+            return unsupported
         expected = _describe_expected(parser, exc.accepts or exc.expected)
         shown = str(token)
         return InputError(
@@ -157,12 +275,28 @@ def parse_text(text: str, path: str = "<string>") -> s.SDomain | s.SProblem:
     precheck(text, path)
     parser = _parser()
     try:
-        tree = parser.parse(text.lower())
+        tree = parser.parse(text.translate(_ASCII_LOWER))
     except UnexpectedInput as exc:
         raise _syntax_error(parser, exc, path, text) from None
-    node = _Builder(path).transform(tree)
+    try:
+        node = _Builder(path).transform(tree)
+    except VisitError as exc:  # the builder's own located errors come back wrapped
+        if isinstance(exc.orig_exc, InputError):
+            raise exc.orig_exc from None
+        raise
     assert isinstance(node, (s.SDomain, s.SProblem))
     return node
+
+
+def section_position(path: str | Path, keyword: str) -> tuple[int, int]:
+    """Where ``(:keyword`` opens in a PDDL file (outside comments); 1:1 when it cannot be found."""
+    try:
+        text = read_text(path)
+    except InputError:
+        return 1, 1
+    blanked = re.sub(r";[^\n]*", lambda c: " " * len(c.group(0)), text)
+    match = re.search(r"\(\s*:" + re.escape(keyword) + r"(?![a-z0-9_\-])", blanked, re.IGNORECASE)
+    return _position(text, match.start()) if match else (1, 1)
 
 
 def parse_file(path: str | Path) -> s.SDomain | s.SProblem:
@@ -423,7 +557,8 @@ class _Builder(Transformer[Token, Any]):
         sections: list[tuple[str, s.Pos]] = []
         for key, value in children[2:]:
             if key in parts and key in ("goal", "metric"):
-                raise InputError(self.path, meta.line, meta.column, f"the problem has two :{key} sections")
+                at = value.pos if key == "goal" else value[2]
+                raise InputError(self.path, at.line, at.column, f"the problem has a second :{key} section")
             sections.append((key, _pos(meta)))
             parts[key] = parts[key] + value if key in parts else value
         init = parts.get("init", ())

@@ -9,6 +9,7 @@ optional where the action has one modality or the name is a flattened one
 from __future__ import annotations
 
 import re
+import string
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +21,8 @@ _PREFIX = re.compile(r"\s*\d+(\.\d*)?\s*:\s*")
 _NAME = re.compile(r"[a-z][a-z0-9_\-]*")
 _MODALITY = re.compile(r"\s*@\s*([^\s;]*)")
 _DURATION = re.compile(r"\s*\[[^\]]*\]")
+# str.lower() may change the length of non-ASCII characters and shift columns.
+_ASCII_LOWER = str.maketrans(string.ascii_uppercase, string.ascii_lowercase)
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,6 +34,12 @@ class PlanLine:
     modality: str | None
     pos: Pos
     modality_pos: Pos | None = None
+    name_pos: Pos | None = None
+    arg_pos: tuple[Pos, ...] = ()
+
+    def arg_position(self, k: int) -> Pos:
+        """Where argument ``k`` is written (the step's '(' when unknown)."""
+        return self.arg_pos[k] if k < len(self.arg_pos) else self.pos
 
     def text(self) -> str:
         body = f"({' '.join((self.name, *self.args))})"
@@ -40,8 +49,10 @@ class PlanLine:
 def parse_plan_text(text: str, path: str = "<plan>") -> list[PlanLine]:
     """Parse plan text; every malformed line is an :class:`InputError` at its column."""
     lines: list[PlanLine] = []
-    for number, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split(";", 1)[0].lower()
+    # Lines are split at '\n' only, as editors and the other readers count them
+    # (str.splitlines would also split at form feeds and other separators).
+    for number, raw in enumerate(text.split("\n"), start=1):
+        line = raw.removesuffix("\r").split(";", 1)[0].translate(_ASCII_LOWER)
         if not line.strip():
             continue
         i = 0
@@ -86,8 +97,17 @@ def parse_plan_text(text: str, path: str = "<plan>") -> list[PlanLine]:
         if line[rest:].strip():
             col = rest + len(line[rest:]) - len(line[rest:].lstrip()) + 1
             raise InputError(path, number, col, f"unexpected '{line[rest:].strip()}' after the plan step")
+        at = [Pos(number, i + 2 + start) for _, start in words]
         lines.append(
-            PlanLine(words[0][0], tuple(w for w, _ in words[1:]), modality, Pos(number, i + 1), modality_pos)
+            PlanLine(
+                words[0][0],
+                tuple(w for w, _ in words[1:]),
+                modality,
+                Pos(number, i + 1),
+                modality_pos,
+                at[0],
+                tuple(at[1:]),
+            )
         )
     return lines
 
@@ -96,7 +116,7 @@ def read_plan_file(path: str | Path) -> list[PlanLine]:
     """Read and parse a plan file (an empty plan is allowed: the goal may already hold)."""
     name = str(path)
     try:
-        text = read_text(path)
+        text = read_text(path, "a plan (one '(action args) @modality' per line)")
     except InputError as exc:
         if exc.message == "empty file":
             return []

@@ -58,7 +58,8 @@ def bind_plan(task: Task, lines: list[PlanLine], path: str = "<plan>") -> Plan:
         if schema is None:
             found = fmap.lookup(line.name)
             if found is None:
-                raise InputError(path, line.pos.line, line.pos.column + 1, f"unknown action '{line.name}'")
+                at = line.name_pos or line.pos
+                raise InputError(path, at.line, at.column, f"unknown action '{line.name}'")
             schema = domain.action(found[0])
             implied = found[1]
         assert schema is not None
@@ -69,16 +70,15 @@ def bind_plan(task: Task, lines: list[PlanLine], path: str = "<plan>") -> Plan:
                 line.pos.column,
                 f"action '{schema.name}' takes {len(schema.parameters)} argument(s), got {len(line.args)}",
             )
-        for arg, param in zip(line.args, schema.parameters, strict=True):
+        for k, (arg, param) in enumerate(zip(line.args, schema.parameters, strict=True)):
+            at = line.arg_position(k)
             if arg not in objects:
-                raise InputError(
-                    path, line.pos.line, line.pos.column, f"unknown object '{arg}' in {line.text()}"
-                )
+                raise InputError(path, at.line, at.column, f"unknown object '{arg}' in {line.text()}")
             if not any(domain.is_subtype(objects[arg], t) for t in param.types):
                 raise InputError(
                     path,
-                    line.pos.line,
-                    line.pos.column,
+                    at.line,
+                    at.column,
                     f"object '{arg}' has type {objects[arg]}, but {param.name} of "
                     f"'{schema.name}' needs {' or '.join(param.types)}",
                 )

@@ -41,10 +41,102 @@ def observation_of(task: Task, state: State) -> Observation:
     return Observation(frozenset(data["atoms"]), dict(data["fluents"]))
 
 
-def _locate(text: str, needle: str) -> tuple[int, int]:
-    offset = text.find(json.dumps(needle))
-    if offset < 0:
-        return 1, 1
+_JSON_WS = re.compile(r"[ \t\n\r]*")
+_DECODER = json.JSONDecoder()
+_LONG_DIGITS = re.compile(r"\d{1000,}")
+
+
+@dataclass
+class _Entry:
+    """A value of the state document with the offset where it is written (and its key's)."""
+
+    value: Any
+    offset: int
+    key: str = ""
+    key_offset: int = 0
+
+
+def _too_deep(text: str, limit: int = 500) -> int:
+    """The offset of the first bracket nested more than ``limit`` deep (0 when there is none)."""
+    depth = 0
+    in_string = escaped = False
+    for i, ch in enumerate(text):
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > limit:
+                return i
+        elif ch in "]}":
+            depth -= 1
+    return 0
+
+
+def _finite(value: Any) -> float | None:
+    """``value`` as a finite float, or None when it is not a number or out of range."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if math.isfinite(number) else None
+
+
+def _text(text: str) -> str:
+    """``text`` as written, or JSON-escaped when it holds line breaks or other control characters."""
+    return text if text.isprintable() else json.dumps(text)
+
+
+def _shorten(text: str, width: int = 40) -> str:
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _skip(text: str, i: int) -> int:
+    match = _JSON_WS.match(text, i)
+    return match.end() if match else i
+
+
+def _scan_object(text: str, i: int) -> tuple[list[_Entry], int]:
+    """Entries of the JSON object at ``i`` (duplicates kept, in order) and the offset after it."""
+    out: list[_Entry] = []
+    i = _skip(text, i + 1)
+    if text[i] == "}":
+        return out, i + 1
+    while True:
+        key_offset = i
+        key, i = _DECODER.raw_decode(text, i)
+        i = _skip(text, _skip(text, i) + 1)  # the ':'
+        value, end = _DECODER.raw_decode(text, i)
+        out.append(_Entry(value, i, key, key_offset))
+        i = _skip(text, end)
+        if text[i] != ",":
+            return out, i + 1
+        i = _skip(text, i + 1)
+
+
+def _scan_list(text: str, i: int) -> list[_Entry]:
+    out: list[_Entry] = []
+    i = _skip(text, i + 1)
+    if text[i] == "]":
+        return out
+    while True:
+        value, end = _DECODER.raw_decode(text, i)
+        out.append(_Entry(value, i))
+        i = _skip(text, end)
+        if text[i] != ",":
+            return out
+        i = _skip(text, i + 1)
+
+
+def _position(text: str, offset: int) -> tuple[int, int]:
     line = text.count("\n", 0, offset) + 1
     return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
 
@@ -78,61 +170,89 @@ def _check_term(domain: m.Domain, objects: dict[str, str], term: str, functions:
 
 
 def parse_observation(text: str, path: str, domain: m.Domain, problem: m.Problem) -> Observation:
-    """Parse and check a state document."""
+    """Parse and check a state document; every error is located at the value (or key) at fault."""
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(path, exc.lineno, exc.colno, f"invalid JSON: {exc.msg}") from None
     except RecursionError:
-        raise InputError(path, 1, 1, "JSON nested too deeply") from None
+        raise InputError(path, *_position(text, _too_deep(text)), "JSON nested too deeply") from None
+    except ValueError:  # an integer with more digits than Python converts
+        digits = _LONG_DIGITS.search(text)
+        line, column = _position(text, digits.start()) if digits else (1, 1)
+        raise InputError(path, line, column, "invalid JSON: a number with far too many digits") from None
+
+    def error(offset: int, message: str) -> InputError:
+        return InputError(path, *_position(text, offset), message)
+
+    start = _skip(text, 0)
     if not isinstance(data, dict):
-        raise InputError(path, 1, 1, 'a state is an object {"atoms": [...], "fluents": {...}}')
-    unknown = set(data) - {"atoms", "fluents"}
-    if unknown:
-        key = sorted(unknown)[0]
-        raise InputError(
-            path, *_locate(text, key), f"unknown key '{key}' (a state has 'atoms' and 'fluents')"
-        )
-    objects = {**dict(domain.constants), **dict(problem.objects)}
-    atoms: set[str] = set()
-    raw_atoms = data.get("atoms", [])
-    if not isinstance(raw_atoms, list):
-        raise InputError(path, *_locate(text, "atoms"), "'atoms' must be a list of strings")
-    for item in raw_atoms:
-        if not isinstance(item, str):
-            raise InputError(path, *_locate(text, "atoms"), f"atom {json.dumps(item)} is not a string")
-        term = normalise_term(item)
-        if term is None:
-            raise InputError(
-                path, *_locate(text, item), f"'{item}' is not a ground atom like (at plane1 city0)"
+        raise error(start, 'a state is an object {"atoms": [...], "fluents": {...}}')
+    top, _ = _scan_object(text, start)
+    seen: dict[str, int] = {}
+    for entry in top:
+        if entry.key not in ("atoms", "fluents"):
+            raise error(
+                entry.key_offset, f"unknown key '{_text(entry.key)}' (a state has 'atoms' and 'fluents')"
             )
-        problem_with = _check_term(domain, objects, term, functions=False)
-        if problem_with:
-            raise InputError(path, *_locate(text, item), f"{item}: {problem_with}")
-        atoms.add(term)
+        if entry.key in seen:
+            line, column = _position(text, seen[entry.key])
+            raise error(entry.key_offset, f"key '{entry.key}' is given twice (first at {line}:{column})")
+        seen[entry.key] = entry.key_offset
+    parts = {entry.key: entry for entry in top}
+    objects = {**dict(domain.constants), **dict(problem.objects)}
+
+    atoms: set[str] = set()
+    if "atoms" in parts:
+        raw_atoms = parts["atoms"]
+        if not isinstance(raw_atoms.value, list):
+            raise error(raw_atoms.offset, "'atoms' must be a list of strings like \"(at plane1 city0)\"")
+        for item in _scan_list(text, raw_atoms.offset):
+            if not isinstance(item.value, str):
+                raise error(item.offset, f"atom {_shorten(json.dumps(item.value))} is not a string")
+            term = normalise_term(item.value)
+            if term is None:
+                raise error(item.offset, f"'{_text(item.value)}' is not a ground atom like (at plane1 city0)")
+            problem_with = _check_term(domain, objects, term, functions=False)
+            if problem_with:
+                raise error(item.offset, f"{_text(item.value)}: {problem_with}")
+            atoms.add(term)
+
     fluents: dict[str, float | None] = {}
-    raw_fluents = data.get("fluents", {})
-    if not isinstance(raw_fluents, dict):
-        raise InputError(path, *_locate(text, "fluents"), "'fluents' must be an object of name: number")
-    for key, value in raw_fluents.items():
-        term = normalise_term(key)
-        if term is None:
-            raise InputError(path, *_locate(text, key), f"'{key}' is not a ground fluent like (fuel plane1)")
-        problem_with = _check_term(domain, objects, term, functions=True)
-        if problem_with:
-            raise InputError(path, *_locate(text, key), f"{key}: {problem_with}")
-        if value is None:
-            fluents[term] = None
-            continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise InputError(path, *_locate(text, key), f"value of {key} must be a finite number or null")
-        fluents[term] = float(value)
+    if "fluents" in parts:
+        raw_fluents = parts["fluents"]
+        if not isinstance(raw_fluents.value, dict):
+            raise error(raw_fluents.offset, "'fluents' must be an object of name: number")
+        first: dict[str, int] = {}
+        for entry in _scan_object(text, raw_fluents.offset)[0]:
+            key, value = entry.key, entry.value
+            term = normalise_term(key)
+            if term is None:
+                raise error(entry.key_offset, f"'{_text(key)}' is not a ground fluent like (fuel plane1)")
+            problem_with = _check_term(domain, objects, term, functions=True)
+            if problem_with:
+                raise error(entry.key_offset, f"{_text(key)}: {problem_with}")
+            if term in first:
+                line, column = _position(text, first[term])
+                raise error(entry.key_offset, f"fluent {term} is given twice (first at {line}:{column})")
+            first[term] = entry.key_offset
+            if value is None:
+                fluents[term] = None
+                continue
+            number = _finite(value)
+            if number is None:
+                big = isinstance(value, int) and not isinstance(value, bool)
+                shown = "a number out of range" if big else _shorten(json.dumps(value))
+                raise error(
+                    entry.offset, f"value of {_text(key)} must be a finite number or null, not {shown}"
+                )
+            fluents[term] = number
     return Observation(frozenset(atoms), fluents)
 
 
 def read_observation(path: str | Path, domain: m.Domain, problem: m.Problem) -> Observation:
     """Read a state file (see :func:`parse_observation`)."""
-    return parse_observation(read_text(path), str(path), domain, problem)
+    return parse_observation(read_text(path, "a JSON state"), str(path), domain, problem)
 
 
 def _term_parts(term: str) -> tuple[str, tuple[m.Term, ...]]:

@@ -1,0 +1,21 @@
+; an inline block in an action without :modalities
+(define (domain rovers)
+  (:requirements :typing :fluents :negative-preconditions)
+  (:types robot site - object)
+  (:predicates (in ?r - robot ?s - site)
+               (road ?from ?to - site))
+  (:functions (power ?r - robot)
+              (cost ?from ?to - site))
+  (:action drive
+   :parameters (?r - robot ?from ?to - site)
+   :modalities (safe, cruise)
+   :precondition (and (in ?r ?from) (road ?from ?to)
+                      (safe: (>= (power ?r) (cost ?from ?to)))
+                      (cruise: (>= (power ?r) (* 2 (cost ?from ?to)))))
+   :effect (and (in ?r ?to) (not (in ?r ?from))
+                (safe: (decrease (power ?r) (cost ?from ?to)))
+                (cruise: (decrease (power ?r) (* 2 (cost ?from ?to))))))
+  (:action recharge
+   :parameters (?r - robot ?s - site)
+   :precondition (in ?r ?s)
+   :effect (safe: (increase (power ?r) 5))))

@@ -1,0 +1,21 @@
+; an inline block for a modality the action does not declare
+(define (domain rovers)
+  (:requirements :typing :fluents :negative-preconditions)
+  (:types robot site - object)
+  (:predicates (in ?r - robot ?s - site)
+               (road ?from ?to - site))
+  (:functions (power ?r - robot)
+              (cost ?from ?to - site))
+  (:action drive
+   :parameters (?r - robot ?from ?to - site)
+   :modalities (safe, cruise)
+   :precondition (and (in ?r ?from) (road ?from ?to)
+                      (safe: (>= (power ?r) (cost ?from ?to)))
+                      (cruise: (>= (power ?r) (* 2 (cost ?from ?to)))))
+   :effect (and (in ?r ?to) (not (in ?r ?from))
+                (safe: (decrease (power ?r) (cost ?from ?to)))
+                (agile: (decrease (power ?r) (* 2 (cost ?from ?to))))))
+  (:action recharge
+   :parameters (?r - robot ?s - site)
+   :precondition (in ?r ?s)
+   :effect (increase (power ?r) 5)))

@@ -1,0 +1,13 @@
+; (cost b c) is never defined; the third step reads it
+(define (problem trip)
+  (:domain rovers)
+  (:objects r1 - robot
+            a b c - site)
+  (:init (in r1 a)
+         (road a b)
+         (road b c)
+         (= (power r1) 100)
+         (= (cost a b) 10)
+         )
+  (:goal (and (in r1 c)
+              (>= (power r1) 50))))

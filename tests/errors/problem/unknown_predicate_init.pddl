@@ -1,0 +1,13 @@
+; an unknown predicate in the initial state
+(define (problem trip)
+  (:domain rovers)
+  (:objects r1 - robot
+            a b c - site)
+  (:init (in r1 a)
+         (path a b)
+         (road b c)
+         (= (power r1) 100)
+         (= (cost a b) 10)
+         (= (cost b c) 5))
+  (:goal (and (in r1 c)
+              (>= (power r1) 50))))

@@ -1,0 +1,13 @@
+; a problem for another domain
+(define (problem trip)
+  (:domain zeno)
+  (:objects r1 - robot
+            a b c - site)
+  (:init (in r1 a)
+         (road a b)
+         (road b c)
+         (= (power r1) 100)
+         (= (cost a b) 10)
+         (= (cost b c) 5))
+  (:goal (and (in r1 c)
+              (>= (power r1) 50))))
