@@ -1,0 +1,124 @@
+"""``flexrr reconfigure``: solve the DMAP of a partially valid plan from an observed state."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from flexrr.errors import UsageError
+from flexrr.lang.expression import parse_expression
+from flexrr.recon.backends import BACKEND_NAMES
+from flexrr.recon.reconfigure import reconfigure
+from flexrr.recon.result import Answer, ReconResult
+from flexrr.task.ground import compile_expression
+from flexrr.task.plan import plan_text
+
+EXIT = {Answer.RECONFIGURED: 0, Answer.ALREADY_VALID: 0}
+
+
+def add_parser(sub: Any) -> None:
+    p = sub.add_parser(
+        "reconfigure",
+        help="find new modalities for the rest of a partially valid plan (ReCon)",
+        description="Solve the Dynamic Modality Allocation Problem (thesis Def. 11, Ch. 5): new modalities "
+        "for steps I.. so that the plan is valid again from the observed state. By default the answer "
+        "changes as few modalities as possible. Exit 0 reconfigured or already valid, 1 infeasible, invalid "
+        "or timeout, 2 bad input.",
+    )
+    p.add_argument("domain", help="domain file or shipped domain name")
+    p.add_argument("problem", help="problem file (or shipped problem name)")
+    p.add_argument("plan", help="plan file")
+    p.add_argument("--state", help="observed state (JSON) before step I (default: the initial state)")
+    p.add_argument("--step", type=int, default=0, metavar="I", help="index of the next step to execute (default 0)")
+    p.add_argument("--backend", choices=BACKEND_NAMES, default="search", help="constraint backend (default search)")
+    p.add_argument("--timeout", type=float, default=30.0, metavar="S", help="time budget in seconds (default 30)")
+    goal = p.add_mutually_exclusive_group()
+    goal.add_argument("--minimize", metavar="EXPR", help="minimise a numeric expression over the final state, e.g. '(comm_cost)'")
+    goal.add_argument("--maximize", metavar="EXPR", help="maximise a numeric expression over the final state")
+    p.add_argument("--any", action="store_true", help="take the first reconfiguration found (the thesis' behaviour)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_reconfigure)
+
+
+def cmd_reconfigure(args: argparse.Namespace) -> int:
+    from flexrr.cli.main import load_plan, load_task
+
+    task, state, _ = load_task(args.domain, args.problem, args.state)
+    plan, _, _ = load_plan(task, args.domain, args.plan)
+    if not 0 <= args.step <= len(plan):
+        raise UsageError(f"--step {args.step} is outside the plan (0..{len(plan)})")
+    if args.timeout <= 0:
+        raise UsageError("--timeout must be positive")
+    objective = None
+    text = args.minimize or args.maximize
+    if text is not None:
+        direction = "minimize" if args.minimize else "maximize"
+        expr = parse_expression(text, task.domain, task.problem, where=f"--{direction}")
+        try:
+            objective = (direction, compile_expression(task, expr), text)
+        except ValueError as exc:
+            raise UsageError(f"--{direction} {text}: {exc}") from None
+    try:
+        result = reconfigure(task, plan, args.step, state, backend=args.backend, timeout_s=args.timeout,
+                             minimal_change=not args.any, objective=objective)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.json:
+        sys.stdout.write(json.dumps(result_json(result), indent=2) + "\n")
+    else:
+        show(result, plan, args.step)
+    return EXIT.get(result.status, 1)
+
+
+def result_json(result: ReconResult) -> dict[str, Any]:
+    return {
+        "answer": result.status.value,
+        "plan": plan_text(result.plan) if result.plan is not None else None,
+        "changed": result.changed,
+        "optimal": result.optimal,
+        "objective": result.objective_value,
+        "conflict": list(result.conflict),
+        "backend": result.backend,
+        "detail": result.detail,
+        "stats": result.stats,
+    }
+
+
+def show(result: ReconResult, plan: Any, step: int) -> None:
+    console = Console(highlight=False, soft_wrap=True)
+    colour = "green" if result.status in EXIT else "red"
+    console.print(f"ReCon answer: [bold {colour}]{result.status.value}[/] (backend {result.backend})")
+    if result.detail:
+        console.print(f"  {result.detail}")
+    if result.status is Answer.RECONFIGURED and result.plan is not None:
+        proof = {True: "proven", False: "not proven (budget ran out)", None: "not asked"}[result.optimal]
+        console.print(f"  {result.changed} modality change(s); optimality {proof}")
+        if result.objective_value is not None:
+            console.print(f"  objective value {result.objective_value:g}")
+        table = Table(title_justify="left")
+        table.add_column("#", justify="right")
+        table.add_column("action")
+        table.add_column("modality")
+        for k, (old, new) in enumerate(zip(plan, result.plan, strict=True)):
+            label = "exec" if k < step else new.modality.name
+            if k >= step and old.modality.name != new.modality.name:
+                label = f"[bold yellow]{old.modality.name} → {new.modality.name}[/]"
+            table.add_row(str(k), new.action.name, label)
+        console.print(table)
+    if result.conflict:
+        console.print("  constraints in conflict:")
+        for c in result.conflict:
+            console.print(f"    {c}")
+    if result.stats:
+        s = result.stats
+        console.print(
+            f"  model: {s.get('modality_variables', 0)} modality and {s.get('numeric_variables', 0)} numeric "
+            f"variables, {s.get('constraints', 0)} constraints; {s.get('invariant_fluents', 0)} invariant "
+            f"fluents and {s.get('pruned_modalities', 0)} pruned modalities; build {s.get('build_s', 0):.4f}s, "
+            f"update {s.get('update_s', 0):.4f}s, solve {s.get('solve_s', 0):.4f}s"
+        )

@@ -1,0 +1,279 @@
+"""Numeric relaxation heuristics with helpful actions, in the line of Metric-FF and ENHSP.
+
+Delete effects are ignored and a numeric condition that holds in the state
+keeps holding (the interval relaxation: values only widen), so only the
+conditions that fail now need achievers. A failing condition ``e ≥ 0`` short
+of ``need`` is achieved by repeating an operator that raises ``e`` by ``Δ``
+per application, ``⌈need/Δ⌉`` times (the repetition idea of ENHSP's
+subgoaling heuristics), or by one application of an assignment that makes it
+true. Costs propagate as in h_add (Dijkstra over atoms, conditions and
+operators); the relaxed plan extracted from the best supporters gives h_FF
+and the *helpful* operators: those of the relaxed plan applicable now.
+
+``math.inf`` is returned only when no operator can ever raise a failing
+condition or add a missing atom, so a dead end reported here is a real one.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from bisect import bisect_left, bisect_right
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+from flexrr.plan.relaxed import Form, Operator, RelaxedTask, ge_forms
+from flexrr.task import expr as x
+from flexrr.task.task import Goal, State
+
+INF = math.inf
+# Cost of an achiever whose contribution cannot be predicted from this state (sound but uninformed).
+UNKNOWN_REPETITIONS = 20
+
+
+@dataclass(frozen=True, slots=True)
+class Evaluation:
+    """A heuristic value (``inf`` for a dead end) and the preferred (helpful) operators."""
+
+    h: float
+    preferred: tuple[Operator, ...] = ()
+
+
+class Heuristic(Protocol):
+    """``(state) -> Evaluation``: every heuristic also names its preferred operators."""
+
+    def __call__(self, state: State) -> Evaluation: ...
+
+
+@dataclass(frozen=True, slots=True)
+class PlanningGoal:
+    """Atoms that must hold and numeric conditions (as ≥-forms of the relaxed task)."""
+
+    atoms: tuple[int, ...]
+    neg_atoms: tuple[int, ...]
+    forms: tuple[int, ...]
+    conditions: tuple[x.NumCondition, ...]
+
+
+def planning_goal(relaxed: RelaxedTask, goal: Goal) -> PlanningGoal:
+    forms = tuple(relaxed.form_id(f) for c in goal.numeric for f in ge_forms(c))
+    return PlanningGoal(tuple(sorted(goal.pos)), tuple(sorted(goal.neg)), forms, goal.numeric)
+
+
+def form_need(form: Form, values: Sequence[float], tol: float) -> float:
+    """How much the form's expression must still rise to hold (≤ 0: it holds)."""
+    expr, strict = form
+    value = expr.evaluate(values)
+    if math.isnan(value):
+        return INF
+    if strict:  # holds when value > tol
+        return tol - value + 1e-9
+    return -tol - value  # holds when value ≥ -tol
+
+
+class NumericRelaxation:
+    """h_add / h_FF over the numeric relaxation, with helpful operators; ``kind`` is ``"hadd"`` or ``"hff"``."""
+
+    def __init__(self, relaxed: RelaxedTask, goal: PlanningGoal, kind: str = "hff") -> None:
+        if kind not in ("hadd", "hff"):
+            raise ValueError(f"unknown heuristic {kind!r}")
+        self.relaxed = relaxed
+        self.goal = goal
+        self.kind = kind
+        task = relaxed.task
+        self.tol = task.tolerance
+        self.natoms = len(task.atoms)
+        self.atom_to_ops: list[list[int]] = [[] for _ in range(self.natoms)]
+        self.form_to_ops: dict[int, list[int]] = {}
+        for op in relaxed.operators:
+            for a in op.pre_atoms:
+                self.atom_to_ops[a].append(op.index)
+            for f in op.pre_conds:
+                self.form_to_ops.setdefault(f, []).append(op.index)
+        self.atom_pre_count = [len(op.pre_atoms) for op in relaxed.operators]
+        watched = sorted({*self.form_to_ops, *goal.forms})
+        # single-fluent forms c·x + c0 ≥ 0 are found failing by a threshold search on x
+        self.thresholds: dict[tuple[int, bool], tuple[list[float], list[int]]] = {}
+        self.general: list[int] = []
+        by_key: dict[tuple[int, bool], list[tuple[float, int]]] = {}
+        for f in watched:
+            expr, _ = relaxed.forms[f]
+            if isinstance(expr, x.Linear) and len(expr.terms) == 1:
+                fluent, c = expr.terms[0]
+                by_key.setdefault((fluent, c > 0), []).append((-expr.const / c, f))
+            else:
+                self.general.append(f)
+        for key, items in by_key.items():
+            items.sort()
+            self.thresholds[key] = ([tv for tv, _ in items], [f for _, f in items])
+        self.goal_atoms = frozenset(goal.atoms)
+        self.goal_forms = frozenset(goal.forms)
+
+    def failing(self, values: Sequence[float]) -> dict[int, float]:
+        """The watched forms that fail in ``values``, with how much they must still rise."""
+        forms = self.relaxed.forms
+        tol = self.tol
+        need: dict[int, float] = {}
+        for f in self.general:
+            n = form_need(forms[f], values, tol)
+            if n > 0:
+                need[f] = n
+        for (fluent, positive), (ts, fs) in self.thresholds.items():
+            v = values[fluent]
+            if math.isnan(v):
+                for f in fs:
+                    need[f] = INF
+                continue
+            margin = 1e-6 * max(1.0, abs(v))
+            # c > 0: x ≥ t holds well inside when t < v - margin; c < 0: x ≤ t holds when t > v + margin
+            candidates = fs[bisect_left(ts, v - margin):] if positive else fs[: bisect_right(ts, v + margin)]
+            for f in candidates:
+                n = form_need(forms[f], values, tol)
+                if n > 0:
+                    need[f] = n
+        return need
+
+    def __call__(self, state: State) -> Evaluation:
+        relaxed = self.relaxed
+        ops = relaxed.operators
+        group_of = relaxed.group_of
+        values = state.values
+        atom_cost = [INF] * self.natoms
+        for a in state.atoms:
+            atom_cost[a] = 0.0
+        need = self.failing(values)
+        form_cost: dict[int, float] = dict.fromkeys(need, INF)
+        # missing preconditions per operator: atoms not true, forms failing
+        remaining = list(self.atom_pre_count)
+        for a in state.atoms:
+            for o in self.atom_to_ops[a]:
+                remaining[o] -= 1
+        for f in need:
+            for o in self.form_to_ops.get(f, ()):
+                remaining[o] += 1
+        # which failing forms each group of operators can raise, and how many applications it takes
+        group_supports: dict[int, list[tuple[int, int]]] = {}
+        for f, n in need.items():
+            if n == INF:
+                continue
+            for g, delta in relaxed.achievers(f):
+                group_supports.setdefault(g, []).append((f, math.ceil(n / delta - 1e-9)))
+            for g, _ in relaxed.complex_achievers(f):
+                group_supports.setdefault(g, []).append((f, -1))
+        fired: set[int] = set()
+        heap: list[tuple[float, int, int, int]] = []  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
+        seq = 0
+        for o, r in enumerate(remaining):
+            if r == 0:
+                heap.append((1.0, o, 0, o))
+        seq = len(ops)
+        heapq.heapify(heap)
+        cost_sum = [0.0] * len(ops)
+        op_cost = [INF] * len(ops)
+        atom_by: dict[int, int] = {}
+        form_by: dict[int, tuple[int, int]] = {}
+        goal_atoms_left = sum(1 for a in self.goal.atoms if atom_cost[a] != 0.0)
+        unresolved = {f for f in self.goal.forms if f in need}
+        while heap and (goal_atoms_left or unresolved):
+            cost, _, kind, ident = heapq.heappop(heap)
+            if kind == 0:
+                if op_cost[ident] != INF:
+                    continue
+                op_cost[ident] = cost
+                op = ops[ident]
+                for a in op.add:
+                    if cost < atom_cost[a]:
+                        atom_cost[a] = cost
+                        atom_by[a] = ident
+                        heapq.heappush(heap, (cost, seq, 1, a))
+                        seq += 1
+                g = group_of[ident]
+                supports = group_supports.get(g)
+                if supports is None or g in fired:
+                    continue
+                fired.add(g)  # the group's cheapest operator is the only one that matters
+                after: list[float] | None = None
+                for f, reps in supports:
+                    if reps < 0:
+                        if after is None:
+                            after = x.apply_effects(values, op.modality.effects)
+                        reps = self._complex_repetitions(after, f, values, need[f])
+                    candidate = cost - 1.0 + reps
+                    if candidate < form_cost[f]:
+                        form_cost[f] = candidate
+                        form_by[f] = (ident, reps)
+                        heapq.heappush(heap, (candidate, seq, 2, f))
+                        seq += 1
+            elif kind == 1:
+                if cost > atom_cost[ident]:
+                    continue
+                if ident in self.goal_atoms:
+                    goal_atoms_left -= 1
+                for o in self.atom_to_ops[ident]:
+                    cost_sum[o] += cost
+                    remaining[o] -= 1
+                    if remaining[o] == 0:
+                        heapq.heappush(heap, (1.0 + cost_sum[o], seq, 0, o))
+                        seq += 1
+            else:
+                if cost > form_cost[ident]:
+                    continue
+                unresolved.discard(ident)
+                for o in self.form_to_ops.get(ident, ()):
+                    cost_sum[o] += cost
+                    remaining[o] -= 1
+                    if remaining[o] == 0:
+                        heapq.heappush(heap, (1.0 + cost_sum[o], seq, 0, o))
+                        seq += 1
+        h_add = 0.0
+        for a in self.goal.atoms:
+            h_add += atom_cost[a]
+        for f in self.goal.forms:
+            h_add += form_cost.get(f, 0.0)
+        if h_add == INF:
+            return Evaluation(INF)
+        return self._relaxed_plan(h_add, atom_cost, form_cost, atom_by, form_by, op_cost)
+
+    def _complex_repetitions(self, after: Sequence[float], form: int, values: Sequence[float], need: float) -> int:
+        """Applications of an operator (assignment or state-dependent effect) that leads from ``values`` to
+        ``after`` needed to satisfy ``form``."""
+        expr, _ = self.relaxed.forms[form]
+        gain = expr.evaluate(after) - expr.evaluate(values)
+        if math.isnan(gain) or gain <= 0:
+            return UNKNOWN_REPETITIONS
+        return max(1, math.ceil(need / gain - 1e-9))
+
+    def _relaxed_plan(self, h_add: float, atom_cost: list[float], form_cost: dict[int, float],
+                      atom_by: dict[int, int], form_by: dict[int, tuple[int, int]],
+                      op_cost: list[float]) -> Evaluation:
+        ops = self.relaxed.operators
+        chosen: dict[int, int] = {}  # operator → repetitions
+        stack_atoms = [a for a in self.goal.atoms if atom_cost[a] > 0]
+        stack_forms = [f for f in self.goal.forms if form_cost.get(f, 0.0) > 0]
+        seen_atoms: set[int] = set()
+        seen_forms: set[int] = set()
+        while stack_atoms or stack_forms:
+            if stack_atoms:
+                a = stack_atoms.pop()
+                if a in seen_atoms:
+                    continue
+                seen_atoms.add(a)
+                o, reps = atom_by[a], 1
+            else:
+                f = stack_forms.pop()
+                if f in seen_forms:
+                    continue
+                seen_forms.add(f)
+                o, reps = form_by[f]
+            if chosen.get(o, 0) >= reps:
+                continue
+            first = o not in chosen
+            chosen[o] = reps
+            if first:
+                op = ops[o]
+                stack_atoms.extend(p for p in op.pre_atoms if atom_cost[p] > 0)
+                stack_forms.extend(f for f in op.pre_conds if form_cost.get(f, 0.0) > 0)
+        preferred = tuple(ops[o] for o in sorted(chosen) if op_cost[o] == 1.0)
+        h = h_add if self.kind == "hadd" else float(sum(chosen.values()))
+        return Evaluation(h, preferred)

@@ -1,0 +1,178 @@
+"""The planning view of a task: operators (action × modality) and their numeric relaxation.
+
+Every ground action in every modality is one operator (the flattening of
+Fig. 3.2 without leaving the task). For the heuristic, each numeric condition
+``Σ wᵢxᵢ + w₀ ≥ 0`` (strict and ``=`` conditions are split into such forms) is
+a node of the relaxation, and an operator *contributes* to it by
+``Σ wᵢ·kᵢ`` per application when its effects on the xᵢ are constant
+increments kᵢ (after static folding), or by re-evaluating the condition
+after the effect when the effect is an assignment or depends on the state.
+
+Monotonicity is also decided here: a fluent that every operator only
+increases (time, fuel used) makes an upper-bound goal on it a dead end once
+violated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from flexrr.task import expr as x
+from flexrr.task.task import GroundAction, GroundModality, Task
+
+Form = tuple[x.NumExpr, bool]  # (expr, strict): expr ≥ 0, or expr > 0 when strict
+
+
+def ge_forms(cond: x.NumCondition) -> list[Form]:
+    """``expr op 0`` as one or two conditions ``e ≥ 0`` / ``e > 0``."""
+    e = cond.expr
+    neg = x.scale(e, -1.0)
+    if cond.op == ">=":
+        return [(e, False)]
+    if cond.op == ">":
+        return [(e, True)]
+    if cond.op == "<=":
+        return [(neg, False)]
+    if cond.op == "<":
+        return [(neg, True)]
+    return [(e, False), (neg, False)]
+
+
+@dataclass(frozen=True, slots=True)
+class Operator:
+    """One (ground action, modality) pair: what search applies."""
+
+    index: int
+    action: GroundAction
+    modality: GroundModality
+    pre_atoms: tuple[int, ...]
+    pre_conds: tuple[int, ...]  # ids of ≥-forms
+    add: tuple[int, ...]
+    # effects on fluents: constant increments, and the rest (assign / state-dependent)
+    increments: tuple[tuple[int, float], ...]
+    complex_targets: tuple[int, ...]
+
+
+class RelaxedTask:
+    """Operators of a task and the static data its heuristics use, compiled once per task."""
+
+    def __init__(self, task: Task) -> None:
+        self.task = task
+        self.forms: list[Form] = []
+        self.form_ids: dict[tuple[object, bool], int] = {}
+        self.operators: list[Operator] = []
+        for action in task.actions:
+            if action.blocked:
+                continue
+            for modality in action.modalities:
+                if modality.blocked:
+                    continue
+                self.operators.append(self._operator(len(self.operators), action, modality))
+        nfl = len(task.fluents)
+        self.can_increase = [False] * nfl
+        self.can_decrease = [False] * nfl
+        for op in self.operators:
+            for f, k in op.increments:
+                if k > 0:
+                    self.can_increase[f] = True
+                elif k < 0:
+                    self.can_decrease[f] = True
+            for f in op.complex_targets:
+                self.can_increase[f] = self.can_decrease[f] = True
+        # operators indexed by one precondition atom, to generate successors quickly
+        self.by_atom: dict[int, list[Operator]] = {}
+        self.no_atom_pre: list[Operator] = []
+        for op in self.operators:
+            if op.pre_atoms:
+                self.by_atom.setdefault(min(op.pre_atoms), []).append(op)
+            else:
+                self.no_atom_pre.append(op)
+        # operators with identical numeric effects form a group: to the relaxation they are the same achiever
+        groups: dict[object, int] = {}
+        self.group_of: list[int] = []
+        for op in self.operators:
+            self.group_of.append(groups.setdefault((op.increments, tuple(
+                (e.op, e.target, e.expr) for e in op.modality.effects if e.target in op.complex_targets)),
+                len(groups)))
+        self.groups = len(groups)
+        # operators by the fluents they increment by a constant, or change otherwise
+        self.increments_of: dict[int, list[tuple[Operator, float]]] = {}
+        self.complex_of: dict[int, list[Operator]] = {}
+        for op in self.operators:
+            for f, k in op.increments:
+                self.increments_of.setdefault(f, []).append((op, k))
+            for f in op.complex_targets:
+                self.complex_of.setdefault(f, []).append(op)
+        self._contrib_cache: dict[int, list[tuple[int, float]]] = {}
+        self._complex_cache: dict[int, list[tuple[int, Operator]]] = {}
+
+    def form_id(self, form: Form) -> int:
+        key = (form[0], form[1])
+        fid = self.form_ids.get(key)
+        if fid is None:
+            fid = self.form_ids[key] = len(self.forms)
+            self.forms.append(form)
+        return fid
+
+    def _operator(self, index: int, action: GroundAction, modality: GroundModality) -> Operator:
+        conds = tuple(self.form_id(f) for c in modality.preconditions for f in ge_forms(c))
+        increments: dict[int, float] = {}
+        complex_targets: set[int] = set()
+        for e in modality.effects:
+            expr = e.expr
+            constant = isinstance(expr, x.Linear) and expr.is_constant
+            if constant and e.op in ("increase", "decrease"):
+                assert isinstance(expr, x.Linear)
+                k = expr.const if e.op == "increase" else -expr.const
+                increments[e.target] = increments.get(e.target, 0.0) + k
+            else:
+                complex_targets.add(e.target)
+        for f in complex_targets:
+            increments.pop(f, None)
+        return Operator(index, action, modality, tuple(sorted(action.pre_pos)), conds, tuple(sorted(action.add)),
+                        tuple(sorted(increments.items())), tuple(sorted(complex_targets)))
+
+    def achievers(self, form: int) -> list[tuple[int, float]]:
+        """Groups of operators whose constant increments move form ``form`` up, with the amount per application."""
+        cached = self._contrib_cache.get(form)
+        if cached is not None:
+            return cached
+        expr, _ = self.forms[form]
+        out: list[tuple[int, float]] = []
+        if isinstance(expr, x.Linear):
+            deltas: dict[int, float] = {}
+            for f, w in expr.terms:
+                for op, k in self.increments_of.get(f, ()):
+                    deltas[op.index] = deltas.get(op.index, 0.0) + w * k
+            best: dict[int, float] = {}
+            for i, d in deltas.items():
+                if d > 1e-12:
+                    g = self.group_of[i]
+                    best[g] = max(best.get(g, 0.0), d)
+            out = sorted(best.items())
+        self._contrib_cache[form] = out
+        return out
+
+    def complex_achievers(self, form: int) -> list[tuple[int, Operator]]:
+        """Groups (with one representative) having an assignment or state-dependent effect the form reads."""
+        cached = self._complex_cache.get(form)
+        if cached is not None:
+            return cached
+        expr, _ = self.forms[form]
+        found: dict[int, Operator] = {}
+        for f in expr.fluents():
+            for op in self.complex_of.get(f, ()):
+                found.setdefault(self.group_of[op.index], op)
+        out = sorted(found.items())
+        self._complex_cache[form] = out
+        return out
+
+    def can_only_decrease(self, form: int) -> bool:
+        """True when no operator can make the form's expression larger (so once false, always false)."""
+        expr, _ = self.forms[form]
+        if not isinstance(expr, x.Linear):
+            return False
+        for f, w in expr.terms:
+            if (w > 0 and self.can_increase[f]) or (w < 0 and self.can_decrease[f]):
+                return False
+        return True
