@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.table import Table
 
 from flexrr import domains
+from flexrr.cli import plan_cmd, recon_cmd
 from flexrr.errors import FlexrrError, InputError, UsageError
 from flexrr.lang.flatten import compact, flatten
 from flexrr.lang.load import load_domain, load_problem
@@ -289,6 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("domain", help="plain PDDL 2.1 domain file")
     p.add_argument("-o", "--output", help="output file (default: standard output)")
     p.set_defaults(func=cmd_compact)
+
+    recon_cmd.add_parser(sub)
+    plan_cmd.add_parser(sub)
 
     p = sub.add_parser("domains", help="list the shipped domains, problems, plans and states")
     p.add_argument("--json", action="store_true", help="print paths as JSON")

@@ -34,13 +34,25 @@ def add_parser(sub: Any) -> None:
     p.add_argument("problem", help="problem file (or shipped problem name)")
     p.add_argument("plan", help="plan file")
     p.add_argument("--state", help="observed state (JSON) before step I (default: the initial state)")
-    p.add_argument("--step", type=int, default=0, metavar="I", help="index of the next step to execute (default 0)")
-    p.add_argument("--backend", choices=BACKEND_NAMES, default="search", help="constraint backend (default search)")
-    p.add_argument("--timeout", type=float, default=30.0, metavar="S", help="time budget in seconds (default 30)")
+    p.add_argument(
+        "--step", type=int, default=0, metavar="I", help="index of the next step to execute (default 0)"
+    )
+    p.add_argument(
+        "--backend", choices=BACKEND_NAMES, default="search", help="constraint backend (default search)"
+    )
+    p.add_argument(
+        "--timeout", type=float, default=30.0, metavar="S", help="time budget in seconds (default 30)"
+    )
     goal = p.add_mutually_exclusive_group()
-    goal.add_argument("--minimize", metavar="EXPR", help="minimise a numeric expression over the final state, e.g. '(comm_cost)'")
+    goal.add_argument(
+        "--minimize",
+        metavar="EXPR",
+        help="minimise a numeric expression over the final state, e.g. '(comm_cost)'",
+    )
     goal.add_argument("--maximize", metavar="EXPR", help="maximise a numeric expression over the final state")
-    p.add_argument("--any", action="store_true", help="take the first reconfiguration found (the thesis' behaviour)")
+    p.add_argument(
+        "--any", action="store_true", help="take the first reconfiguration found (the thesis' behaviour)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_reconfigure)
 
@@ -64,8 +76,16 @@ def cmd_reconfigure(args: argparse.Namespace) -> int:
         except ValueError as exc:
             raise UsageError(f"--{direction} {text}: {exc}") from None
     try:
-        result = reconfigure(task, plan, args.step, state, backend=args.backend, timeout_s=args.timeout,
-                             minimal_change=not args.any, objective=objective)
+        result = reconfigure(
+            task,
+            plan,
+            args.step,
+            state,
+            backend=args.backend,
+            timeout_s=args.timeout,
+            minimal_change=not args.any,
+            objective=objective,
+        )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.json:

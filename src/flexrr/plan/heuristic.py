@@ -127,7 +127,7 @@ class NumericRelaxation:
                 continue
             margin = 1e-6 * max(1.0, abs(v))
             # c > 0: x ≥ t holds well inside when t < v - margin; c < 0: x ≤ t holds when t > v + margin
-            candidates = fs[bisect_left(ts, v - margin):] if positive else fs[: bisect_right(ts, v + margin)]
+            candidates = fs[bisect_left(ts, v - margin) :] if positive else fs[: bisect_right(ts, v + margin)]
             for f in candidates:
                 n = form_need(forms[f], values, tol)
                 if n > 0:
@@ -235,7 +235,9 @@ class NumericRelaxation:
             return Evaluation(INF)
         return self._relaxed_plan(h_add, atom_cost, form_cost, atom_by, form_by, op_cost)
 
-    def _complex_repetitions(self, after: Sequence[float], form: int, values: Sequence[float], need: float) -> int:
+    def _complex_repetitions(
+        self, after: Sequence[float], form: int, values: Sequence[float], need: float
+    ) -> int:
         """Applications of an operator (assignment or state-dependent effect) that leads from ``values`` to
         ``after`` needed to satisfy ``form``."""
         expr, _ = self.relaxed.forms[form]
@@ -244,9 +246,15 @@ class NumericRelaxation:
             return UNKNOWN_REPETITIONS
         return max(1, math.ceil(need / gain - 1e-9))
 
-    def _relaxed_plan(self, h_add: float, atom_cost: list[float], form_cost: dict[int, float],
-                      atom_by: dict[int, int], form_by: dict[int, tuple[int, int]],
-                      op_cost: list[float]) -> Evaluation:
+    def _relaxed_plan(
+        self,
+        h_add: float,
+        atom_cost: list[float],
+        form_cost: dict[int, float],
+        atom_by: dict[int, int],
+        form_by: dict[int, tuple[int, int]],
+        op_cost: list[float],
+    ) -> Evaluation:
         ops = self.relaxed.operators
         chosen: dict[int, int] = {}  # operator → repetitions
         stack_atoms = [a for a in self.goal.atoms if atom_cost[a] > 0]

@@ -10,6 +10,7 @@ A*, w = 2, eager), ``astar`` (w = 1 with h_add, not admissible).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
@@ -53,31 +54,76 @@ def relaxed_task(task: Task) -> RelaxedTask:
     return cached
 
 
-def plan(task: Task, state: State | None = None, goal: Goal | None = None, *, search: str = "gbfs",
-         timeout_s: float = 60.0, max_nodes: int | None = None) -> PlanResult:
+def plan(
+    task: Task,
+    state: State | None = None,
+    goal: Goal | None = None,
+    *,
+    search: str = "gbfs",
+    timeout_s: float = 60.0,
+    max_nodes: int | None = None,
+    progress: Callable[[int, float], None] | None = None,
+) -> PlanResult:
     """Find a plan from ``state`` (default: the initial state) to ``goal`` (default: the task's goal)."""
     if search not in SEARCHES:
         raise ValueError(f"unknown search '{search}' (known: {', '.join(SEARCHES)})")
     relaxed = relaxed_task(task)
     start = task.init if state is None else state
     target = planning_goal(relaxed, task.goal if goal is None else goal)
-    if (goal or task.goal).blocked:
-        return PlanResult(PlanStatus.UNSOLVABLE, (), "builtin", detail=f"goal cannot hold: {(goal or task.goal).blocked[0]}")
+    wanted = task.goal if goal is None else goal
+    if wanted.blocked:
+        return PlanResult(
+            PlanStatus.UNSOLVABLE, (), "builtin", detail=f"goal cannot hold: {wanted.blocked[0]}"
+        )
     if search == "gbfs":
-        result = best_first(relaxed, start, target, NumericRelaxation(relaxed, target, "hff"), key=greedy,
-                            lazy=True, preferred=True, timeout_s=timeout_s, max_nodes=max_nodes)
+        result = best_first(
+            relaxed,
+            start,
+            target,
+            NumericRelaxation(relaxed, target, "hff"),
+            key=greedy,
+            lazy=True,
+            preferred=True,
+            timeout_s=timeout_s,
+            max_nodes=max_nodes,
+            progress=progress,
+        )
     elif search == "wastar":
-        result = best_first(relaxed, start, target, NumericRelaxation(relaxed, target, "hff"), key=weighted(2.0),
-                            lazy=False, preferred=False, timeout_s=timeout_s, max_nodes=max_nodes)
+        result = best_first(
+            relaxed,
+            start,
+            target,
+            NumericRelaxation(relaxed, target, "hff"),
+            key=weighted(2.0),
+            lazy=False,
+            preferred=False,
+            timeout_s=timeout_s,
+            max_nodes=max_nodes,
+            progress=progress,
+        )
     else:
-        result = best_first(relaxed, start, target, NumericRelaxation(relaxed, target, "hadd"), key=weighted(1.0),
-                            lazy=False, preferred=False, timeout_s=timeout_s, max_nodes=max_nodes)
+        result = best_first(
+            relaxed,
+            start,
+            target,
+            NumericRelaxation(relaxed, target, "hadd"),
+            key=weighted(1.0),
+            lazy=False,
+            preferred=False,
+            timeout_s=timeout_s,
+            max_nodes=max_nodes,
+            progress=progress,
+        )
     return _result(result, search)
 
 
 def _result(result: SearchResult, search: str) -> PlanResult:
-    status = {SearchStatus.SOLVED: PlanStatus.SOLVED, SearchStatus.UNSOLVABLE: PlanStatus.UNSOLVABLE,
-              SearchStatus.TIMEOUT: PlanStatus.TIMEOUT}[result.status]
+    status = {
+        SearchStatus.SOLVED: PlanStatus.SOLVED,
+        SearchStatus.UNSOLVABLE: PlanStatus.UNSOLVABLE,
+        SearchStatus.TIMEOUT: PlanStatus.TIMEOUT,
+    }[result.status]
     steps = tuple(Step(op.action, op.modality) for op in result.operators)
-    return PlanResult(status, steps, f"builtin-{search}", result.expanded, result.generated, result.evaluated,
-                      result.time_s)
+    return PlanResult(
+        status, steps, f"builtin-{search}", result.expanded, result.generated, result.evaluated, result.time_s
+    )

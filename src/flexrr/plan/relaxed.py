@@ -91,9 +91,19 @@ class RelaxedTask:
         groups: dict[object, int] = {}
         self.group_of: list[int] = []
         for op in self.operators:
-            self.group_of.append(groups.setdefault((op.increments, tuple(
-                (e.op, e.target, e.expr) for e in op.modality.effects if e.target in op.complex_targets)),
-                len(groups)))
+            self.group_of.append(
+                groups.setdefault(
+                    (
+                        op.increments,
+                        tuple(
+                            (e.op, e.target, e.expr)
+                            for e in op.modality.effects
+                            if e.target in op.complex_targets
+                        ),
+                    ),
+                    len(groups),
+                )
+            )
         self.groups = len(groups)
         # operators by the fluents they increment by a constant, or change otherwise
         self.increments_of: dict[int, list[tuple[Operator, float]]] = {}
@@ -129,8 +139,16 @@ class RelaxedTask:
                 complex_targets.add(e.target)
         for f in complex_targets:
             increments.pop(f, None)
-        return Operator(index, action, modality, tuple(sorted(action.pre_pos)), conds, tuple(sorted(action.add)),
-                        tuple(sorted(increments.items())), tuple(sorted(complex_targets)))
+        return Operator(
+            index,
+            action,
+            modality,
+            tuple(sorted(action.pre_pos)),
+            conds,
+            tuple(sorted(action.add)),
+            tuple(sorted(increments.items())),
+            tuple(sorted(complex_targets)),
+        )
 
     def achievers(self, form: int) -> list[tuple[int, float]]:
         """Groups of operators whose constant increments move form ``form`` up, with the amount per application."""

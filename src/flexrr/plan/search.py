@@ -100,9 +100,19 @@ class _Budget(Exception):
     pass
 
 
-def best_first(relaxed: RelaxedTask, start: State, goal: PlanningGoal, heuristic: Heuristic, *,
-               key: Key = greedy, lazy: bool = True, preferred: bool = True,
-               timeout_s: float = 60.0, max_nodes: int | None = None) -> SearchResult:
+def best_first(
+    relaxed: RelaxedTask,
+    start: State,
+    goal: PlanningGoal,
+    heuristic: Heuristic,
+    *,
+    key: Key = greedy,
+    lazy: bool = True,
+    preferred: bool = True,
+    timeout_s: float = 60.0,
+    max_nodes: int | None = None,
+    progress: Callable[[int, float], None] | None = None,
+) -> SearchResult:
     """Search from ``start`` to ``goal``; ``key`` orders the open list (greedy: h, weighted A*: g + w·h)."""
     t0 = time.perf_counter()
     deadline = t0 + timeout_s
@@ -163,8 +173,15 @@ def best_first(relaxed: RelaxedTask, start: State, goal: PlanningGoal, heuristic
             if evaluation.h == math.inf:
                 continue
             if is_goal(goal, state, tol):
-                return SearchResult(SearchStatus.SOLVED, extract(state), expanded, generated, evaluated,
-                                    time.perf_counter() - t0, h_init)
+                return SearchResult(
+                    SearchStatus.SOLVED,
+                    extract(state),
+                    expanded,
+                    generated,
+                    evaluated,
+                    time.perf_counter() - t0,
+                    h_init,
+                )
             expanded += 1
             helpful = {op.index for op in evaluation.preferred} if preferred else set()
             for op in applicable(relaxed, state):
@@ -194,7 +211,14 @@ def best_first(relaxed: RelaxedTask, start: State, goal: PlanningGoal, heuristic
             if evaluation.h < best_h:  # progress: favour helpful successors for a while (FD's boost)
                 best_h = evaluation.h
                 priority_boost = 1000
+                if progress is not None:
+                    progress(expanded, best_h)
+            elif progress is not None and expanded % 1000 == 0:
+                progress(expanded, best_h)
     except _Budget:
-        return SearchResult(SearchStatus.TIMEOUT, (), expanded, generated, evaluated, time.perf_counter() - t0, h_init)
-    return SearchResult(SearchStatus.UNSOLVABLE, (), expanded, generated, evaluated, time.perf_counter() - t0, h_init)
-
+        return SearchResult(
+            SearchStatus.TIMEOUT, (), expanded, generated, evaluated, time.perf_counter() - t0, h_init
+        )
+    return SearchResult(
+        SearchStatus.UNSOLVABLE, (), expanded, generated, evaluated, time.perf_counter() - t0, h_init
+    )

@@ -1,0 +1,104 @@
+"""``flexrr plan``: solve the MMPP from the initial or an observed state."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from rich.console import Console
+
+from flexrr.errors import UsageError
+from flexrr.plan.planner import SEARCHES, PlanStatus
+from flexrr.plan.registry import PLANNER_NAMES, make_planner
+from flexrr.simulate.predict import Status, predict
+from flexrr.task.plan import plan_text
+
+
+def add_parser(sub: Any) -> None:
+    p = sub.add_parser(
+        "plan",
+        help="find a plan with modalities (the MMPP) from the initial or an observed state",
+        description="Plan from the problem's initial state (or --state) to its goal. The built-in planner "
+        "is a greedy best-first search with a numeric relaxation heuristic and helpful actions; 'enhsp' runs "
+        "ENHSP through Unified Planning (needs Java and 'pip install flexrr[enhsp]'); 'cmd' runs any planner "
+        "given as a command template. Exit 0 solved, 1 unsolvable or timeout, 2 bad input.",
+    )
+    p.add_argument("domain", help="domain file or shipped domain name")
+    p.add_argument("problem", help="problem file (or shipped problem name)")
+    p.add_argument("--state", help="observed state (JSON) to plan from")
+    p.add_argument(
+        "--planner", choices=PLANNER_NAMES, default="builtin", help="which planner (default builtin)"
+    )
+    p.add_argument("--search", choices=SEARCHES, default="gbfs", help="built-in search (default gbfs)")
+    p.add_argument(
+        "--planner-cmd",
+        metavar="TEMPLATE",
+        help="for --planner cmd: e.g. 'enhsp -o {domain} -f {problem}' ({plan}: a file it writes)",
+    )
+    p.add_argument(
+        "--timeout", type=float, default=60.0, metavar="S", help="time budget in seconds (default 60)"
+    )
+    p.add_argument("-o", "--output", metavar="PLAN", help="also write the plan to this file")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_plan)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from flexrr.cli.main import load_task
+
+    if args.timeout <= 0:
+        raise UsageError("--timeout must be positive")
+    task, state, _ = load_task(args.domain, args.problem, args.state)
+    err = Console(stderr=True, highlight=False)
+
+    def progress(expanded: int, best_h: float) -> None:
+        err.print(f"[dim]expanded {expanded:>8}  best h {best_h:g}[/]")
+
+    try:
+        planner = make_planner(
+            args.planner,
+            search=args.search,
+            command=args.planner_cmd,
+            progress=None if args.quiet or args.json else progress,
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    result = planner.solve(task, state, task.goal, args.timeout)
+    valid = None
+    if result.status is PlanStatus.SOLVED:
+        valid = predict(task, result.plan, state).status is Status.VALID
+    text = plan_text(result.plan)
+    if args.output and result.status is PlanStatus.SOLVED:
+        try:
+            with open(args.output, "w", encoding="utf-8") as fh:
+                fh.write(text)
+        except OSError as exc:
+            raise UsageError(f"cannot write {args.output}: {exc.strerror}") from None
+    if args.json:
+        doc = {
+            "status": result.status.value,
+            "plan": text,
+            "length": len(result.plan),
+            "expanded": result.expanded,
+            "time_s": result.time_s,
+            "planner": result.planner,
+            "valid": valid,
+            "detail": result.detail,
+        }
+        sys.stdout.write(json.dumps(doc, indent=2) + "\n")
+    else:
+        out = Console(highlight=False, soft_wrap=True)
+        if result.status is PlanStatus.SOLVED:
+            out.print(
+                f"; {result.planner}: {len(result.plan)} steps, {result.expanded} expanded, "
+                f"{result.time_s:.3f}s, {'valid' if valid else 'NOT valid'} by the predictor"
+            )
+            sys.stdout.write(text)
+        else:
+            out.print(
+                f"{result.planner}: {result.status.value}" + (f" ({result.detail})" if result.detail else "")
+            )
+    return 0 if result.status is PlanStatus.SOLVED and valid else 1

@@ -1,0 +1,170 @@
+"""External planners: ENHSP through Unified Planning, or any command that prints a plan.
+
+Both write the flattened task (Fig. 3.2) as plain PDDL 2.1 — the domain
+flattened, the problem with the observed state as its initial state and the
+requested goal — run the planner with the budget as a hard limit, and map
+the plan back to MMA steps through the flattening map.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import signal
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from flexrr.lang.flatten import flatten
+from flexrr.lang.planfile import parse_plan_text
+from flexrr.lang.write import number_text, write_pddl_domain
+from flexrr.plan.planner import PlanResult, PlanStatus
+from flexrr.task.plan import Plan, bind_plan
+from flexrr.task.task import Goal, State, Task
+
+_STEP = re.compile(
+    r"^\s*(?:\d+(?:\.\d*)?\s*:\s*)?\(\s*([a-zA-Z][\w\-]*(?:\s+[a-zA-Z][\w\-]*)*)\s*\)", re.MULTILINE
+)
+
+
+def goal_text(task: Task, goal: Goal) -> str:
+    parts = [task.atoms[a] for a in sorted(goal.pos)]
+    parts += [f"(not {task.atoms[a]})" for a in sorted(goal.neg)]
+    parts += [c.text for c in goal.numeric]
+    return "(and " + " ".join(parts) + ")" if parts else "(and)"
+
+
+def problem_text(task: Task, state: State, goal: Goal) -> str:
+    """A plain PDDL problem: the task's objects, ``state`` as the initial state, ``goal`` as the goal."""
+    problem = task.problem
+    objects = [*task.domain.constants, *problem.objects]
+    lines = [f"(define (problem {problem.name})", f"(:domain {task.domain.name})"]
+    lines.append(
+        "(:objects " + " ".join(f"{o} - {t}" for o, t in objects if (o, t) not in task.domain.constants) + ")"
+    )
+    init = list(task.atom_names(state))
+    init += [f"(= {name} {number_text(v)})" for name, v in task.fluent_values(state).items() if v is not None]
+    lines.append("(:init " + "\n       ".join(init) + ")")
+    lines.append(f"(:goal {goal_text(task, goal)})")
+    return "\n".join(lines) + "\n)\n"
+
+
+def write_flattened(task: Task, state: State, goal: Goal, directory: Path) -> tuple[Path, Path]:
+    flat, _ = flatten(task.domain)
+    domain_path = directory / "domain.pddl"
+    problem_path = directory / "problem.pddl"
+    domain_path.write_text(write_pddl_domain(flat), encoding="utf-8")
+    problem_path.write_text(problem_text(task, state, goal), encoding="utf-8")
+    return domain_path, problem_path
+
+
+def plan_from_steps(task: Task, text: str, source: str) -> Plan:
+    """Bind a plan printed by a planner (flattened action names) to the task."""
+    lines = [m.group(0).strip() for m in _STEP.finditer(text)]
+    body = "\n".join(re.sub(r"^\s*\d+(?:\.\d*)?\s*:\s*", "", ln) for ln in lines)
+    return bind_plan(task, parse_plan_text(body, source), source)
+
+
+class CommandPlanner:
+    """Any planner run as a command template with ``{domain}``, ``{problem}`` and optionally ``{plan}``.
+
+    The plan is read from the ``{plan}`` file when the template names one and
+    it exists, from standard output otherwise. The command runs in its own
+    process group, killed when the budget runs out.
+    """
+
+    name = "cmd"
+
+    def __init__(self, template: str) -> None:
+        if "{domain}" not in template or "{problem}" not in template:
+            raise ValueError("a planner command needs {domain} and {problem} in it")
+        self.template = template
+
+    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult:
+        t0 = time.perf_counter()
+        with tempfile.TemporaryDirectory(prefix="flexrr-plan-") as tmp:
+            directory = Path(tmp)
+            domain_path, problem_path = write_flattened(task, state, goal, directory)
+            plan_path = directory / "plan.txt"
+            words = [
+                w.format(domain=domain_path, problem=problem_path, plan=plan_path)
+                for w in shlex.split(self.template)
+            ]
+            try:
+                proc = subprocess.Popen(
+                    words, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+                )
+            except OSError as exc:
+                return PlanResult(
+                    PlanStatus.UNSOLVABLE, (), self.name, detail=f"cannot run {words[0]}: {exc.strerror}"
+                )
+            try:
+                out, err = proc.communicate(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.communicate()
+                return PlanResult(PlanStatus.TIMEOUT, (), self.name, time_s=time.perf_counter() - t0)
+            text = plan_path.read_text() if plan_path.is_file() else out
+            elapsed = time.perf_counter() - t0
+            if not _STEP.search(text):
+                solved_empty = "found plan" in out.lower() or "solution found" in out.lower()
+                if solved_empty:
+                    return PlanResult(PlanStatus.SOLVED, (), self.name, time_s=elapsed)
+                detail = (
+                    (err or out).strip().splitlines()[-1:] if (err or out).strip() else ["no plan printed"]
+                )
+                return PlanResult(PlanStatus.UNSOLVABLE, (), self.name, time_s=elapsed, detail=detail[0])
+            steps = plan_from_steps(task, text, "<planner output>")
+            return PlanResult(PlanStatus.SOLVED, steps, self.name, time_s=elapsed)
+
+
+def enhsp_available() -> str | None:
+    """None when ENHSP can run (up-enhsp installed, java on PATH); otherwise why not."""
+    try:
+        import unified_planning  # noqa: F401
+        import up_enhsp  # noqa: F401
+    except ImportError:
+        return "ENHSP needs the 'up-enhsp' and 'unified-planning' packages (pip install 'flexrr[enhsp]')"
+    from shutil import which
+
+    if which("java") is None:
+        return "ENHSP needs Java: no 'java' on PATH"
+    return None
+
+
+class EnhspPlanner:
+    """ENHSP (Scala et al.) through the Unified Planning framework's ``OneshotPlanner``."""
+
+    name = "enhsp"
+
+    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult:
+        missing = enhsp_available()
+        if missing is not None:
+            return PlanResult(PlanStatus.UNSOLVABLE, (), self.name, detail=missing)
+        import unified_planning.shortcuts as ups
+        from unified_planning.engines import PlanGenerationResultStatus as S
+        from unified_planning.io import PDDLReader
+
+        ups.get_environment().credits_stream = None
+        t0 = time.perf_counter()
+        with tempfile.TemporaryDirectory(prefix="flexrr-enhsp-") as tmp:
+            domain_path, problem_path = write_flattened(task, state, goal, Path(tmp))
+            problem = PDDLReader().parse_problem(str(domain_path), str(problem_path))
+            with ups.OneshotPlanner(name="enhsp") as planner:
+                result = planner.solve(problem, timeout=timeout_s)
+        elapsed = time.perf_counter() - t0
+        if result.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY) and result.plan is not None:
+            text = "\n".join(
+                f"({a.action.name} {' '.join(str(p) for p in a.actual_parameters)})"
+                for a in result.plan.actions
+            )
+            return PlanResult(
+                PlanStatus.SOLVED, plan_from_steps(task, text, "<enhsp>"), self.name, time_s=elapsed
+            )
+        if result.status == S.TIMEOUT:
+            return PlanResult(PlanStatus.TIMEOUT, (), self.name, time_s=elapsed)
+        return PlanResult(
+            PlanStatus.UNSOLVABLE, (), self.name, time_s=elapsed, detail=str(result.status.name)
+        )

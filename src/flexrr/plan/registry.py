@@ -1,0 +1,50 @@
+"""Planners behind one protocol, by name: the built-in search, ENHSP, or a command template."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+from flexrr.plan.external import CommandPlanner, EnhspPlanner
+from flexrr.plan.planner import PlanResult, plan
+from flexrr.task.task import Goal, State, Task
+
+Progress = Callable[[int, float], None]
+
+
+class Planner(Protocol):
+    """Find a plan from ``state`` to ``goal`` within ``timeout_s``."""
+
+    name: str
+
+    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult: ...
+
+
+class BuiltinPlanner:
+    """flexrr's own search (:func:`flexrr.plan.planner.plan`)."""
+
+    def __init__(self, search: str = "gbfs", progress: Progress | None = None) -> None:
+        self.search = search
+        self.progress = progress
+        self.name = f"builtin-{search}"
+
+    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult:
+        return plan(task, state, goal, search=self.search, timeout_s=timeout_s, progress=self.progress)
+
+
+PLANNER_NAMES = ("builtin", "enhsp", "cmd")
+
+
+def make_planner(
+    name: str, *, search: str = "gbfs", command: str | None = None, progress: Progress | None = None
+) -> Planner:
+    """A planner by name; ``cmd`` needs the command template."""
+    if name == "builtin":
+        return BuiltinPlanner(search, progress)
+    if name == "enhsp":
+        return EnhspPlanner()
+    if name == "cmd":
+        if not command:
+            raise ValueError("the 'cmd' planner needs a command template (--planner-cmd)")
+        return CommandPlanner(command)
+    raise ValueError(f"unknown planner '{name}' (known: {', '.join(PLANNER_NAMES)})")
