@@ -18,8 +18,9 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-from flexrr.simulate.apply import apply, goal_violation, numeric_violation, propositional_violation
-from flexrr.task.plan import Plan
+from flexrr.simulate.apply import goal_violation, numeric_violation, propositional_violation
+from flexrr.task.expr import NAN
+from flexrr.task.plan import Plan, Step
 from flexrr.task.task import State, Task
 
 
@@ -81,24 +82,68 @@ def predict(
     current = task.init if state is None else state
     states: list[State] | None = [current] if trace else None
     numeric_failure: Failure | None = None
+    # The hot loop works on private mutable copies: the set of true atoms and the list of
+    # values, both updated in place (deletes before adds, so an atom added and deleted stays
+    # true; every effect's right-hand side read before any is written, as in apply_effects).
+    # A State is built only for the trace, a failure, and the end.
+    atoms = set(current.atoms)
+    values = list(current.values)
+    tol = task.tolerance
+    check = True  # numeric conditions are checked until the first numeric failure
     for index in range(start, len(plan)):
         step = plan[index]
-        action, modality = step.action, step.modality
-        violation = propositional_violation(task, current, action)
-        if violation is not None:
+        action = step.action
+        modality = step.modality
+        if action.blocked or not action.pre_pos <= atoms or not atoms.isdisjoint(action.pre_neg):
+            if states is None:
+                current = State(frozenset(atoms), tuple(values))
+            violation = propositional_violation(task, current, action)
+            assert violation is not None
             failure = Failure(index, step.text(), violation.kind, violation.condition)
             return Prediction(
                 Status.INVALID, failure, current, tuple(states) if states is not None else None, start
             )
-        if numeric_failure is None:
-            violation = numeric_violation(task, current, modality)
-            if violation is not None:
-                numeric_failure = Failure(
-                    index, step.text(), violation.kind, violation.condition, violation.undefined
-                )
-        current = apply(current, action, modality)
+        # Numeric part: ``ok`` is the inline form of ``numeric_violation(...) is None`` (a
+        # precondition fails, or an effect reads an undefined value); the slow path says why.
+        # Every right-hand side is read before any effect is applied.
+        ok = True
+        if check:
+            if modality.blocked:
+                ok = False
+            else:
+                for cond in modality.preconditions:
+                    if not cond.holds(values, tol):
+                        ok = False
+                        break
+        effects = modality.effects
+        if len(effects) == 1:  # the common case, without a list of right-hand sides
+            effect = effects[0]
+            r = effect.expr.evaluate(values)
+            if check and (not ok or r != r):  # r != r: nan
+                numeric_failure = _numeric_failure(task, atoms, values, index, step)
+                check = numeric_failure is None
+            _apply_effect(values, effect.op, effect.target, r)
+        else:
+            rhs = [e.expr.evaluate(values) for e in effects]
+            if check and ok:
+                for r in rhs:
+                    if r != r:  # nan
+                        ok = False
+                        break
+            if check and not ok:
+                numeric_failure = _numeric_failure(task, atoms, values, index, step)
+                check = numeric_failure is None
+            for e, r in zip(effects, rhs, strict=True):
+                _apply_effect(values, e.op, e.target, r)
+        if action.delete:
+            atoms.difference_update(action.delete)
+        if action.add:
+            atoms.update(action.add)
         if states is not None:
+            current = State(frozenset(atoms), tuple(values))
             states.append(current)
+    if states is None:
+        current = State(frozenset(atoms), tuple(values))
     final_trace = tuple(states) if states is not None else None
     violation = goal_violation(task, current)
     if violation is not None and violation.kind == "propositional":
@@ -120,6 +165,30 @@ def predict(
             start,
         )
     return Prediction(Status.VALID, None, current, final_trace, start)
+
+
+def _numeric_failure(
+    task: Task, atoms: set[int], values: list[float], index: int, step: Step
+) -> Failure | None:
+    """The numeric failure of ``step`` in the state before it (slow path, rare)."""
+    violation = numeric_violation(task, State(frozenset(atoms), tuple(values)), step.modality)
+    if violation is None:
+        return None
+    return Failure(index, step.text(), violation.kind, violation.condition, violation.undefined)
+
+
+def _apply_effect(values: list[float], op: str, target: int, r: float) -> None:
+    """``values[target] op= r``, as :func:`flexrr.task.expr.apply_effects` does it."""
+    if op == "increase":
+        values[target] += r
+    elif op == "decrease":
+        values[target] -= r
+    elif op == "assign":
+        values[target] = r
+    elif op == "scale-up":
+        values[target] *= r
+    else:
+        values[target] /= r if r != 0 else NAN
 
 
 def is_valid(task: Task, plan: Plan, state: State | None = None, start: int = 0) -> bool:
