@@ -75,9 +75,12 @@ def form_need(form: Form, values: Sequence[float], tol: float) -> float:
 class NumericRelaxation:
     """h_add / h_FF over the numeric relaxation, with helpful operators; ``kind`` is ``"hadd"`` or ``"hff"``."""
 
-    def __init__(self, relaxed: RelaxedTask, goal: PlanningGoal, kind: str = "hff") -> None:
+    def __init__(
+        self, relaxed: RelaxedTask, goal: PlanningGoal, kind: str = "hff", consumption: bool = False
+    ) -> None:
         if kind not in ("hadd", "hff"):
             raise ValueError(f"unknown heuristic {kind!r}")
+        self.consumption = consumption
         self.relaxed = relaxed
         self.goal = goal
         self.kind = kind
@@ -233,7 +236,7 @@ class NumericRelaxation:
             h_add += form_cost.get(f, 0.0)
         if h_add == INF:
             return Evaluation(INF)
-        return self._relaxed_plan(h_add, atom_cost, form_cost, atom_by, form_by, op_cost)
+        return self._relaxed_plan(h_add, atom_cost, form_cost, atom_by, form_by, op_cost, values)
 
     def _complex_repetitions(
         self, after: Sequence[float], form: int, values: Sequence[float], need: float
@@ -254,6 +257,7 @@ class NumericRelaxation:
         atom_by: dict[int, int],
         form_by: dict[int, tuple[int, int]],
         op_cost: list[float],
+        values: Sequence[float],
     ) -> Evaluation:
         ops = self.relaxed.operators
         chosen: dict[int, int] = {}  # operator → repetitions
@@ -284,4 +288,42 @@ class NumericRelaxation:
                 stack_forms.extend(f for f in op.pre_conds if form_cost.get(f, 0.0) > 0)
         preferred = tuple(ops[o] for o in sorted(chosen) if op_cost[o] == 1.0)
         h = h_add if self.kind == "hadd" else float(sum(chosen.values()))
+        if self.consumption and self.kind == "hff":
+            h += self._consumption_repairs(chosen, values)
         return Evaluation(h, preferred)
+
+    def _consumption_repairs(self, chosen: dict[int, int], values: Sequence[float]) -> float:
+        """Applications of producers needed to cover what the relaxed plan consumes.
+
+        The interval relaxation lets a condition that holds now hold for ever,
+        so a relaxed plan may drive a rover on empty. Summing the constant
+        increments of the relaxed plan's operators and re-checking their
+        conditions on the resulting values tells how short it falls; each
+        shortfall is covered by the best producer's repetitions.
+        """
+        ops = self.relaxed.operators
+        delta: dict[int, float] = {}
+        forms: set[int] = set(self.goal.forms)
+        for o, reps in chosen.items():
+            for f, k in ops[o].increments:
+                delta[f] = delta.get(f, 0.0) + reps * k
+            forms.update(ops[o].pre_conds)
+        if not delta:
+            return 0.0
+        extra: dict[int, int] = {}
+        for form in forms:
+            expr, strict = self.relaxed.forms[form]
+            if not isinstance(expr, x.Linear):
+                continue
+            shift = sum(w * delta.get(f, 0.0) for f, w in expr.terms)
+            if shift >= 0:
+                continue
+            shortfall = -(expr.evaluate(values) + shift) + (self.tol if strict else 0.0)
+            if shortfall <= 0:
+                continue
+            producers = self.relaxed.achievers(form)
+            if not producers:
+                continue
+            group, gain = max(producers, key=lambda p: p[1])
+            extra[group] = max(extra.get(group, 0), math.ceil(shortfall / gain - 1e-9))
+        return float(sum(extra.values()))

@@ -76,11 +76,14 @@ def plan(
             PlanStatus.UNSOLVABLE, (), "builtin", detail=f"goal cannot hold: {wanted.blocked[0]}"
         )
     if search == "gbfs":
+        # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
+        # solves fewer problems within 60 s than plain h_FF, so it is not the default
+        heuristics = [NumericRelaxation(relaxed, target, "hff", consumption=False)]
         result = best_first(
             relaxed,
             start,
             target,
-            NumericRelaxation(relaxed, target, "hff"),
+            heuristics,
             key=greedy,
             lazy=True,
             preferred=True,
@@ -93,7 +96,7 @@ def plan(
             relaxed,
             start,
             target,
-            NumericRelaxation(relaxed, target, "hff"),
+            NumericRelaxation(relaxed, target, "hff", consumption=False),
             key=weighted(2.0),
             lazy=False,
             preferred=False,

@@ -15,6 +15,7 @@ violated.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from flexrr.task import expr as x
@@ -185,12 +186,92 @@ class RelaxedTask:
         self._complex_cache[form] = out
         return out
 
-    def can_only_decrease(self, form: int) -> bool:
-        """True when no operator can make the form's expression larger (so once false, always false)."""
+    def directions(self, values: Sequence[float]) -> tuple[list[bool], list[bool]]:
+        """Which fluents can increase and which can decrease in any run from ``values``.
+
+        Constant increments say it directly. A state-dependent increment
+        ``increase f e`` only increases f when e can never be negative: a
+        greatest fixpoint finds the fluents that stay non-negative (those that
+        start ≥ 0 and whose every effect keeps them so: a non-negative
+        increment or assignment, or a decrement by k guarded by ``f ≥ k``).
+        """
+        nonneg = {f for f, v in enumerate(values) if v >= 0}
+
+        def nonneg_expr(e: x.NumExpr) -> bool:
+            if isinstance(e, x.Linear):
+                return e.const >= 0 and all(c >= 0 and f in nonneg for f, c in e.terms)
+            if e.op in ("+", "*"):
+                return all(nonneg_expr(a) for a in e.args)
+            return all(nonneg_expr(a) for a in e.args)  # a quotient of non-negatives (or undefined)
+
+        def guarded(op: Operator, f: int, k: float) -> bool:
+            for c in op.modality.preconditions:
+                for expr, _ in ge_forms(c):
+                    if isinstance(expr, x.Linear) and expr.terms == ((f, 1.0),) and -expr.const >= k:
+                        return True
+            return False
+
+        changed = True
+        while changed:
+            changed = False
+            for op in self.operators:
+                for e in op.modality.effects:
+                    f = e.target
+                    if f not in nonneg:
+                        continue
+                    ok = True
+                    if e.op in ("increase", "assign", "scale-up", "scale-down"):
+                        ok = nonneg_expr(e.expr)
+                    elif e.op == "decrease":
+                        ok = (
+                            isinstance(e.expr, x.Linear)
+                            and e.expr.is_constant
+                            and (e.expr.const <= 0 or guarded(op, f, e.expr.const))
+                        )
+                    if not ok:
+                        nonneg.discard(f)
+                        changed = True
+        up = [False] * len(values)
+        down = [False] * len(values)
+        for op in self.operators:
+            for f, k in op.increments:
+                if k > 0:
+                    up[f] = True
+                elif k < 0:
+                    down[f] = True
+            for e in op.modality.effects:
+                if e.target not in op.complex_targets:
+                    continue
+                if e.op == "increase" and nonneg_expr(e.expr):
+                    up[e.target] = True
+                elif e.op == "decrease" and nonneg_expr(e.expr):
+                    down[e.target] = True
+                else:
+                    up[e.target] = down[e.target] = True
+        return up, down
+
+    def has_consumption(self) -> bool:
+        """True when some operator consumes (decrements) a fluent that some precondition reads."""
+        read: set[int] = set()
+        for op in self.operators:
+            for f in op.pre_conds:
+                read |= self.forms[f][0].fluents()
+        return any(k < 0 and f in read for op in self.operators for f, k in op.increments)
+
+    def can_only_decrease(
+        self, form: int, up: Sequence[bool] | None = None, down: Sequence[bool] | None = None
+    ) -> bool:
+        """True when no operator can make the form's expression larger (so once false, always false).
+
+        ``up``/``down`` are the directions of :meth:`directions`; by default the
+        conservative ones computed without a start state.
+        """
         expr, _ = self.forms[form]
         if not isinstance(expr, x.Linear):
             return False
+        up = self.can_increase if up is None else up
+        down = self.can_decrease if down is None else down
         for f, w in expr.terms:
-            if (w > 0 and self.can_increase[f]) or (w < 0 and self.can_decrease[f]):
+            if (w > 0 and up[f]) or (w < 0 and down[f]):
                 return False
         return True

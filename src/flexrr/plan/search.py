@@ -15,11 +15,11 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
-from flexrr.plan.heuristic import Heuristic, PlanningGoal, form_need
+from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal, form_need
 from flexrr.plan.relaxed import Operator, RelaxedTask
 from flexrr.task.expr import apply_effects
 from flexrr.task.task import State
@@ -89,6 +89,31 @@ def successor(state: State, op: Operator) -> State:
     return State(atoms, tuple(apply_effects(state.values, op.modality.effects)))
 
 
+def relevant_fluents(relaxed: RelaxedTask, goal: PlanningGoal) -> tuple[int, ...]:
+    """Fluents that a precondition or the goal reads, directly or through the effects that set them.
+
+    The others (metric accumulators such as fuel used) cannot change what is
+    reachable, so states that differ only in them are duplicates for search.
+    """
+    relevant: set[int] = set()
+    for c in goal.conditions:
+        relevant |= c.expr.fluents()
+    for op in relaxed.operators:
+        for c in op.modality.preconditions:
+            relevant |= c.expr.fluents()
+    changed = True
+    while changed:
+        changed = False
+        for op in relaxed.operators:
+            for e in op.modality.effects:
+                if e.target in relevant:
+                    new = e.expr.fluents() - relevant
+                    if new:
+                        relevant |= new
+                        changed = True
+    return tuple(sorted(relevant))
+
+
 def is_goal(goal: PlanningGoal, state: State, tol: float) -> bool:
     atoms = state.atoms
     if any(a not in atoms for a in goal.atoms) or any(a in atoms for a in goal.neg_atoms):
@@ -104,7 +129,7 @@ def best_first(
     relaxed: RelaxedTask,
     start: State,
     goal: PlanningGoal,
-    heuristic: Heuristic,
+    heuristics: Heuristic | Sequence[Heuristic],
     *,
     key: Key = greedy,
     lazy: bool = True,
@@ -113,64 +138,93 @@ def best_first(
     max_nodes: int | None = None,
     progress: Callable[[int, float], None] | None = None,
 ) -> SearchResult:
-    """Search from ``start`` to ``goal``; ``key`` orders the open list (greedy: h, weighted A*: g + w·h)."""
+    """Search from ``start`` to ``goal``; ``key`` orders the open lists (greedy: h, weighted A*: g + w·h).
+
+    With several heuristics there is one open list per heuristic (and one
+    more per heuristic for helpful successors), used in turn, as Fast
+    Downward's alternation does: a plateau of one heuristic is often a slope
+    of the other.
+    """
     t0 = time.perf_counter()
     deadline = t0 + timeout_s
     tol = relaxed.task.tolerance
-    dead_forms = [f for f in goal.forms if relaxed.can_only_decrease(f)]
+    hs: list[Heuristic] = list(heuristics) if isinstance(heuristics, Sequence) else [heuristics]
+    up, down = relaxed.directions(start.values)
+    dead_forms = [f for f in goal.forms if relaxed.can_only_decrease(f, up, down)]
 
     def doomed(state: State) -> bool:
         return any(form_need(relaxed.forms[f], state.values, tol) > 0 for f in dead_forms)
 
-    parents: dict[State, tuple[State | None, Operator | None, float]] = {}
-    closed: set[State] = set()
-    open_lists: list[list[tuple[float, int, float, State]]] = [[], []]  # regular, preferred
+    relevant = relevant_fluents(relaxed, goal)
+
+    def key_of(state: State) -> tuple[frozenset[int], tuple[float, ...]]:
+        values = state.values
+        return state.atoms, tuple(values[f] for f in relevant)
+
+    def evaluate(state: State) -> list[Evaluation]:
+        return [h(state) for h in hs]
+
+    parents: dict[object, tuple[State | None, Operator | None, float]] = {}
+    closed: set[object] = set()
+    # lists 2k and 2k+1: regular and preferred list of heuristic k
+    open_lists: list[list[tuple[float, int, float, State]]] = [[] for _ in range(2 * len(hs))]
     counter = 0
     expanded = generated = evaluated = 0
-    first = heuristic(start)
+    first = evaluate(start)
     evaluated += 1
-    h_init = first.h
-    parents[start] = (None, None, 0.0)
-    if first.h == math.inf or doomed(start):
+    h_init = first[0].h
+    parents[key_of(start)] = (None, None, 0.0)
+    if any(e.h == math.inf for e in first) or doomed(start):
         return SearchResult(SearchStatus.UNSOLVABLE, (), 0, 0, 1, time.perf_counter() - t0, h_init)
-    heapq.heappush(open_lists[0], (key(0.0, first.h), counter, 0.0, start))
-    cached = {start: first}
+    for k, e in enumerate(first):
+        heapq.heappush(open_lists[2 * k], (key(0.0, e.h), counter, 0.0, start))
+    cached: dict[State, list[Evaluation]] = {start: first}
     turn = 0
-    priority_boost = 0
-    best_h = first.h
+    boost = [0] * len(hs)
+    best = [e.h for e in first]
 
     def extract(state: State) -> tuple[Operator, ...]:
         ops: list[Operator] = []
         current: State | None = state
         while current is not None:
-            parent, op, _ = parents[current]
+            parent, op, _ = parents[key_of(current)]
             if op is not None:
                 ops.append(op)
             current = parent
         return tuple(reversed(ops))
 
+    def pick() -> int:
+        nonlocal turn
+        for k in range(len(hs)):
+            if boost[k] > 0 and open_lists[2 * k + 1]:
+                boost[k] -= 1
+                return 2 * k + 1
+        for _ in range(len(open_lists)):
+            which = turn
+            turn = (turn + 1) % len(open_lists)
+            if open_lists[which]:
+                return which
+        return -1
+
     try:
-        while open_lists[0] or open_lists[1]:
+        while True:
+            which = pick()
+            if which < 0:
+                break
             if max_nodes is not None and expanded >= max_nodes:
                 raise _Budget
             if (expanded & 63) == 0 and time.perf_counter() > deadline:
                 raise _Budget
-            # alternate between the lists, favouring the preferred one after progress
-            if priority_boost > 0 and open_lists[1]:
-                which = 1
-                priority_boost -= 1
-            else:
-                which = turn if open_lists[turn] else 1 - turn
-                turn = 1 - turn
             _, _, g, state = heapq.heappop(open_lists[which])
-            if state in closed:
+            state_key = key_of(state)
+            if state_key in closed:
                 continue
-            closed.add(state)
-            evaluation = cached.pop(state, None)
-            if evaluation is None:
-                evaluation = heuristic(state)
+            closed.add(state_key)
+            evaluations = cached.pop(state, None)
+            if evaluations is None:
+                evaluations = evaluate(state)
                 evaluated += 1
-            if evaluation.h == math.inf:
+            if any(e.h == math.inf for e in evaluations):
                 continue
             if is_goal(goal, state, tol):
                 return SearchResult(
@@ -183,38 +237,43 @@ def best_first(
                     h_init,
                 )
             expanded += 1
-            helpful = {op.index for op in evaluation.preferred} if preferred else set()
+            helpful = {op.index for e in evaluations for op in e.preferred} if preferred else set()
             for op in applicable(relaxed, state):
                 child = successor(state, op)
-                if child in closed or doomed(child):
+                child_key = key_of(child)
+                if child_key in closed or doomed(child):
                     continue
                 child_g = g + 1.0
-                known = parents.get(child)
+                known = parents.get(child_key)
                 if known is not None and known[2] <= child_g:
                     continue
-                parents[child] = (state, op, child_g)
+                parents[child_key] = (state, op, child_g)
                 generated += 1
                 counter += 1
                 if lazy:
-                    h = evaluation.h
+                    values = [e.h for e in evaluations]
                 else:
-                    child_eval = heuristic(child)
+                    child_evals = evaluate(child)
                     evaluated += 1
-                    if child_eval.h == math.inf:
+                    if any(e.h == math.inf for e in child_evals):
                         continue
-                    cached[child] = child_eval
-                    h = child_eval.h
-                entry = (key(child_g, h), counter, child_g, child)
-                heapq.heappush(open_lists[0], entry)
-                if op.index in helpful:
-                    heapq.heappush(open_lists[1], entry)
-            if evaluation.h < best_h:  # progress: favour helpful successors for a while (FD's boost)
-                best_h = evaluation.h
-                priority_boost = 1000
-                if progress is not None:
-                    progress(expanded, best_h)
-            elif progress is not None and expanded % 1000 == 0:
-                progress(expanded, best_h)
+                    cached[child] = child_evals
+                    values = [e.h for e in child_evals]
+                for k, h in enumerate(values):
+                    entry = (key(child_g, h), counter, child_g, child)
+                    heapq.heappush(open_lists[2 * k], entry)
+                    if op.index in helpful:
+                        heapq.heappush(open_lists[2 * k + 1], entry)
+            for k, e in enumerate(evaluations):
+                if (
+                    e.h < best[k]
+                ):  # progress: favour this heuristic's helpful successors for a while (FD's boost)
+                    best[k] = e.h
+                    boost[k] = 1000
+                    if progress is not None and k == 0:
+                        progress(expanded, e.h)
+            if progress is not None and expanded % 1000 == 0:
+                progress(expanded, best[0])
     except _Budget:
         return SearchResult(
             SearchStatus.TIMEOUT, (), expanded, generated, evaluated, time.perf_counter() - t0, h_init

@@ -131,10 +131,9 @@ class _Milp:
         lo, hi = bounds
         need_ge = op in (">=", ">", "=")
         need_le = op in ("<=", "<", "=")
-        ge = self.margin if op in (">", ">=") else 0.0
-        le = -self.margin if op in ("<", "<=") else 0.0
-        if op == "=":
-            ge, le = 0.0, 0.0
+        # strict comparisons keep a margin (the simulator wants e > tolerance); the others are exact
+        ge = self.margin if op == ">" else 0.0
+        le = -self.margin if op == "<" else 0.0
         if need_ge:  # terms + const ≥ ge  when chosen
             if chosen is None:
                 self.row(terms, ge - const, math.inf)

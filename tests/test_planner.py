@@ -1,0 +1,218 @@
+"""The built-in planner: valid plans everywhere, replanning from observed states, and BFS-exact unsolvability."""
+
+from __future__ import annotations
+
+import random
+import sys
+import textwrap
+from collections import deque
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from conftest import BENCHMARKS, run_cli, run_json
+from flexrr import domains
+from flexrr.lang.load import domain_from_text, load_domain, load_problem, problem_from_text
+from flexrr.plan.external import CommandPlanner, EnhspPlanner, enhsp_available
+from flexrr.plan.heuristic import planning_goal
+from flexrr.plan.planner import PlanStatus, plan, relaxed_task
+from flexrr.plan.search import applicable, is_goal, successor
+from flexrr.simulate.predict import Status, predict
+from flexrr.task.ground import ground
+from flexrr.task.task import Task
+
+
+def _shipped(name: str, problem: str) -> Task:
+    path = domains.resolve_domain(name)
+    domain = load_domain(path)
+    return ground(domain, load_problem(domains.resolve_in(path, problem, "problem"), domain))
+
+
+@pytest.mark.parametrize("name,problem", [("rover", "fig6-2"), ("zenotravel", "fig6-7"), ("driverlog", "example")])
+@pytest.mark.parametrize("search", ["gbfs", "wastar", "astar"])
+def test_shipped_problems_are_solved_with_valid_plans(name: str, problem: str, search: str) -> None:
+    task = _shipped(name, problem)
+    result = plan(task, search=search, timeout_s=30)
+    assert result.status is PlanStatus.SOLVED
+    assert predict(task, result.plan).status is Status.VALID
+
+
+IPC_FOLDERS = ("zenotravel-numeric", "driverlog-numeric", "rovers-numeric", "driverlog-hard-numeric")
+IPC = [pytest.param(d, f"p{k:02d}", marks=[pytest.mark.slow] if k > 8 else [], id=f"{d}/p{k:02d}")
+       for d in IPC_FOLDERS for k in range(1, 21)]
+# solved quickly by the default configuration: a regression set (coverage is measured by bench/planner.py)
+MUST_SOLVE = {f"{d}/p{k:02d}" for d in IPC_FOLDERS for k in range(1, 6)}
+
+
+@pytest.mark.parametrize("folder,problem", IPC)
+def test_every_plan_found_on_ipc_problems_is_valid(folder: str, problem: str) -> None:
+    if not BENCHMARKS.is_dir():
+        pytest.skip("benchmarks not present")
+    domain = load_domain(BENCHMARKS / folder / "domain.pddl")
+    task = ground(domain, load_problem(BENCHMARKS / folder / f"{problem}.pddl", domain))
+    result = plan(task, timeout_s=20)
+    if f"{folder}/{problem}" in MUST_SOLVE:
+        assert result.status is PlanStatus.SOLVED, result
+    if result.status is PlanStatus.SOLVED:
+        assert predict(task, result.plan).status is Status.VALID
+    else:
+        assert result.status is PlanStatus.TIMEOUT  # these problems are all solvable
+
+
+@pytest.mark.parametrize("state,needs", [("fig6-9", "(refuel f1 a2)"), ("fig6-8", None)])
+def test_replanning_from_an_observed_zenotravel_state(state: str, needs: str | None) -> None:
+    code, doc = run_json("plan", "zenotravel", "fig6-7", "--state", state)
+    assert code == 0 and doc["status"] == "solved" and doc["valid"]
+    if needs:
+        assert needs in doc["plan"]
+
+
+def test_replanning_from_rover_scenario_2_adds_a_communication() -> None:
+    code, doc = run_json("plan", "rover", "fig6-2", "--state", "scenario2")
+    assert code == 0 and doc["valid"]
+    steps = doc["plan"].splitlines()
+    first_drive = next(i for i, s in enumerate(steps) if s.startswith("(drive"))
+    assert any(s.startswith("(comm") for s in steps[:first_drive]), steps  # memory freed before driving on
+
+
+def test_cli_plan_writes_the_plan_file(tmp_path: Path) -> None:
+    out = tmp_path / "p.plan"
+    code, stdout, _ = run_cli("plan", "rover", "fig6-2", "-o", str(out), "--quiet")
+    assert code == 0
+    code, _, _ = run_cli("validate", "rover", "fig6-2", str(out))
+    assert code == 0
+
+
+def test_an_upper_bound_that_can_only_get_worse_is_a_dead_end() -> None:
+    task = _shipped("rover", "fig6-2")
+    impossible = task.problem.path
+    assert impossible
+    # (< (time) 50) with time already 60: nothing decreases time, so the search stops at once
+    values = list(task.init.values)
+    values[task.fluent_ids["(time)"]] = 60.0
+    from flexrr.task.task import State
+
+    result = plan(task, State(task.init.atoms, tuple(values)), timeout_s=30)
+    assert result.status is PlanStatus.UNSOLVABLE and result.expanded == 0
+
+
+# ------------------------------------------------------------------ external planners
+
+FAKE = textwrap.dedent(
+    """
+    import sys, time
+    args = sys.argv[1:]
+    if "--sleep" in args:
+        time.sleep(60)
+    print("; a planner that always answers the same")
+    print("0: (BOARD_NORMAL p1 f1 a1)")
+    print("1: (board_express p2 f1 a1)")
+    print("2: (fly_zoom f1 a1 a2)")
+    """
+)
+
+
+def test_command_planner_parses_flattened_plans(tmp_path: Path) -> None:
+    script = tmp_path / "fake.py"
+    script.write_text(FAKE)
+    task = _shipped("zenotravel", "fig6-7")
+    planner = CommandPlanner(f"{sys.executable} {script} {{domain}} {{problem}}")
+    result = planner.solve(task, task.init, task.goal, 10)
+    assert result.status is PlanStatus.SOLVED
+    assert [s.text() for s in result.plan] == ["(board p1 f1 a1) @normal", "(board p2 f1 a1) @express",
+                                               "(fly f1 a1 a2) @zoom"]
+
+
+def test_command_planner_is_killed_at_the_budget(tmp_path: Path) -> None:
+    script = tmp_path / "fake.py"
+    script.write_text(FAKE)
+    task = _shipped("zenotravel", "fig6-7")
+    result = CommandPlanner(f"{sys.executable} {script} --sleep {{domain}} {{problem}}").solve(
+        task, task.init, task.goal, 0.5)
+    assert result.status is PlanStatus.TIMEOUT
+
+
+def test_command_template_needs_domain_and_problem() -> None:
+    with pytest.raises(ValueError):
+        CommandPlanner("planner --only-domain {domain}")
+
+
+@pytest.mark.skipif(enhsp_available() is not None, reason=str(enhsp_available()))
+def test_enhsp_through_unified_planning_gives_valid_mma_plans() -> None:
+    task = _shipped("zenotravel", "fig6-7")
+    result = EnhspPlanner().solve(task, task.init, task.goal, 60)
+    assert result.status is PlanStatus.SOLVED
+    assert predict(task, result.plan).status is Status.VALID
+    assert any(s.modality.name in ("cruise", "zoom") for s in result.plan)
+
+
+# ------------------------------------------------------------------ exactness on finite tasks
+
+FUEL_DOMAIN = """
+(define (domain fuel-graph)
+ (:requirements :typing :fluents)
+ (:types node)
+ (:predicates (at ?n - node) (edge ?a ?b - node) (station ?n - node) (visited ?n - node))
+ (:functions (fuel) (cap) (cost ?a ?b - node))
+ (:action move
+  :parameters (?a ?b - node)
+  :precondition (and (at ?a) (edge ?a ?b))
+  :effect (and (at ?b) (not (at ?a)) (visited ?b))
+  :modalities ((eco :precondition (>= (fuel) (cost ?a ?b)) :effect (decrease (fuel) (cost ?a ?b)))
+               (fast :precondition (>= (fuel) (* 2 (cost ?a ?b))) :effect (decrease (fuel) (* 2 (cost ?a ?b))))))
+ (:action refuel
+  :parameters (?n - node)
+  :precondition (and (at ?n) (station ?n) (< (fuel) (cap)))
+  :effect (assign (fuel) (cap))))
+"""
+
+
+def _fuel_problem(seed: int) -> str:
+    rng = random.Random(seed)
+    n = rng.randint(3, 6)
+    nodes = [f"n{k}" for k in range(n)]
+    init = ["(at n0)", f"(= (fuel) {rng.randint(0, 4)})", f"(= (cap) {rng.randint(1, 5)})"]
+    for a in nodes:
+        for b in nodes:
+            if a != b and rng.random() < 0.35:
+                init += [f"(edge {a} {b})", f"(= (cost {a} {b}) {rng.randint(1, 3)})"]
+    init += [f"(station {a})" for a in nodes if rng.random() < 0.3]
+    goal = [f"(visited {nodes[-1]})"]
+    if rng.random() < 0.5:
+        goal.append(f"(>= (fuel) {rng.randint(0, 3)})")
+    return (f"(define (problem fg-{seed}) (:domain fuel-graph) (:objects {' '.join(nodes)} - node) "
+            f"(:init {' '.join(init)}) (:goal (and {' '.join(goal)})))")
+
+
+def _bfs_solvable(task: Task) -> bool:
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    seen = {task.init}
+    queue = deque([task.init])
+    while queue:
+        state = queue.popleft()
+        if is_goal(goal, state, task.tolerance):
+            return True
+        for op in applicable(relaxed, state):
+            child = successor(state, op)
+            if child not in seen:
+                seen.add(child)
+                queue.append(child)
+    return False
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10**7))
+def test_unsolvable_exactly_when_breadth_first_search_finds_no_plan(seed: int) -> None:
+    domain = domain_from_text(FUEL_DOMAIN, "fuel.pddl")
+    task = ground(domain, problem_from_text(_fuel_problem(seed), domain, "fuel-problem.pddl"))
+    solvable = _bfs_solvable(task)
+    for search in ("gbfs", "wastar"):
+        result = plan(task, search=search, timeout_s=30)
+        if solvable:
+            assert result.status is PlanStatus.SOLVED, (seed, search)
+            assert predict(task, result.plan).status is Status.VALID
+        else:
+            assert result.status is PlanStatus.UNSOLVABLE, (seed, search)
