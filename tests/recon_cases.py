@@ -64,7 +64,7 @@ def brute_force(task: Task, plan: Plan, step: int, state: State) -> int | None:
     return best
 
 
-__all__ = ["PlanLine", "Path", "brute_force", "compacted_zeno", "state_before", "zeno_problems"]
+__all__ = ["Path", "PlanLine", "brute_force", "compacted_zeno", "state_before", "zeno_problems"]
 
 
 CHAIN_DOMAIN = """
@@ -108,7 +108,7 @@ def chain_case(seed: int, sites: int) -> tuple[Task, Plan]:
     power = rng.randint(total + sites, 4 * total + 3 * sites)
     time_limit = rng.randint(total + sites, 3 * total + sites)
     data_min = rng.randint(sites - 1, 3 * (sites - 1))
-    init = ["(at s0)", *(f"(road {a} {b})" for a, b in zip(names, names[1:], strict=False))]
+    init = ["(at s0)", *(f"(road {a} {b})" for a, b in itertools.pairwise(names))]
     init += [f"(= (dist {a} {b}) {d})" for a, b, d in zip(names, names[1:], dists, strict=False)]
     init += [f"(= (power) {power})", "(= (time) 0)", "(= (data) 0)"]
     goal = " ".join(f"(seen {s})" for s in names[1:])
@@ -117,7 +117,7 @@ def chain_case(seed: int, sites: int) -> tuple[Task, Plan]:
     domain = domain_from_text(CHAIN_DOMAIN, "chain.pddl")
     task = ground(domain, problem_from_text(problem, domain, f"chain-{seed}.pddl"))
     steps = []
-    for a, b in zip(names, names[1:], strict=False):
+    for a, b in itertools.pairwise(names):
         steps.append(f"(drive {a} {b}) @{rng.choice(['safe', 'cruise', 'agile'])}")
         steps.append(f"(look {b}) @{rng.choice(['lr', 'hr'])}")
     return task, bind_plan(task, parse_plan_text("\n".join(steps), "chain.plan"))

@@ -79,7 +79,7 @@ def test_replanning_from_rover_scenario_2_adds_a_communication() -> None:
 
 def test_cli_plan_writes_the_plan_file(tmp_path: Path) -> None:
     out = tmp_path / "p.plan"
-    code, stdout, _ = run_cli("plan", "rover", "fig6-2", "-o", str(out), "--quiet")
+    code, _stdout, _ = run_cli("plan", "rover", "fig6-2", "-o", str(out), "--quiet")
     assert code == 0
     code, _, _ = run_cli("validate", "rover", "fig6-2", str(out))
     assert code == 0

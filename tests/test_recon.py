@@ -10,9 +10,9 @@ from flexrr.recon.dmap import Dmap
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import Status, predict
-from recon_cases import brute_force, chain_case, compacted_zeno, state_before, zeno_problems
 from flexrr.task.plan import Plan
 from flexrr.task.task import State, Task
+from recon_cases import brute_force, chain_case, compacted_zeno, state_before, zeno_problems
 from toy import PROBLEM, toy_plan, toy_task
 
 BACKENDS = ["search", "smt", "milp"]
@@ -61,8 +61,8 @@ def test_invariant_analysis_proves_infeasibility_without_search() -> None:
 
 
 def test_optimise_a_final_layer_expression() -> None:
-    from flexrr.task.ground import compile_expression
     from flexrr.lang.model import FluentTerm
+    from flexrr.task.ground import compile_expression
 
     task = toy_task(PROBLEM.replace("(<= (time) 100)", "(<= (time) 11)"))
     plan = toy_plan(task, SLOW_SLOW)

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from flexrr.simulate.apply import apply, applicable_modalities, is_applicable
+from flexrr.simulate.apply import applicable_modalities, apply, is_applicable
 from flexrr.simulate.predict import Status, predict
 from flexrr.task.expr import Linear, NumCondition
 from flexrr.task.task import State

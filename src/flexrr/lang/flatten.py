@@ -172,7 +172,9 @@ def compact(domain: m.Domain) -> m.Domain:
         parts: list[tuple[tuple[m.Comparison, ...], tuple[m.NumericEffect, ...]]] = []
         for a in group:
             names = {p.name: q.name for p, q in zip(a.parameters, first.parameters, strict=True)}
-            pre = tuple(_rename_condition(c, names) for c in (*a.num_preconditions, *a.modalities[0].preconditions))
+            pre = tuple(
+                _rename_condition(c, names) for c in (*a.num_preconditions, *a.modalities[0].preconditions)
+            )
             eff = tuple(_rename_effect(e, names) for e in (*a.num_effects, *a.modalities[0].effects))
             parts.append((pre, eff))  # type: ignore[arg-type]
         # what every modality starts with is common to the MMA (flattening puts the common part first)
@@ -183,7 +185,9 @@ def compact(domain: m.Domain) -> m.Domain:
             for mod_name, (pre, eff) in zip(mod_names, parts, strict=True)
         )
         actions.append(
-            replace(first, name=name, num_preconditions=common_pre, num_effects=common_eff, modalities=modalities)
+            replace(
+                first, name=name, num_preconditions=common_pre, num_effects=common_eff, modalities=modalities
+            )
         )
     requirements = domain.requirements
     if any(not a.is_plain for a in actions) and not set(requirements) & set(MODALITY_REQUIREMENTS):

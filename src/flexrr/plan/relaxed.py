@@ -271,7 +271,4 @@ class RelaxedTask:
             return False
         up = self.can_increase if up is None else up
         down = self.can_decrease if down is None else down
-        for f, w in expr.terms:
-            if (w > 0 and up[f]) or (w < 0 and down[f]):
-                return False
-        return True
+        return all(not ((w > 0 and up[f]) or (w < 0 and down[f])) for f, w in expr.terms)
