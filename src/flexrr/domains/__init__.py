@@ -11,7 +11,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-SUFFIX = {"domain": ".pddl", "problem": ".pddl", "plan": ".plan", "state": ".json"}
+SUFFIX = {"domain": ".pddl", "problem": ".pddl", "plan": ".plan", "state": ".json", "events": ".events.json"}
 
 
 def root() -> Path:

@@ -1,0 +1,1 @@
+"""FLEX-RR: supervision of plan execution (Ch. 6), environments, stability and the event log."""

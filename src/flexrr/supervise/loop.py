@@ -1,0 +1,349 @@
+"""FLEX-RR's supervision loop (Alg. 2-5): sense, predict, then execute, reconfigure or replan.
+
+The conservative rule of the thesis holds throughout: a step is executed only
+when the whole remaining plan is predicted valid from the observed state. A
+partially valid plan is handed to ReCon (Alg. 4); when ReCon finds nothing,
+or the plan is invalid, the planner replans from the observed state (Alg. 5).
+FLEX-R never replans, FLEX-REPLAN never reconfigures. A repaired plan keeps
+the executed prefix, so stability is measured on whole plans: against the
+plan before the repair and against the original plan.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from flexrr.errors import FlexrrError, UsageError
+from flexrr.plan.planner import PlanStatus
+from flexrr.plan.registry import make_planner
+from flexrr.recon.dmap import Dmap
+from flexrr.recon.reconfigure import reconfigure
+from flexrr.recon.result import Answer
+from flexrr.simulate.apply import goal_violation
+from flexrr.simulate.predict import Prediction, Status, predict
+from flexrr.supervise.environment import Environment, ExecutionError, bind_observation, rebind_action
+from flexrr.supervise.log import EventLog
+from flexrr.supervise.stability import Costs, items, stability
+from flexrr.task.plan import Plan, Step, plan_text
+from flexrr.task.stateio import state_to_json
+from flexrr.task.task import State, Task
+
+MODES = ("flex-rr", "flex-r", "flex-replan")
+
+
+@dataclass(frozen=True, slots=True)
+class Config:
+    """How to supervise. Budgets default to the thesis' (§7.1): ReCon 30 s, Replan 170 s (200 s for FLEX-REPLAN)."""
+
+    mode: str = "flex-rr"
+    recon_budget_s: float = 30.0
+    replan_budget_s: float | None = None
+    backend: str = "search"
+    planner: str = "builtin"
+    planner_cmd: str | None = None
+    minimal_change: bool = True
+    kernel_monitoring: bool = False
+    kernel_replanning: bool = False
+    max_repairs: int = 100
+    costs: Costs = field(default_factory=Costs)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise UsageError(f"unknown configuration '{self.mode}' (known: {', '.join(MODES)})")
+
+    @property
+    def replan_budget(self) -> float:
+        if self.replan_budget_s is not None:
+            return self.replan_budget_s
+        return 200.0 if self.mode == "flex-replan" else 170.0
+
+    @property
+    def reconfigures(self) -> bool:
+        return self.mode in ("flex-rr", "flex-r")
+
+    @property
+    def replans(self) -> bool:
+        return self.mode in ("flex-rr", "flex-replan")
+
+    def as_json(self) -> dict[str, Any]:
+        return {
+            "mode": self.mode,
+            "recon_budget_s": self.recon_budget_s,
+            "replan_budget_s": self.replan_budget,
+            "backend": self.backend,
+            "planner": self.planner,
+            "minimal_change": self.minimal_change,
+            "kernel_monitoring": self.kernel_monitoring,
+            "kernel_replanning": self.kernel_replanning,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    outcome: str  # "success" | "failure"
+    reason: str
+    steps: int
+    reconfigurations: int
+    replans: int
+    kernel_replans: int
+    repair_cpu_s: float
+    repair_wall_s: float
+    stability: float
+    final_state: dict[str, Any]
+    executed: tuple[str, ...]
+    repairs: tuple[dict[str, Any], ...] = ()
+
+    def as_json(self) -> dict[str, Any]:
+        return {
+            "outcome": self.outcome,
+            "reason": self.reason,
+            "steps": self.steps,
+            "reconfigurations": self.reconfigurations,
+            "replans": self.replans,
+            "kernel_replans": self.kernel_replans,
+            "repair_cpu_s": self.repair_cpu_s,
+            "repair_wall_s": self.repair_wall_s,
+            "stability": self.stability,
+            "final_state": self.final_state,
+        }
+
+
+def _cpu() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def dynamic_json(task: Task, state: State) -> dict[str, Any]:
+    """The dynamic part of a state (static facts are logged once, at the start)."""
+    full = state_to_json(task, state)
+    return {
+        "atoms": [a for a in full["atoms"] if a not in task.static_atoms],
+        "fluents": {k: v for k, v in full["fluents"].items() if k not in task.static_values},
+    }
+
+
+def rebind_plan(task: Task, plan: Plan) -> Plan:
+    steps = []
+    for s in plan:
+        action = rebind_action(task, s.action)
+        modality = action.modality(s.modality.name)
+        assert modality is not None
+        steps.append(Step(action, modality))
+    return tuple(steps)
+
+
+class Supervisor:
+    """Runs one plan in one environment (Alg. 2); :meth:`run` returns the summary."""
+
+    def __init__(
+        self, task: Task, plan: Plan, env: Environment, config: Config = Config(), log: EventLog | None = None
+    ) -> None:
+        self.task = task
+        self.plan = plan
+        self.original = plan
+        self.env = env
+        self.config = config
+        self.log = log or EventLog()
+        self.dmap: Dmap | None = None
+        self.counts = {"reconfigure": 0, "replan": 0, "kernel-replan": 0}
+        self.repair_cpu = 0.0
+        self.repair_wall = 0.0
+        self.repairs: list[dict[str, Any]] = []
+        self.kernels: Any = None
+        if config.kernel_monitoring or config.kernel_replanning:
+            self.kernels = _kernel_support()
+
+    # ------------------------------------------------------------ prediction
+    def predict(self, state: State, i: int) -> Prediction:
+        if self.config.kernel_monitoring and self.kernels is not None:
+            return self.kernels.monitor(self.task, self.plan, state, i)  # type: ignore[no-any-return]
+        return predict(self.task, self.plan, state, i)
+
+    # ------------------------------------------------------------ repairs
+    def _record(
+        self, kind: str, answer: str, new_plan: Plan | None, wall: float, cpu: float, extra: dict[str, Any]
+    ) -> dict[str, Any]:
+        self.repair_cpu += cpu
+        self.repair_wall += wall
+        record: dict[str, Any] = {"kind": kind, "answer": answer, "wall_s": wall, "cpu_s": cpu, **extra}
+        if new_plan is not None:
+            self.counts[kind] += 1
+            record["plan"] = plan_text(new_plan)
+            record["stability_previous"] = stability(items(self.plan), items(new_plan), self.config.costs)
+            record["stability_original"] = stability(items(self.original), items(new_plan), self.config.costs)
+        self.repairs.append(record)
+        return record
+
+    def reconfigure(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+        if self.dmap is None or self.dmap.plan is not self.plan:
+            self.dmap = Dmap(self.task, self.plan)
+        wall0, cpu0 = time.perf_counter(), _cpu()
+        result = reconfigure(
+            self.task,
+            self.plan,
+            i,
+            state,
+            backend=self.config.backend,
+            timeout_s=self.config.recon_budget_s,
+            minimal_change=self.config.minimal_change,
+            dmap=self.dmap,
+        )
+        wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
+        new = result.plan if result.status is Answer.RECONFIGURED else None
+        extra = {
+            "changed": result.changed,
+            "optimal": result.optimal,
+            "conflict": list(result.conflict),
+            "variables": result.stats.get("numeric_variables"),
+            "constraints": result.stats.get("constraints"),
+        }
+        return new, self._record("reconfigure", result.status.value, new, wall, cpu, extra)
+
+    def replan(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+        wall0, cpu0 = time.perf_counter(), _cpu()
+        if self.config.kernel_replanning and self.kernels is not None:
+            patched = self.kernels.replan(self.task, self.plan, state, i, self.config)
+            if patched is not None:
+                wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
+                return patched, self._record("kernel-replan", "solved", patched, wall, cpu, {})
+        planner = make_planner(self.config.planner, command=self.config.planner_cmd)
+        result = planner.solve(self.task, state, self.task.goal, self.config.replan_budget)
+        wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
+        new: Plan | None = None
+        if result.status is PlanStatus.SOLVED:
+            candidate = self.plan[:i] + result.plan
+            if predict(self.task, candidate, state, i).status is Status.VALID:
+                new = candidate
+        answer = (
+            result.status.value
+            if new is not None or result.status is not PlanStatus.SOLVED
+            else "invalid-plan"
+        )
+        extra = {"planner": result.planner, "expanded": result.expanded, "length": len(result.plan)}
+        return new, self._record("replan", answer, new, wall, cpu, extra)
+
+    # ------------------------------------------------------------ the loop
+    def run(self) -> RunSummary:
+        cfg = self.config
+        self.log.write(
+            {
+                "event": "start",
+                "config": cfg.as_json(),
+                "plan": plan_text(self.plan),
+                "static": {
+                    "atoms": sorted(self.task.static_atoms),
+                    "fluents": dict(sorted(self.task.static_values.items())),
+                },
+            }
+        )
+        i = 0
+        state = self.task.init
+        reason = ""
+        outcome = "failure"
+        while True:
+            obs = self.env.observe()
+            task, state = bind_observation(self.task, obs)
+            if task is not self.task:  # a static fact changed: the model follows the world
+                self.task = task
+                self.plan = rebind_plan(task, self.plan)
+                self.original = rebind_plan(task, self.original)
+                self.dmap = None
+            event: dict[str, Any] = {
+                "event": "step",
+                "executed": i,
+                "observed": dynamic_json(self.task, state),
+            }
+            if goal_violation(self.task, state) is None:
+                outcome = "success"
+                reason = (
+                    "goal reached"
+                    if i == len(self.plan)
+                    else f"goal reached early, after {i} of {len(self.plan)} steps"
+                )
+                event["status"] = "goal"
+                self.log.write(event)
+                break
+            prediction = self.predict(state, i)
+            event["status"] = prediction.status.value
+            event["failure"] = prediction.failure.as_json() if prediction.failure else None
+            if prediction.status is Status.VALID:
+                if i >= len(self.plan):  # cannot happen: a valid empty rest means the goal holds
+                    reason = "plan finished without reaching the goal"
+                    self.log.write(event)
+                    break
+                step = self.plan[i]
+                try:
+                    self.env.execute(step)
+                except ExecutionError as exc:
+                    event["error"] = str(exc)
+                    self.log.write(event)
+                    reason = f"environment error: {exc}"
+                    break
+                event["execute"] = step.text()
+                self.log.write(event)
+                i += 1
+                continue
+            if len(self.repairs) >= cfg.max_repairs:
+                self.log.write(event)
+                reason = f"more than {cfg.max_repairs} repairs"
+                break
+            new: Plan | None = None
+            repairs: list[dict[str, Any]] = []
+            if prediction.status is Status.PARTIALLY_VALID and cfg.reconfigures:
+                new, record = self.reconfigure(state, i)
+                repairs.append(record)
+            if new is None and cfg.replans:
+                new, record = self.replan(state, i)
+                repairs.append(record)
+            event["repairs"] = repairs
+            self.log.write(event)
+            if new is None:
+                what = (
+                    "ReCon found no reconfiguration"
+                    if cfg.mode == "flex-r"
+                    else "no repair within the budget"
+                )
+                if prediction.status is Status.INVALID and not cfg.replans:
+                    what = "the plan is invalid and this configuration does not replan"
+                reason = what
+                break
+            self.plan = new
+        final_stability = (
+            stability(items(self.original), items(self.plan[:i]), cfg.costs) if outcome == "success" else 0.0
+        )
+        summary = RunSummary(
+            outcome=outcome,
+            reason=reason,
+            steps=i,
+            reconfigurations=self.counts["reconfigure"],
+            replans=self.counts["replan"],
+            kernel_replans=self.counts["kernel-replan"],
+            repair_cpu_s=self.repair_cpu,
+            repair_wall_s=self.repair_wall,
+            stability=final_stability,
+            final_state=state_to_json(self.task, state),
+            executed=tuple(s.text() for s in self.plan[:i]),
+            repairs=tuple(self.repairs),
+        )
+        self.log.write({"event": "summary", **summary.as_json(), "executed": list(summary.executed)})
+        return summary
+
+
+def _kernel_support() -> Any:
+    import importlib
+
+    try:
+        module = importlib.import_module("flexrr.kernel.support")
+    except ImportError as exc:
+        raise FlexrrError(f"kernel monitoring is not available: {exc}") from None
+    return module.SupervisorSupport()
+
+
+def supervise(
+    task: Task, plan: Plan, env: Environment, config: Config = Config(), log: EventLog | None = None
+) -> RunSummary:
+    """Run ``plan`` in ``env`` under FLEX-RR (or FLEX-R / FLEX-REPLAN, per ``config.mode``)."""
+    return Supervisor(task, plan, env, config, log).run()
