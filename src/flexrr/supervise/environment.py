@@ -26,6 +26,8 @@ from flexrr.task.plan import Step
 from flexrr.task.stateio import Observation, observation_of, problem_from_observation, state_from_observation
 from flexrr.task.task import GroundAction, State, Task
 
+NO_NOISE = NoiseModel()
+
 
 class ExecutionError(FlexrrError):
     """The environment could not execute a step (its preconditions do not hold in the real world)."""
@@ -91,7 +93,7 @@ class SimulatedEnvironment:
     def __init__(
         self,
         task: Task,
-        noise: NoiseModel = NoiseModel(),
+        noise: NoiseModel = NO_NOISE,
         events: Sequence[Event] = (),
         seed: int = 0,
         start: Observation | None = None,
