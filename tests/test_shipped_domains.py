@@ -98,17 +98,22 @@ def test_three_domains_are_shipped_with_their_files() -> None:
     assert domains.shipped() == ["driverlog", "rover", "zenotravel"]
     names = {d: sorted(p.name for p in domains.files(d)) for d in domains.shipped()}
     assert names["rover"] == [
+        "demo.events.json",
         "fig6-2.pddl",
         "fig6-2.plan",
+        "scenario1.events.json",
         "scenario1.json",
         "scenario2-replan.plan",
+        "scenario2.events.json",
         "scenario2.json",
     ]
     assert names["zenotravel"] == [
         "fig6-7.pddl",
         "fig6-7.plan",
+        "fig6-8.events.json",
         "fig6-8.json",
         "fig6-9-replan.plan",
+        "fig6-9.events.json",
         "fig6-9.json",
     ]
     assert names["driverlog"] == ["example-delay.json", "example.pddl", "example.plan"]

@@ -218,10 +218,17 @@ def cmd_domains(args: argparse.Namespace) -> int:
     table.add_column("problems")
     table.add_column("plans")
     table.add_column("states")
+    table.add_column("events")
     for name in domains.shipped():
         fs = domains.files(name)
+        events = [p for p in fs if p.name.endswith(".events.json")]
+        states = [p for p in fs if p.suffix == ".json" and p not in events]
         table.add_row(
-            name, *(" ".join(p.stem for p in fs if p.suffix == suf) for suf in (".pddl", ".plan", ".json"))
+            name,
+            " ".join(p.stem for p in fs if p.suffix == ".pddl"),
+            " ".join(p.stem for p in fs if p.suffix == ".plan"),
+            " ".join(p.stem for p in states),
+            " ".join(p.name.removesuffix(".events.json") for p in events),
         )
     _out().print(table)
     _out().print(f"folder: {domains.root()}")
