@@ -83,7 +83,8 @@ def stability(a: Sequence[Item], b: Sequence[Item], costs: Costs = Costs()) -> f
     trivial = trivial_cost(a, b, costs)
     if trivial == 0:
         return 1.0
-    return (trivial - distance(a, b, costs)) / trivial
+    # D ≤ trivial always (the trivial transformation is one of those minimised over); clamp float rounding
+    return min(1.0, max(0.0, (trivial - distance(a, b, costs)) / trivial))
 
 
 def items(plan: Sequence[object]) -> list[Item]:

@@ -1,0 +1,285 @@
+"""Kernel replanning (§8.4.3 of the thesis): plan from the observed state to a kernel, then run the old suffix.
+
+When the plan is not valid at step i from Sⁱ, a *patch* ω is planned from
+Sⁱ to Kⁱ (its propositional and numeric parts, as a planning goal) instead
+of the goal; ω followed by πᵢ is then valid again (Prop. 5). When no patch is
+found within its budget, replanning from scratch (Sⁱ to the goal) takes over,
+with a budget of its own.
+
+Beyond the thesis (its §8.6 names it as future work): with ``lookahead`` k
+the later kernels Kⁱ⁺¹ … Kⁱ⁺ᵏ are tried as well — a patch to Kʲ replaces
+steps i … j−1 — in the order of the estimated length of the repaired plan,
+h_FF(Sⁱ, Kʲ) + (n − j), earliest kernel first on ties, all within the same
+budget (each attempt gets half of what is left, the last one all of it).
+``lookahead=0`` is the thesis' conservative setting.
+
+Every plan returned has been re-checked with the predictor from Sⁱ; a patch
+that fails the check (it cannot, up to rounding, but the check is what
+counts) is rejected and the next candidate is tried.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from enum import Enum
+
+from flexrr.kernel.kernel import Kernel, KernelSet
+from flexrr.kernel.monitor import classify
+from flexrr.kernel.regress import compute_kernels, prepend
+from flexrr.kernel.substitute import variable
+from flexrr.plan.heuristic import NumericRelaxation, planning_goal
+from flexrr.plan.planner import PlanStatus, plan, relaxed_task
+from flexrr.simulate.predict import Status, predict
+from flexrr.task.expr import Linear, NonLinear, NumCondition, NumExpr
+from flexrr.task.plan import Plan
+from flexrr.task.task import Goal, State, Task
+
+
+class RepairStatus(Enum):
+    ALREADY_VALID = "already-valid"
+    PATCHED = "patched"  # a patch to a kernel, followed by the rest of the old plan
+    REPLANNED = "replanned"  # a new plan to the goal (from scratch)
+    FAILED = "failed"  # no plan within the budgets (or proved unsolvable)
+
+
+@dataclass(frozen=True, slots=True)
+class Attempt:
+    """One planning call: towards kernel ``kernel`` (``None``: the goal, from scratch)."""
+
+    kernel: int | None
+    estimate: float  # h_FF(Sⁱ, Kʲ) + (n − j); nan when not computed
+    # a PlanStatus value, "rejected" (failed the predictor's check), "dead-end" (h = ∞ from the state)
+    # or "impossible" (no state satisfies the kernel)
+    status: str
+    length: int  # of the patch or new plan found (0 if none)
+    cpu_s: float
+    wall_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class ReplanResult:
+    """What a repair returns: the plan to run from the observed state (with its kernels) and how it was found.
+
+    ``plan`` is the patch followed by the old suffix from ``kernel`` on
+    (PATCHED), a plan from scratch (REPLANNED) or the old suffix
+    (ALREADY_VALID); it is empty when the repair FAILED. ``cpu_s`` and
+    ``wall_s`` cover the whole repair (ordering, planning, checks).
+    """
+
+    status: RepairStatus
+    plan: Plan
+    patch: Plan
+    kernel: int | None
+    attempts: tuple[Attempt, ...]
+    cpu_s: float
+    wall_s: float
+    kernels: KernelSet | None
+    detail: str = ""
+
+
+def kernel_goal(task: Task, kernel: Kernel, state: State) -> Goal:
+    """Kⁱ as a planning goal: its atoms and comparisons, and its definedness requirements as conditions.
+
+    A fluent that must be defined and is undefined in ``state`` becomes the
+    condition ``0·x = 0`` (false while x is undefined); so does each division
+    that must be defined. Fluents already defined need no condition: only a
+    division by zero could make them undefined again, and the predictor's
+    check of the final plan catches that.
+    """
+    if kernel.impossible is not None:
+        return Goal(frozenset(), frozenset(), (), (kernel.impossible,))
+    numeric = [c.as_condition() for c in kernel.num.comparisons]
+    for f in kernel.num.defined:
+        if math.isnan(state.values[f]):
+            numeric.append(_defined(variable(f), f"(defined {task.fluents[f]})"))
+    for e in kernel.num.defined_exprs:
+        numeric.append(_defined(e, "(defined division)"))
+    return Goal(kernel.prop.pos, kernel.prop.neg, tuple(numeric))
+
+
+def _defined(e: NumExpr, text: str) -> NumCondition:
+    return NumCondition(NonLinear("*", (Linear(0.0), e)), "=", text)
+
+
+def _estimate(task: Task, goal: Goal, state: State) -> float:
+    relaxed = relaxed_task(task)
+    return NumericRelaxation(relaxed, planning_goal(relaxed, goal), "hff")(state).h
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.cpu0 = time.process_time()
+        self.wall0 = time.perf_counter()
+
+    def cpu(self) -> float:
+        return time.process_time() - self.cpu0
+
+    def wall(self) -> float:
+        return time.perf_counter() - self.wall0
+
+
+def kernel_replan(
+    task: Task,
+    plan_: Plan,
+    step: int,
+    state: State,
+    kernels: KernelSet | None = None,
+    *,
+    timeout_s: float = 10.0,
+    scratch_timeout_s: float = 60.0,
+    lookahead: int = 0,
+    search: str = "gbfs",
+) -> ReplanResult:
+    """Repair ``plan_`` at ``step`` from the observed ``state`` by kernel replanning (§8.4.3).
+
+    ``timeout_s`` bounds the patch search (all kernels tried together);
+    ``scratch_timeout_s`` bounds the fallback, replanning from scratch
+    (0: no fallback). ``kernels`` are those of ``plan_`` (computed when not
+    given).
+    """
+    if not 0 <= step <= len(plan_):
+        raise ValueError(f"step {step} is outside the plan (0..{len(plan_)})")
+    if lookahead < 0:
+        raise ValueError("lookahead must be at least 0")
+    clock = _Clock()
+    ks = compute_kernels(task, plan_) if kernels is None else kernels
+    if ks.plan is not plan_ and ks.plan != plan_:
+        raise ValueError("the kernels are not the kernels of this plan")
+    if ks.goal is not task.goal and ks.goal != task.goal:
+        raise ValueError(
+            "kernel replanning repairs towards the task's goal: the kernels are for another goal"
+        )
+    n = len(plan_)
+    if classify(ks, state, step) is Status.VALID:
+        suffix = plan_[step:]
+        assert predict(task, suffix, state).status is Status.VALID  # Prop. 5
+        return ReplanResult(
+            RepairStatus.ALREADY_VALID, suffix, (), step, (), clock.cpu(), clock.wall(), prepend(ks, (), step)
+        )
+    attempts: list[Attempt] = []
+    # Candidate kernels K^step … K^(step+lookahead), never the goal itself (that is the fallback).
+    last = min(n - 1, step + lookahead)
+    candidates: list[tuple[float, int, Goal]] = []
+    for j in range(step, last + 1):
+        kernel = ks.kernels[j]
+        if kernel.impossible is not None:
+            attempts.append(Attempt(j, math.inf, "impossible", 0, 0.0, 0.0))
+            continue
+        goal = kernel_goal(task, kernel, state)
+        estimate = math.nan
+        if last > step:
+            t_cpu, t_wall = clock.cpu(), clock.wall()
+            h = _estimate(task, goal, state)
+            if h == math.inf:
+                attempts.append(Attempt(j, h, "dead-end", 0, clock.cpu() - t_cpu, clock.wall() - t_wall))
+                continue
+            estimate = h + (n - j)
+        candidates.append((estimate, j, goal))
+    if last > step:
+        candidates.sort(key=lambda c: (c[0], c[1]))
+    for k, (estimate, j, goal) in enumerate(candidates):
+        remaining = timeout_s - clock.wall()
+        if remaining <= 0:
+            break
+        budget = remaining if k == len(candidates) - 1 else remaining / 2
+        t_cpu, t_wall = clock.cpu(), clock.wall()
+        result = plan(task, state, goal, search=search, timeout_s=budget)
+        if result.status is not PlanStatus.SOLVED:
+            attempts.append(
+                Attempt(j, estimate, result.status.value, 0, clock.cpu() - t_cpu, clock.wall() - t_wall)
+            )
+            continue
+        repaired = result.plan + plan_[j:]
+        if predict(task, repaired, state).status is not Status.VALID:
+            attempts.append(
+                Attempt(j, estimate, "rejected", len(result.plan), clock.cpu() - t_cpu, clock.wall() - t_wall)
+            )
+            continue
+        attempts.append(
+            Attempt(j, estimate, "solved", len(result.plan), clock.cpu() - t_cpu, clock.wall() - t_wall)
+        )
+        return ReplanResult(
+            RepairStatus.PATCHED,
+            repaired,
+            result.plan,
+            j,
+            tuple(attempts),
+            clock.cpu(),
+            clock.wall(),
+            prepend(ks, result.plan, j),
+            f"patch of {len(result.plan)} step(s) to K^{j}, then steps {j}..{n - 1} of the old plan",
+        )
+    if scratch_timeout_s <= 0:
+        return ReplanResult(
+            RepairStatus.FAILED,
+            (),
+            (),
+            None,
+            tuple(attempts),
+            clock.cpu(),
+            clock.wall(),
+            None,
+            "no patch found and no budget for replanning from scratch",
+        )
+    fallback = replan_from_scratch(task, state, timeout_s=scratch_timeout_s, search=search)
+    return ReplanResult(
+        fallback.status,
+        fallback.plan,
+        (),
+        None,
+        (*attempts, *fallback.attempts),
+        clock.cpu(),
+        clock.wall(),
+        fallback.kernels,
+        fallback.detail
+        if fallback.status is RepairStatus.FAILED
+        else "no patch found: replanned from scratch",
+    )
+
+
+def replan_from_scratch(
+    task: Task, state: State, *, timeout_s: float = 60.0, search: str = "gbfs"
+) -> ReplanResult:
+    """Plan from ``state`` to the task's goal, checked by the predictor: the baseline of §8.5."""
+    clock = _Clock()
+    result = plan(task, state, task.goal, search=search, timeout_s=timeout_s)
+    if result.status is not PlanStatus.SOLVED:
+        attempt = Attempt(None, math.nan, result.status.value, 0, clock.cpu(), clock.wall())
+        return ReplanResult(
+            RepairStatus.FAILED,
+            (),
+            (),
+            None,
+            (attempt,),
+            clock.cpu(),
+            clock.wall(),
+            None,
+            f"replanning from scratch: {result.status.value}",
+        )
+    if predict(task, result.plan, state).status is not Status.VALID:
+        attempt = Attempt(None, math.nan, "rejected", len(result.plan), clock.cpu(), clock.wall())
+        return ReplanResult(
+            RepairStatus.FAILED,
+            (),
+            (),
+            None,
+            (attempt,),
+            clock.cpu(),
+            clock.wall(),
+            None,
+            "replanning from scratch: the plan found fails the predictor's check",
+        )
+    attempt = Attempt(None, math.nan, "solved", len(result.plan), clock.cpu(), clock.wall())
+    return ReplanResult(
+        RepairStatus.REPLANNED,
+        result.plan,
+        (),
+        None,
+        (attempt,),
+        clock.cpu(),
+        clock.wall(),
+        compute_kernels(task, result.plan),
+        f"new plan of {len(result.plan)} step(s)",
+    )
