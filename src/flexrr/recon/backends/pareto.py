@@ -118,9 +118,8 @@ def _dominates(a: _Label, b: _Label, dirs: Sequence[int], keyed: Sequence[int], 
         if d == UP:
             if av[v] < bv[v] - tol:
                 return False
-        elif d == DOWN:
-            if av[v] > bv[v] + tol:
-                return False
+        elif d == DOWN and av[v] > bv[v] + tol:
+            return False
     return True
 
 
