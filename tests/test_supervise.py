@@ -232,3 +232,16 @@ def test_observation_changing_a_static_fact_is_followed(tmp_path: Path) -> None:
 
 
 __all__ = ["Observation", "domain_from_text"]
+
+
+@pytest.mark.parametrize("events", ["fig6-8", "fig6-9"])
+def test_kernel_monitoring_takes_the_same_decisions(events: str) -> None:
+    _, plain = run_json("run", "zenotravel", "fig6-7", "fig6-7", "--events", events)
+    _, kernel = run_json("run", "zenotravel", "fig6-7", "fig6-7", "--events", events, "--kernel-monitoring")
+    assert without_timings(plain) == without_timings(kernel)
+
+
+def test_kernel_replanning_patches_the_plan() -> None:
+    code, doc = run_json("run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-9", "--kernel-replanning")
+    assert code == 0 and doc["outcome"] == "success"
+    assert doc["kernel_replans"] + doc["replans"] == 1
