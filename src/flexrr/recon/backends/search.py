@@ -21,7 +21,6 @@ import math
 import time
 from collections.abc import Sequence
 
-from flexrr.recon.backends import pareto
 from flexrr.recon.dmap import Choice, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 from flexrr.task import expr as x
@@ -235,25 +234,6 @@ class _Search:
         ]
 
     def run(self) -> BackendAnswer:
-        if self.mode in ("fewest", "any"):
-            try:
-                assignment, labels = pareto.solve(
-                    self.inst,
-                    fewest=self.mode == "fewest",
-                    deadline=self.deadline,
-                    prune=lambda k, values, left: self.prune_goal(k, values, left),
-                )
-            except pareto.TooLarge:
-                pass  # fronts too large: depth-first search instead
-            except pareto.OutOfTime:
-                return BackendAnswer(Answer.TIMEOUT, nodes=self.nodes, detail="dynamic programming")
-            else:
-                if assignment is None:
-                    return BackendAnswer(Answer.INFEASIBLE, nodes=labels, detail="exhaustive (Pareto DP)")
-                proven = True if self.mode == "fewest" else None
-                return BackendAnswer(
-                    Answer.RECONFIGURED, assignment, proven, nodes=labels, detail="Pareto DP"
-                )
         try:
             self.dfs(0, tuple(self.inst.initial), 0)
             finished = True
