@@ -47,7 +47,7 @@ from flexrr.task.stateio import read_observation, state_from_observation
 from flexrr.task.task import State, Task
 from recon_cases import chain_case
 
-PROPERTY = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+PROPERTY = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 # ---------------------------------------------------------------- builders
 
@@ -524,7 +524,7 @@ def _ipc_property(problems: list[Path], examples: int) -> Callable[[], None]:
 @pytest.mark.skipif(not TRAJECTORIES, reason="../shared/benchmarks is not present")
 @pytest.mark.parametrize("domain", sorted({p.parent.name for p in TRAJECTORIES}))
 def test_prop5_ipc_reference_plans_perturbed_states(domain: str) -> None:
-    _ipc_property([p for p in TRAJECTORIES if p.parent.name == domain], 40)()
+    _ipc_property([p for p in TRAJECTORIES if p.parent.name == domain], 60)()
 
 
 @pytest.mark.slow
@@ -792,9 +792,13 @@ def test_cli_json(kernel_cli: Callable[..., tuple[int, str, str]], tmp_path: Pat
     doc = json.loads(out)
     assert len(doc["kernels"]) == 6 and doc["kernels"][5]["before"] is None
     assert doc["check"]["satisfied"] and doc["check"]["status"] == "valid"
-    assert (
-        doc["check"]["safe_modalities"] == ["cruise", "agile"] or "cruise" in doc["check"]["safe_modalities"]
-    )
+    drive = plan[2].action
+    expected = [
+        m.name
+        for m in drive.modalities
+        if predict(task, (*plan[:2], Step(drive, m), *plan[3:]), nominal, 2).status is Status.VALID
+    ]
+    assert "cruise" in expected and doc["check"]["safe_modalities"] == expected
     assert {c["comparison"] for c in doc["kernels"][5]["numeric"]} == {
         "(power r1) > 300",
         "(time) < 50",

@@ -29,8 +29,9 @@ from flexrr.kernel.kernel import Kernel, KernelSet
 from flexrr.kernel.monitor import classify
 from flexrr.kernel.regress import compute_kernels, prepend
 from flexrr.kernel.substitute import variable
+from flexrr.plan import planner
 from flexrr.plan.heuristic import NumericRelaxation, planning_goal
-from flexrr.plan.planner import PlanStatus, plan, relaxed_task
+from flexrr.plan.planner import PlanStatus, relaxed_task
 from flexrr.simulate.predict import Status, predict
 from flexrr.task.expr import Linear, NonLinear, NumCondition, NumExpr
 from flexrr.task.plan import Plan
@@ -122,7 +123,7 @@ class _Clock:
 
 def kernel_replan(
     task: Task,
-    plan_: Plan,
+    plan: Plan,
     step: int,
     state: State,
     kernels: KernelSet | None = None,
@@ -132,29 +133,28 @@ def kernel_replan(
     lookahead: int = 0,
     search: str = "gbfs",
 ) -> ReplanResult:
-    """Repair ``plan_`` at ``step`` from the observed ``state`` by kernel replanning (§8.4.3).
+    """Repair ``plan`` at ``step`` from the observed ``state`` by kernel replanning (§8.4.3).
 
     ``timeout_s`` bounds the patch search (all kernels tried together);
     ``scratch_timeout_s`` bounds the fallback, replanning from scratch
-    (0: no fallback). ``kernels`` are those of ``plan_`` (computed when not
+    (0: no fallback). ``kernels`` are those of ``plan`` (computed when not
     given).
     """
-    if not 0 <= step <= len(plan_):
-        raise ValueError(f"step {step} is outside the plan (0..{len(plan_)})")
+    if not 0 <= step <= len(plan):
+        raise ValueError(f"step {step} is outside the plan (0..{len(plan)})")
     if lookahead < 0:
         raise ValueError("lookahead must be at least 0")
     clock = _Clock()
-    ks = compute_kernels(task, plan_) if kernels is None else kernels
-    if ks.plan is not plan_ and ks.plan != plan_:
+    ks = compute_kernels(task, plan) if kernels is None else kernels
+    if ks.plan is not plan and ks.plan != plan:
         raise ValueError("the kernels are not the kernels of this plan")
     if ks.goal is not task.goal and ks.goal != task.goal:
         raise ValueError(
             "kernel replanning repairs towards the task's goal: the kernels are for another goal"
         )
-    n = len(plan_)
-    if classify(ks, state, step) is Status.VALID:
-        suffix = plan_[step:]
-        assert predict(task, suffix, state).status is Status.VALID  # Prop. 5
+    n = len(plan)
+    suffix = plan[step:]
+    if classify(ks, state, step) is Status.VALID and predict(task, suffix, state).status is Status.VALID:
         return ReplanResult(
             RepairStatus.ALREADY_VALID, suffix, (), step, (), clock.cpu(), clock.wall(), prepend(ks, (), step)
         )
@@ -185,13 +185,13 @@ def kernel_replan(
             break
         budget = remaining if k == len(candidates) - 1 else remaining / 2
         t_cpu, t_wall = clock.cpu(), clock.wall()
-        result = plan(task, state, goal, search=search, timeout_s=budget)
+        result = planner.plan(task, state, goal, search=search, timeout_s=budget)
         if result.status is not PlanStatus.SOLVED:
             attempts.append(
                 Attempt(j, estimate, result.status.value, 0, clock.cpu() - t_cpu, clock.wall() - t_wall)
             )
             continue
-        repaired = result.plan + plan_[j:]
+        repaired = result.plan + plan[j:]
         if predict(task, repaired, state).status is not Status.VALID:
             attempts.append(
                 Attempt(j, estimate, "rejected", len(result.plan), clock.cpu() - t_cpu, clock.wall() - t_wall)
@@ -244,7 +244,7 @@ def replan_from_scratch(
 ) -> ReplanResult:
     """Plan from ``state`` to the task's goal, checked by the predictor: the baseline of §8.5."""
     clock = _Clock()
-    result = plan(task, state, task.goal, search=search, timeout_s=timeout_s)
+    result = planner.plan(task, state, task.goal, search=search, timeout_s=timeout_s)
     if result.status is not PlanStatus.SOLVED:
         attempt = Attempt(None, math.nan, result.status.value, 0, clock.cpu(), clock.wall())
         return ReplanResult(
