@@ -21,7 +21,7 @@ import math
 import time
 from collections.abc import Sequence
 
-from flexrr.recon.dmap import Choice, DmapInstance
+from flexrr.recon.dmap import DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 from flexrr.task import expr as x
 
@@ -32,119 +32,26 @@ class _Timeout(Exception):
     pass
 
 
-def _lin_interval(e: x.Linear, layer: Sequence[tuple[float, float]]) -> tuple[float, float]:
-    lo = hi = e.const
-    for v, c in e.terms:
-        a, b = c * layer[v][0], c * layer[v][1]
-        if math.isnan(a) or math.isnan(b):
-            return (-INF, INF)
-        lo += min(a, b)
-        hi += max(a, b)
-    return lo, hi
-
-
-def _layers(inst: DmapInstance) -> list[list[tuple[float, float]]]:
-    """Forward interval propagation: every value variable v can take in layer k, over all choices."""
-    layer = [(v, v) for v in inst.initial]
-    layers = [layer]
-    for options in inst.choices:
-        nxt = list(layer)
-        touched = {v for choice in options for v, _ in choice.effects}
-        for v in touched:
-            lo, hi = INF, -INF
-            for choice in options:
-                e = dict(choice.effects).get(v)
-                if e is None:
-                    a, b = layer[v]
-                elif isinstance(e, x.Linear):
-                    a, b = _lin_interval(e, layer)
-                else:
-                    a, b = -INF, INF
-                lo, hi = min(lo, a), max(hi, b)
-            nxt[v] = (lo, hi) if lo <= hi else (-INF, INF)
-        layers.append(nxt)
-        layer = nxt
-    return layers
-
-
-def _delta(choice: Choice, v: int) -> x.NumExpr:
-    """The change the choice makes to variable v, as an expression over the layer before."""
-    e = dict(choice.effects).get(v)
-    if e is None:
-        return x.Linear(0.0)
-    return x.add(e, x.Linear(0.0, ((v, -1.0),)))
-
-
-def _gain_bounds(
-    inst: DmapInstance, layers: list[list[tuple[float, float]]], weights: dict[int, float]
-) -> tuple[list[float], list[float]]:
-    """For ``Σ wᵥ·vᵥ``: per step, the most the plan's own choice can add, and the most any other can add beyond it."""
-    current: list[float] = []
-    extra: list[float] = []
-    for k, options in enumerate(inst.choices):
-        uppers = []
-        for choice in options:
-            total = x.Linear(0.0)
-            linear = True
-            for v, w in weights.items():
-                d = _delta(choice, v)
-                if not isinstance(d, x.Linear):
-                    linear = False
-                    break
-                total = total.plus(d.scaled(w))
-            uppers.append(_lin_interval(total, layers[k])[1] if linear else INF)
-        cur = inst.current[k]
-        base = uppers[cur] if cur >= 0 else max(uppers, default=0.0)
-        current.append(base)
-        extra.append(max(0.0, max(uppers, default=0.0) - base) if uppers else 0.0)
-    return current, extra
-
-
-class _Bound:
-    """An upper bound on a linear form at the last layer, from layer k with at most d more changes.
-
-    The plan's own choices contribute at most ``current[t]`` each; a change at
-    step t adds at most ``extra[t]`` more; with d changes, the d largest extras
-    of the remaining steps. Sound because the layers' intervals contain every
-    reachable value.
-    """
-
-    def __init__(self, expr: x.Linear, current: list[float], extra: list[float]) -> None:
-        self.expr = expr
-        n = len(current)
-        self.suffix = [0.0] * (n + 1)
-        for t in range(n - 1, -1, -1):
-            self.suffix[t] = self.suffix[t + 1] + current[t]
-        # top[k][d]: sum of the d largest extras among steps k..
-        self.top: list[list[float]] = []
-        for k in range(n + 1):
-            gains = sorted(extra[k:], reverse=True)
-            sums = [0.0]
-            for g in gains:
-                sums.append(sums[-1] + g)
-            self.top.append(sums)
-
-    def upper(self, k: int, values: Sequence[float], changes_left: int) -> float:
-        top = self.top[k]
-        d = min(max(changes_left, 0), len(top) - 1)
-        return self.expr.evaluate(values) + self.suffix[k] + top[d]
-
-
-def _suffix_bounds(
-    inst: DmapInstance, layers: list[list[tuple[float, float]]]
-) -> list[list[tuple[float, float]]]:
-    """``bounds[k][v]``: least and greatest total change of variable v over steps k.. (from the layer intervals)."""
+def _suffix_bounds(inst: DmapInstance) -> list[list[tuple[float, float]]]:
+    """``bounds[k][v]``: least and greatest total change of variable v over steps k.. (±inf if unknown)."""
     nvars = len(inst.variables)
     bounds = [[(0.0, 0.0)] * nvars for _ in range(inst.steps + 1)]
     for k in range(inst.steps - 1, -1, -1):
         row = list(bounds[k + 1])
-        touched = {v for choice in inst.choices[k] for v, _ in choice.effects}
-        for v in touched:
+        for v in range(nvars):
             lo_step, hi_step = INF, -INF
             for choice in inst.choices[k]:
-                d = _delta(choice, v)
-                a, b = _lin_interval(d, layers[k]) if isinstance(d, x.Linear) else (-INF, INF)
-                lo_step, hi_step = min(lo_step, a), max(hi_step, b)
+                delta: tuple[float, float] = (0.0, 0.0)
+                for var, e in choice.effects:
+                    if var != v:
+                        continue
+                    if isinstance(e, x.Linear) and e.terms == ((v, 1.0),):
+                        delta = (e.const, e.const)
+                    else:
+                        delta = (-INF, INF)
+                lo_step, hi_step = min(lo_step, delta[0]), max(hi_step, delta[1])
+            if lo_step == INF:  # no choice: the instance is infeasible anyway
+                lo_step = hi_step = 0.0
             lo, hi = row[v]
             row[v] = (lo + lo_step, hi + hi_step)
         bounds[k] = row
@@ -192,24 +99,7 @@ class _Search:
         self.inst = inst
         self.request = request
         self.tol = inst.tolerance
-        layers = _layers(inst)
-        self.bounds = _suffix_bounds(inst, layers)
-        # goal conditions as upper bounds of ≥-forms (e ≥ 0 / e > 0): prune when even the best falls short
-        self.goal_bounds: list[tuple[_Bound, bool]] = []
-        for c in inst.goal:
-            if not isinstance(c.expr, x.Linear):
-                continue
-            forms = {
-                ">=": [(1.0, False)],
-                ">": [(1.0, True)],
-                "<=": [(-1.0, False)],
-                "<": [(-1.0, True)],
-                "=": [(1.0, False), (-1.0, False)],
-            }[c.op]
-            for sign, strict in forms:
-                expr = c.expr.scaled(sign)
-                current, extra = _gain_bounds(inst, layers, dict(expr.terms))
-                self.goal_bounds.append((_Bound(expr, current, extra), strict))
+        self.bounds = _suffix_bounds(inst)
         self.deadline = time.perf_counter() + request.timeout_s
         self.nodes = 0
         self.goal_linear = [(c.expr, c.op) for c in inst.goal if isinstance(c.expr, x.Linear)]
@@ -251,12 +141,7 @@ class _Search:
         return BackendAnswer(Answer.RECONFIGURED, self.best, optimal, value, nodes=self.nodes)
 
     # ------------------------------------------------------------ search
-    def prune_goal(self, k: int, values: tuple[float, ...], changes_left: int | None = None) -> bool:
-        left = self.inst.steps if changes_left is None else changes_left
-        for bound, strict in self.goal_bounds:
-            best = bound.upper(k, values, left)
-            if best < -self.tol or (strict and best <= self.tol):
-                return True
+    def prune_goal(self, k: int, values: tuple[float, ...]) -> bool:
         bounds = self.bounds[k]
         for e, op in self.goal_linear:
             lo, hi = _interval(e, values, bounds)
@@ -264,8 +149,8 @@ class _Search:
                 return True
         if self.objective is not None and self.best is not None:
             lo, hi = _interval(self.objective, values, bounds)
-            objective_bound = lo if self.sign > 0 else -hi
-            if objective_bound > self.best_value + 1e-9 * max(1.0, abs(self.best_value)):
+            bound = lo if self.sign > 0 else -hi
+            if bound > self.best_value + 1e-9 * max(1.0, abs(self.best_value)):
                 return True
         return False
 
@@ -297,9 +182,6 @@ class _Search:
             return
         if self.prune_goal(k, values):
             self.memo[key] = inst.steps
-            return
-        if self.mode == "fewest" and self.prune_goal(k, values, budget):
-            self.memo[key] = max(budget, self.memo.get(key, -1))
             return
         options = inst.choices[k]
         current = inst.current[k]
