@@ -21,7 +21,7 @@ from functools import cache
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, currently_in_test_context, event, given, settings
 from hypothesis import strategies as st
 
 import flexrr.cli.main as cli
@@ -77,8 +77,9 @@ def agree_everywhere(task: Task, kernels: KernelSet, state: State) -> list[Statu
         assert classify(kernels, state, j) is expected, (j, state, kernels.kernels[j])
         assert kernels.kernels[j].holds(state, task.tolerance) == (expected is Status.VALID)
         statuses.append(expected)
-    for status in sorted({s.value for s in statuses}):
-        event(f"some step {status}")
+    if currently_in_test_context():  # called from plain tests too
+        for status in sorted({s.value for s in statuses}):
+            event(f"some step {status}")
     return statuses
 
 

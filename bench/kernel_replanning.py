@@ -1,0 +1,369 @@
+"""Benchmark: kernel replanning vs replanning from scratch on ZenoTravel (thesis §8.5, Fig. 8.1-8.4).
+
+Cases, as in §8.5: the 7 hardest IPC-2002 numeric ZenoTravel problems
+(p14-p20 of ../shared/benchmarks/zenotravel-numeric), each with 5 amounts of
+fuel noise, in two domains:
+
+* **normal**: the IPC-2002 domain as it is (an aircraft refuels anywhere);
+* **hard**: refuel only in a city with a refuel station
+  (bench/data/zenotravel-hard/domain.pddl, predicate ``(station ?c)``); the
+  stations, added to each problem's ``:init`` here, are the even-numbered
+  cities plus every aircraft's starting city (so that every problem stays
+  solvable).
+
+For each problem flexrr's planner finds the plan (not timed). The plan is
+then executed with noise: every flight burns ``level × u`` more fuel than
+modelled (``u`` uniform in [0.5, 1.5], seeded by the case; never more than
+the tank holds), levels 10, 25, 50, 75 and 100 %. Before each step the plan is monitored with its kernels
+(Def. 17); at the first step where it is not valid, the same repair problem
+(observed state, step, plan) is solved three ways:
+
+* **kernel**: kernel replanning as in the thesis — a patch to Kⁱ, then the
+  old suffix — falling back to replanning from scratch if no patch is found
+  within its budget (``lookahead=0``);
+* **kernel+**: the same with the extension of §8.6: the kernels Kⁱ … Kⁱ⁺ᵏ
+  are tried in the order of their estimated repaired-plan length;
+* **scratch**: replanning from scratch (the observed state to the goal).
+
+Each repair is timed in CPU seconds (``time.process_time``, the planner
+and the predictor's check included) and its plan length counted (for the
+kernel: patch + old suffix, as in §8.5.2). Every plan is re-checked by the
+predictor. The thesis' findings (Metric-FF, 2013): kernel replanning always
+under 1 s and never slower than replanning from scratch (which took up to
+25 s on the hard domain); plan lengths similar, kernel replanning slightly
+shorter on the hard domain.
+
+The built-in planner breaks ties in an order that depends on Python's string
+hashing, so the script re-runs itself with ``PYTHONHASHSEED=0`` (unless the
+variable is set) to make a run reproducible.
+
+Usage::
+
+    .venv/bin/python bench/kernel_replanning.py            # 70 cases (tens of minutes)
+    .venv/bin/python bench/kernel_replanning.py --smoke    # 8 cases, under 2 minutes
+    .venv/bin/python bench/kernel_replanning.py --json out.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import random
+import re
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from flexrr.kernel.kernel import KernelSet
+from flexrr.kernel.monitor import classify
+from flexrr.kernel.regress import compute_kernels
+from flexrr.kernel.replan import RepairStatus, ReplanResult, kernel_replan, replan_from_scratch
+from flexrr.lang.load import load_domain, problem_from_text
+from flexrr.lang.model import Domain
+from flexrr.plan.planner import PlanStatus, plan
+from flexrr.simulate.apply import apply
+from flexrr.simulate.predict import Status, predict
+from flexrr.task.ground import ground
+from flexrr.task.plan import Plan
+from flexrr.task.task import State, Task
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_BENCHMARKS = HERE.parents[1] / "shared" / "benchmarks"
+HARD_DOMAIN = HERE / "data" / "zenotravel-hard" / "domain.pddl"
+PROBLEMS = tuple(range(14, 21))
+LEVELS = (0.10, 0.25, 0.50, 0.75, 1.00)
+
+
+def with_stations(text: str) -> str:
+    """The problem with ``(station c)`` for every even-numbered city and every aircraft's starting city."""
+    cities = sorted(set(re.findall(r"\b(city\d+)\s*-\s*city", text)), key=lambda c: int(c[4:]))
+    init = text.split("(:goal")[0]
+    starts = set(re.findall(r"\(at\s+plane\d+\s+(city\d+)\)", init))
+    stations = [c for c in cities if int(c[4:]) % 2 == 0 or c in starts]
+    return text.replace("(:init", "(:init " + " ".join(f"(station {c})" for c in stations), 1)
+
+
+def load_case(benchmarks: Path, variant: str, problem: int) -> Task:
+    folder = benchmarks / "zenotravel-numeric"
+    text = (folder / f"p{problem:02d}.pddl").read_text()
+    domain: Domain
+    if variant == "hard":
+        domain = load_domain(HARD_DOMAIN)
+        text = with_stations(text)
+    else:
+        domain = load_domain(folder / "domain.pddl")
+    return ground(domain, problem_from_text(text, domain, f"{variant}-p{problem:02d}.pddl"))
+
+
+def execute_with_noise(
+    task: Task, plan_: Plan, kernels: KernelSet, level: float, seed: str
+) -> tuple[int, State, Status] | None:
+    """Run the plan with extra fuel burnt by every flight until the kernels say it is not valid.
+
+    Returns the step, the observed state before it and the status there, or
+    ``None`` when the plan stayed valid to the end.
+    """
+    rng = random.Random(seed)
+    used = task.fluent_ids["(total-fuel-used)"]
+    state = task.init
+    for i, step in enumerate(plan_):
+        status = classify(kernels, state, i)
+        if status is not Status.VALID:
+            return i, state, status
+        after = apply(state, step.action, step.modality)
+        if step.action.schema in ("fly", "zoom"):
+            values = list(after.values)
+            for e in step.modality.effects:
+                if e.op == "decrease" and task.fluents[e.target].startswith("(fuel "):
+                    extra = (state.values[e.target] - after.values[e.target]) * level * rng.uniform(0.5, 1.5)
+                    extra = min(extra, max(0.0, after.values[e.target]))  # a tank cannot go below empty
+                    values[e.target] -= extra
+                    values[used] += extra
+            after = State(after.atoms, tuple(values))
+        state = after
+    status = classify(kernels, state, len(plan_))
+    return None if status is Status.VALID else (len(plan_), state, status)
+
+
+@dataclass
+class Repair:
+    status: str
+    cpu_s: float
+    length: int  # of the plan to run from the observed state (patch + old suffix for a patch)
+    patch: int  # patch length (0 unless patched)
+    kernel: int | None  # the kernel the patch reaches
+    attempts: list[tuple[int | None, str]]  # (kernel or None for the goal, outcome) of each planning call
+
+
+@dataclass
+class Row:
+    variant: str
+    problem: int
+    level: float
+    plan_length: int
+    plan_s: float
+    failed_at: int | None
+    kernel: Repair | None
+    kernel_plus: Repair | None
+    scratch: Repair | None
+
+
+def _repair(result: ReplanResult, task: Task, state: State) -> Repair:
+    if result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED):
+        assert predict(task, result.plan, state).status is Status.VALID  # kernel_replan checked it too
+    attempts = [(a.kernel, a.status) for a in result.attempts]
+    return Repair(
+        result.status.value, result.cpu_s, len(result.plan), len(result.patch), result.kernel, attempts
+    )
+
+
+def run_case(
+    task: Task,
+    plan_: Plan,
+    kernels: KernelSet,
+    variant: str,
+    problem: int,
+    level: float,
+    plan_s: float,
+    args: argparse.Namespace,
+) -> Row:
+    found = execute_with_noise(task, plan_, kernels, level, f"{variant}-{problem}-{level}")
+    row = Row(variant, problem, level, len(plan_), plan_s, None, None, None, None)
+    if found is None:
+        return row
+    step, state, _ = found
+    row.failed_at = step
+    row.kernel = _repair(
+        kernel_replan(
+            task,
+            plan_,
+            step,
+            state,
+            kernels,
+            timeout_s=args.kernel_timeout,
+            scratch_timeout_s=args.scratch_timeout,
+        ),
+        task,
+        state,
+    )
+    row.kernel_plus = _repair(
+        kernel_replan(
+            task,
+            plan_,
+            step,
+            state,
+            kernels,
+            timeout_s=args.kernel_timeout,
+            scratch_timeout_s=args.scratch_timeout,
+            lookahead=args.lookahead,
+        ),
+        task,
+        state,
+    )
+    row.scratch = _repair(replan_from_scratch(task, state, timeout_s=args.scratch_timeout), task, state)
+    return row
+
+
+def _fmt(r: Repair | None) -> str:
+    if r is None:
+        return f"{'—':>24}"
+    how = {"patched": f"K^{r.kernel}+{r.patch}", "replanned": "scratch", "failed": "failed"}.get(
+        r.status, r.status
+    )
+    return f"{how:>10} {r.length:>4} {r.cpu_s:>8.3f}s"
+
+
+def report(rows: list[Row]) -> None:
+    print(
+        f"kernel replanning vs replanning from scratch, ZenoTravel (§8.5), Python {platform.python_version()}"
+    )
+    header = (
+        f"{'domain':>6} {'prob':>4} {'noise':>5} {'plan':>4} {'fail@':>5} | {'kernel: how len cpu':>24} |"
+        f" {'kernel+: how len cpu':>24} | {'scratch: how len cpu':>24} | faster"
+    )
+    for variant in sorted({r.variant for r in rows}, key=["normal", "hard"].index):
+        print()
+        print(header)
+        for r in (r for r in rows if r.variant == variant):
+            faster = ""
+            if r.kernel is not None and r.scratch is not None:
+                faster = "yes" if r.kernel.cpu_s < r.scratch.cpu_s else "NO"
+            fail = "-" if r.failed_at is None else str(r.failed_at)
+            print(
+                f"{r.variant:>6} {f'p{r.problem:02d}':>4} {r.level:>5.2f} {r.plan_length:>4} {fail:>5} |"
+                f" {_fmt(r.kernel)} | {_fmt(r.kernel_plus)} | {_fmt(r.scratch)} | {faster}"
+            )
+        summary(variant, [r for r in rows if r.variant == variant])
+
+
+Pick = Callable[[Row], "Repair | None"]
+
+
+def _pairs(rows: list[Row], pick: Pick) -> list[tuple[Row, Repair, Repair]]:
+    """The cases that needed a repair, with the repair picked and the one from scratch."""
+    out = []
+    for r in rows:
+        k, s = pick(r), r.scratch
+        if k is not None and s is not None:
+            out.append((r, k, s))
+    return out
+
+
+def summary(variant: str, rows: list[Row]) -> None:
+    repaired = _pairs(rows, lambda r: r.kernel)
+    print(f"  {variant}: {len(rows)} cases, {len(repaired)} became not valid under noise")
+    if not repaired:
+        return
+    picks: tuple[tuple[str, Pick], ...] = (
+        ("kernel", lambda r: r.kernel),
+        ("kernel+", lambda r: r.kernel_plus),
+    )
+    for label, pick in picks:
+        cases = _pairs(rows, pick)
+        ks = [k for _, k, _ in cases]
+        faster = sum(1 for _, k, s in cases if k.cpu_s < s.cpu_s)
+        patched = sum(1 for k in ks if k.status == "patched")
+        print(
+            f"  {label:>8}: patched {patched}/{len(cases)}, faster than scratch on {faster}/{len(cases)};"
+            f" cpu max {max(k.cpu_s for k in ks):.3f}s median {statistics.median(k.cpu_s for k in ks):.3f}s;"
+            f" under 1 s on {sum(1 for k in ks if k.cpu_s < 1)}/{len(cases)}"
+        )
+        both = [(k, s) for _, k, s in cases if k.status != "failed" and s.status != "failed"]
+        if both:
+            print(
+                f"  {'':>8}  mean plan length {statistics.mean(k.length for k, _ in both):.1f}"
+                f" vs scratch {statistics.mean(s.length for _, s in both):.1f}"
+                f" (over the {len(both)} cases both solved); never longer on average per problem:"
+                f" {_never_longer(cases)}"
+            )
+    scratch = [s for _, _, s in repaired]
+    print(
+        f"   scratch: solved {sum(1 for s in scratch if s.status != 'failed')}/{len(scratch)};"
+        f" cpu max {max(s.cpu_s for s in scratch):.3f}s median {statistics.median(s.cpu_s for s in scratch):.3f}s"
+    )
+    print(
+        "    thesis: kernel replanning always under 1 s and never slower than from scratch (up to 25 s on"
+        " the hard domain); plan lengths similar, kernel replanning slightly shorter on the hard domain"
+    )
+
+
+def _never_longer(cases: list[tuple[Row, Repair, Repair]]) -> str:
+    worse = []
+    for p in sorted({r.problem for r, _, _ in cases}):
+        both = [
+            (k, s) for r, k, s in cases if r.problem == p and k.status != "failed" and s.status != "failed"
+        ]
+        if both and statistics.mean(k.length for k, _ in both) > statistics.mean(s.length for _, s in both):
+            worse.append(f"p{p:02d}")
+    return "yes" if not worse else f"no (longer on {', '.join(worse)})"
+
+
+def main(argv: list[str] | None = None) -> int:
+    if argv is None and os.environ.get("PYTHONHASHSEED") is None:
+        # the built-in planner's choices depend on the order of string-keyed sets (hash randomisation):
+        # fix the hash seed so that a run is reproducible
+        os.execve(
+            sys.executable, [sys.executable, __file__, *sys.argv[1:]], {**os.environ, "PYTHONHASHSEED": "0"}
+        )
+    parser = argparse.ArgumentParser(
+        description="Kernel replanning vs replanning from scratch on ZenoTravel normal and hard (thesis §8.5).",
+        epilog="Exit 1 when a repaired plan fails the predictor's check or an original plan cannot be found.",
+    )
+    parser.add_argument(
+        "--benchmarks", type=Path, default=DEFAULT_BENCHMARKS, help="the shared benchmarks folder"
+    )
+    parser.add_argument("--domains", nargs="+", choices=["normal", "hard"], default=["normal", "hard"])
+    parser.add_argument("--problems", type=int, nargs="+", default=list(PROBLEMS), metavar="N")
+    parser.add_argument("--levels", type=float, nargs="+", default=list(LEVELS), metavar="L")
+    parser.add_argument(
+        "--plan-timeout", type=float, default=300.0, metavar="S", help="for the original plans"
+    )
+    parser.add_argument("--kernel-timeout", type=float, default=30.0, metavar="S", help="patch budget")
+    parser.add_argument(
+        "--scratch-timeout", type=float, default=170.0, metavar="S", help="as the thesis' Replan"
+    )
+    parser.add_argument(
+        "--lookahead", type=int, default=5, metavar="K", help="kernels tried after K^i by kernel+"
+    )
+    parser.add_argument("--smoke", action="store_true", help="p14 and p15, two noise levels: under 2 minutes")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="also write the rows as JSON")
+    args = parser.parse_args(argv)
+    if args.smoke:
+        args.problems, args.levels = [14, 15], [0.25, 1.0]
+        args.kernel_timeout, args.scratch_timeout, args.plan_timeout = 10.0, 30.0, 60.0
+    if not (args.benchmarks / "zenotravel-numeric").is_dir():
+        print(f"no zenotravel-numeric under {args.benchmarks}", file=sys.stderr)
+        return 1
+    rows: list[Row] = []
+    for variant in args.domains:
+        for problem in args.problems:
+            task = load_case(args.benchmarks, variant, problem)
+            t0 = time.process_time()
+            found = plan(task, timeout_s=args.plan_timeout)
+            plan_s = time.process_time() - t0
+            if found.status is not PlanStatus.SOLVED or predict(task, found.plan).status is not Status.VALID:
+                print(f"{variant} p{problem:02d}: no valid plan ({found.status.value})", file=sys.stderr)
+                return 1
+            kernels = compute_kernels(task, found.plan)
+            for level in args.levels:
+                row = run_case(task, found.plan, kernels, variant, problem, level, plan_s, args)
+                rows.append(row)
+                print(
+                    f"  {variant} p{problem:02d} noise {level:.2f}: plan {row.plan_length} (found in {plan_s:.1f}s),"
+                    f" fails at {row.failed_at}; kernel {_fmt(row.kernel)}; scratch {_fmt(row.scratch)}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    report(rows)
+    if args.json is not None:
+        args.json.write_text(json.dumps([asdict(r) for r in rows], indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
