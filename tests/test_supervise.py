@@ -142,7 +142,8 @@ plans = st.lists(st.tuples(st.sampled_from("abcd"), st.sampled_from(["x", "y"]))
 
 
 @settings(max_examples=300, deadline=None)
-@given(a=plans, b=plans, c=plans, alpha=st.floats(1, 10), ratio=st.floats(1, 2), gamma=st.floats(0, 3))
+@given(a=plans, b=plans, c=plans, alpha=st.floats(1, 10), ratio=st.floats(1, 2),
+       gamma=st.one_of(st.just(0.0), st.floats(0.01, 3)))  # a γ of 1e-300 would round stability to 1
 def test_distance_is_a_metric_and_stability_is_in_0_1(a, b, c, alpha, ratio, gamma) -> None:  # type: ignore[no-untyped-def]
     costs = Costs(alpha, gamma, alpha * ratio)  # α ≤ θ ≤ 2α
     assert distance(a, b, costs) == pytest.approx(distance(b, a, costs))
