@@ -20,7 +20,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from flexrr.task.expr import NumCondition, NumExpr
+from flexrr.task.expr import NumCondition, NumExpr, compare
 from flexrr.task.plan import Plan
 from flexrr.task.task import Goal, State, Task
 
@@ -53,17 +53,7 @@ class Comparison:
 
     def holds(self, values: Sequence[float], tol: float) -> bool:
         """True when the comparison holds for ``values`` (false when it reads an undefined value)."""
-        e = self.expr.evaluate(values)
-        op = self.op
-        if op == ">=":
-            return e >= -tol
-        if op == "<=":
-            return e <= tol
-        if op == ">":
-            return e > tol
-        if op == "<":
-            return e < -tol
-        return abs(e) <= tol
+        return compare(self.expr.evaluate(values), self.op, tol)
 
     def as_condition(self) -> NumCondition:
         """The same test as a task condition (what a planner's goal holds)."""

@@ -111,6 +111,19 @@ def divide(a: NumExpr, b: NumExpr) -> NumExpr:
     return NonLinear("/", (a, b))
 
 
+def compare(e: float, op: str, tol: float) -> bool:
+    """``e op 0`` with tolerance: values closer than ``tol`` are equal (see :class:`NumCondition`)."""
+    if op == ">=":
+        return e >= -tol
+    if op == "<=":
+        return e <= tol
+    if op == ">":
+        return e > tol
+    if op == "<":
+        return e < -tol
+    return abs(e) <= tol
+
+
 @dataclass(frozen=True, slots=True)
 class NumCondition:
     """``expr op 0`` where ``expr`` is lhs − rhs; ``text`` is the ground PDDL condition.
@@ -125,17 +138,7 @@ class NumCondition:
     text: str
 
     def holds(self, values: Sequence[float], tol: float) -> bool:
-        e = self.expr.evaluate(values)
-        op = self.op
-        if op == ">=":
-            return e >= -tol
-        if op == "<=":
-            return e <= tol
-        if op == ">":
-            return e > tol
-        if op == "<":
-            return e < -tol
-        return abs(e) <= tol
+        return compare(self.expr.evaluate(values), self.op, tol)
 
 
 @dataclass(frozen=True, slots=True)
