@@ -58,6 +58,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 from flexrr.kernel.kernel import KernelSet
 from flexrr.kernel.monitor import classify
@@ -137,7 +138,13 @@ class Repair:
     length: int  # of the plan to run from the observed state (patch + old suffix for a patch)
     patch: int  # patch length (0 unless patched)
     kernel: int | None  # the kernel the patch reaches
-    attempts: list[tuple[int | None, str]]  # (kernel or None for the goal, outcome) of each planning call
+    # (kernel, or None for the goal; outcome; CPU seconds) of each planning call or dead-end check
+    attempts: list[tuple[int | None, str, float]]
+
+    @property
+    def overhead_s(self) -> float:
+        """CPU seconds spent on kernels (the cost of a repair that then falls back to replanning from scratch)."""
+        return sum(cpu for kernel, _, cpu in self.attempts if kernel is not None)
 
 
 @dataclass
@@ -156,7 +163,7 @@ class Row:
 def _repair(result: ReplanResult, task: Task, state: State) -> Repair:
     if result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED):
         assert predict(task, result.plan, state).status is Status.VALID  # kernel_replan checked it too
-    attempts = [(a.kernel, a.status) for a in result.attempts]
+    attempts = [(a.kernel, a.status, a.cpu_s) for a in result.attempts]
     return Repair(
         result.status.value, result.cpu_s, len(result.plan), len(result.patch), result.kernel, attempts
     )
@@ -209,6 +216,27 @@ def run_case(
     return row
 
 
+def _repair_of(doc: dict[str, Any] | None) -> Repair | None:
+    if doc is None:
+        return None
+    return Repair(**{**doc, "attempts": [tuple(a) for a in doc["attempts"]]})
+
+
+def _row(doc: dict[str, Any]) -> Row:
+    """A row read back from ``--json`` output."""
+    return Row(
+        doc["variant"],
+        doc["problem"],
+        doc["level"],
+        doc["plan_length"],
+        doc["plan_s"],
+        doc["failed_at"],
+        _repair_of(doc["kernel"]),
+        _repair_of(doc["kernel_plus"]),
+        _repair_of(doc["scratch"]),
+    )
+
+
 def _fmt(r: Repair | None) -> str:
     if r is None:
         return f"{'—':>24}"
@@ -233,6 +261,8 @@ def report(rows: list[Row]) -> None:
             faster = ""
             if r.kernel is not None and r.scratch is not None:
                 faster = "yes" if r.kernel.cpu_s < r.scratch.cpu_s else "NO"
+                if r.kernel.status != "patched":
+                    faster = f"fallback (+{r.kernel.overhead_s:.3f}s on kernels)"
             fail = "-" if r.failed_at is None else str(r.failed_at)
             print(
                 f"{r.variant:>6} {f'p{r.problem:02d}':>4} {r.level:>5.2f} {r.plan_length:>4} {fail:>5} |"
@@ -265,19 +295,30 @@ def summary(variant: str, rows: list[Row]) -> None:
     )
     for label, pick in picks:
         cases = _pairs(rows, pick)
-        ks = [k for _, k, _ in cases]
-        faster = sum(1 for _, k, s in cases if k.cpu_s < s.cpu_s)
-        patched = sum(1 for k in ks if k.status == "patched")
-        print(
-            f"  {label:>8}: patched {patched}/{len(cases)}, faster than scratch on {faster}/{len(cases)};"
-            f" cpu max {max(k.cpu_s for k in ks):.3f}s median {statistics.median(k.cpu_s for k in ks):.3f}s;"
-            f" under 1 s on {sum(1 for k in ks if k.cpu_s < 1)}/{len(cases)}"
-        )
-        both = [(k, s) for _, k, s in cases if k.status != "failed" and s.status != "failed"]
+        patched = [(r, k, sc) for r, k, sc in cases if k.status == "patched"]
+        fallback = [(r, k, sc) for r, k, sc in cases if k.status != "patched"]
+        print(f"  {label:>8}: patched {len(patched)}/{len(cases)}")
+        if patched:
+            ks = [k for _, k, _ in patched]
+            print(
+                f"  {'':>8}  on those: faster than scratch on {sum(1 for _, k, sc in patched if k.cpu_s < sc.cpu_s)}"
+                f"/{len(patched)}, cpu max {max(k.cpu_s for k in ks):.3f}s median"
+                f" {statistics.median(k.cpu_s for k in ks):.3f}s, under 1 s on {sum(1 for k in ks if k.cpu_s < 1)}"
+                f"/{len(patched)} (scratch on the same cases: median"
+                f" {statistics.median(sc.cpu_s for _, _, sc in patched):.3f}s)"
+            )
+        if fallback:
+            print(
+                f"  {'':>8}  no kernel reachable on {len(fallback)}: fell back to scratch after"
+                f" {max(k.overhead_s for _, k, _ in fallback):.3f}s at most on kernels;"
+                f" {sum(1 for _, k, _ in fallback if k.status == 'failed')} of these then failed"
+                f" (scratch alone failed on {sum(1 for _, _, sc in fallback if sc.status == 'failed')})"
+            )
+        both = [(k, sc) for _, k, sc in cases if k.status != "failed" and sc.status != "failed"]
         if both:
             print(
                 f"  {'':>8}  mean plan length {statistics.mean(k.length for k, _ in both):.1f}"
-                f" vs scratch {statistics.mean(s.length for _, s in both):.1f}"
+                f" vs scratch {statistics.mean(sc.length for _, sc in both):.1f}"
                 f" (over the {len(both)} cases both solved); never longer on average per problem:"
                 f" {_never_longer(cases)}"
             )
@@ -332,7 +373,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--smoke", action="store_true", help="p14 and p15, two noise levels: under 2 minutes")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the rows as JSON")
+    parser.add_argument(
+        "--report", type=Path, metavar="FILE", help="print the report of a run saved with --json"
+    )
     args = parser.parse_args(argv)
+    if args.report is not None:
+        report([_row(d) for d in json.loads(args.report.read_text())])
+        return 0
     if args.smoke:
         args.problems, args.levels = [14, 15], [0.25, 1.0]
         args.kernel_timeout, args.scratch_timeout, args.plan_timeout = 10.0, 30.0, 60.0

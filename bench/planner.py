@@ -864,6 +864,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if name in planners:
             notes.append(f"{name} = ENHSP through UP with '{params}'")
 
+    if os.environ.get("PYTHONHASHSEED") is None:
+        notes.append(
+            "PYTHONHASHSEED not set: the built-in planner's tie-breaking follows string hashing, so its plans "
+            "and times vary between runs (fixed within one run); set PYTHONHASHSEED=0 to repeat a run exactly"
+        )
     if not args.quiet:
         print(
             f"bench/planner.py: {len(cases)} problems x {len(planners)} planners, {args.workers} worker(s)",
@@ -885,6 +890,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "machine": platform.platform(),
         "enhsp_params": {"enhsp": "-h hadd -s gbfs (UP default)", **ENHSP_PARAMS},
         "started": time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(time.time() - wall)),
+        "pythonhashseed": os.environ.get("PYTHONHASHSEED"),
         "notes": notes,
     }
     result = {

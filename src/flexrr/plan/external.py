@@ -151,7 +151,16 @@ class EnhspPlanner:
         t0 = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix="flexrr-enhsp-") as tmp:
             domain_path, problem_path = write_flattened(task, state, goal, Path(tmp))
-            problem = PDDLReader().parse_problem(str(domain_path), str(problem_path))
+            try:
+                problem = PDDLReader().parse_problem(str(domain_path), str(problem_path))
+            except Exception as exc:  # UP's reader rejects some valid PDDL, e.g. (either ...) types
+                return PlanResult(
+                    PlanStatus.UNSOLVABLE,
+                    (),
+                    self.name,
+                    time_s=time.perf_counter() - t0,
+                    detail=f"Unified Planning cannot read the task: {type(exc).__name__}: {exc}",
+                )
             with ups.OneshotPlanner(name="enhsp") as planner:
                 result = planner.solve(problem, timeout=timeout_s)
         elapsed = time.perf_counter() - t0
