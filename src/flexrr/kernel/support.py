@@ -59,7 +59,7 @@ class SupervisorSupport:
             state,
             self.kernels(task, plan),
             timeout_s=min(10.0, float(config.replan_budget)),
-            scratch_timeout_s=0.001,
+            scratch_timeout_s=0.0,
             lookahead=2,
         )
         if result.status is not RepairStatus.PATCHED:

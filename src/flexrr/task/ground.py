@@ -230,14 +230,15 @@ class _Facts:
     """Atoms reached so far, by predicate, with lazily built indexes on bound positions."""
 
     def __init__(self) -> None:
-        self.by_predicate: dict[str, set[tuple[str, ...]]] = {}
+        # insertion-ordered (a dict, not a set of strings) so that grounding does not depend on PYTHONHASHSEED
+        self.by_predicate: dict[str, dict[tuple[str, ...], None]] = {}
         self.indexes: dict[tuple[str, tuple[int, ...]], dict[tuple[str, ...], list[tuple[str, ...]]]] = {}
 
     def add(self, predicate: str, args: tuple[str, ...]) -> bool:
-        bucket = self.by_predicate.setdefault(predicate, set())
+        bucket = self.by_predicate.setdefault(predicate, {})
         if args in bucket:
             return False
-        bucket.add(args)
+        bucket[args] = None
         return True
 
     def invalidate(self, predicates: set[str]) -> None:
