@@ -61,7 +61,6 @@ import re
 import signal
 import statistics
 import sys
-import tempfile
 import time
 import traceback
 from collections.abc import Sequence
@@ -72,13 +71,12 @@ from typing import Any
 
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.lang.planfile import parse_plan_text
-from flexrr.plan.external import enhsp_available, plan_from_steps, write_flattened
-from flexrr.plan.planner import PlanResult, PlanStatus
+from flexrr.plan.external import EnhspPlanner, enhsp_available
+from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
 from flexrr.simulate.predict import Status, predict
 from flexrr.task.ground import ground
 from flexrr.task.plan import bind_plan, plan_text
-from flexrr.task.task import Goal, State, Task
 
 DEFAULT_BENCHMARKS = Path(__file__).resolve().parents[2] / "shared" / "benchmarks"
 IPC_DOMAINS = ("zenotravel-numeric", "driverlog-numeric", "driverlog-hard-numeric", "rovers-numeric")
@@ -269,41 +267,9 @@ def _reference(domain_text: str, problem_text: str, plan: str, witness: str | No
 # --------------------------------------------------------------------------- planners
 
 
-class EnhspWithParams:
-    """flexrr's ENHSP adapter path (flattened PDDL → UP's reader → UP's ENHSP engine) with other parameters.
-
-    The same steps as :class:`flexrr.plan.external.EnhspPlanner`, which always
-    uses UP's default parameters; only ``params`` is passed on.
-    """
-
-    def __init__(self, name: str, params: str) -> None:
-        self.name = name
-        self.params = params
-
-    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult:
-        import unified_planning.shortcuts as ups
-        from unified_planning.engines import PlanGenerationResultStatus as S
-        from unified_planning.io import PDDLReader
-
-        ups.get_environment().credits_stream = None
-        t0 = time.perf_counter()
-        with tempfile.TemporaryDirectory(prefix="flexrr-bench-enhsp-") as tmp:
-            domain_path, problem_path = write_flattened(task, state, goal, Path(tmp))
-            problem = PDDLReader().parse_problem(str(domain_path), str(problem_path))
-            with ups.OneshotPlanner(name="enhsp", params={"params": self.params}) as planner:
-                result = planner.solve(problem, timeout=timeout_s)
-        elapsed = time.perf_counter() - t0
-        if result.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY) and result.plan is not None:
-            text = "\n".join(
-                f"({a.action.name} {' '.join(str(p) for p in a.actual_parameters)})"
-                for a in result.plan.actions
-            )
-            return PlanResult(
-                PlanStatus.SOLVED, plan_from_steps(task, text, "<enhsp>"), self.name, time_s=elapsed
-            )
-        if result.status == S.TIMEOUT:
-            return PlanResult(PlanStatus.TIMEOUT, (), self.name, time_s=elapsed)
-        return PlanResult(PlanStatus.UNSOLVABLE, (), self.name, time_s=elapsed, detail=result.status.name)
+def EnhspWithParams(name: str, params: str) -> EnhspPlanner:
+    """ENHSP through flexrr's own adapter, with ENHSP options of its own."""
+    return EnhspPlanner(params=params, name=name)
 
 
 def build_planner(name: str) -> Any:

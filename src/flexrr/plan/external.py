@@ -135,9 +135,15 @@ def enhsp_available() -> str | None:
 
 
 class EnhspPlanner:
-    """ENHSP (Scala et al.) through the Unified Planning framework's ``OneshotPlanner``."""
+    """ENHSP (Scala et al.) through the Unified Planning framework's ``OneshotPlanner``.
 
-    name = "enhsp"
+    ``params`` are ENHSP's own command-line options (e.g. ``"-h hadd -s gbfs -ha true"``); None keeps
+    Unified Planning's defaults.
+    """
+
+    def __init__(self, params: str | None = None, name: str = "enhsp") -> None:
+        self.params = params
+        self.name = name
 
     def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult:
         missing = enhsp_available()
@@ -161,7 +167,8 @@ class EnhspPlanner:
                     time_s=time.perf_counter() - t0,
                     detail=f"Unified Planning cannot read the task: {type(exc).__name__}: {exc}",
                 )
-            with ups.OneshotPlanner(name="enhsp") as planner:
+            options = {} if self.params is None else {"params": {"params": self.params}}
+            with ups.OneshotPlanner(name="enhsp", **options) as planner:
                 result = planner.solve(problem, timeout=timeout_s)
         elapsed = time.perf_counter() - t0
         if result.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY) and result.plan is not None:
