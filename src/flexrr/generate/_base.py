@@ -138,6 +138,19 @@ def plan_text(header: str, steps: Sequence[Step], modalities: Sequence[str | Non
     return f"; {header}\n" + "".join(s.text(m) + "\n" for s, m in zip(steps, ms, strict=True))
 
 
+def problem_document(
+    comments: Sequence[str], name: str, domain: str, objects: str, init: Sequence[str], goals: Sequence[str]
+) -> str:
+    """A generated problem's PDDL text: ``comments`` (each already starting with ``;``), then the problem."""
+    return (
+        "".join(comments) + f"(define (problem {name})\n"
+        f"  (:domain {domain})\n"
+        f"  (:objects {objects})\n"
+        f"  (:init\n" + "".join(f"    {fact}\n" for fact in init) + "  )\n"
+        "  (:goal (and\n" + "".join(f"    {g}\n" for g in goals) + "  )))\n"
+    )
+
+
 def draw_witness(rng: random.Random, steps: Sequence[Step], rate: float) -> list[str | None]:
     """Each step that has another option changes to a random one of them with probability ``rate``."""
     out: list[str | None] = []
