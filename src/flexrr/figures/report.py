@@ -1,0 +1,244 @@
+"""``index.html``: every figure and Table 7.1 with what was run, how, and how it compares with the thesis.
+
+The page is static (no scripts, no external assets): for each campaign, an
+explanation of the experiment (from :data:`flexrr.figures.thesis.EXPERIMENTS`),
+the exact command, versions and wall time from the ``campaigns`` table, the
+outcome counts, then each figure with the thesis' statements about it, its
+stated values beside ours, and one sentence for each ordering the thesis
+claims — saying so wherever ours points the other way.
+"""
+
+from __future__ import annotations
+
+import html
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from flexrr.figures import summary
+from flexrr.figures.compare import OrderingCheck, StatedCheck, Verdict, describe, unit_of
+from flexrr.figures.query import CAMPAIGNS, CampaignData, CampaignInfo
+from flexrr.figures.thesis import (
+    EXPERIMENT_BY_CAMPAIGN,
+    GROUPS,
+    TABLE_7_1,
+    TABLE_7_1_ROWS,
+    THESIS,
+    FigureSpec,
+    format_value,
+)
+
+STYLE = """
+body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em; color: #222; }
+table { border-collapse: collapse; margin: 0.6em 0; font-size: 0.9em; }
+td, th { border: 1px solid #bbb; padding: 0.25em 0.55em; vertical-align: top; }
+th { background: #f0f0f0; }
+code { background: #f4f4f4; padding: 0.1em 0.3em; }
+img { max-width: 100%; border: 1px solid #ddd; }
+.missing { color: #8a4b00; }
+.reversed { color: #b00020; font-weight: bold; }
+.equal { color: #7a6000; }
+.agrees { color: #1b6e1b; }
+small { color: #555; }
+"""
+
+
+@dataclass(frozen=True, slots=True)
+class Rendered:
+    """A figure as the report shows it: its spec, the file written (``None`` when skipped) and why skipped."""
+
+    spec: FigureSpec
+    filename: str | None
+    stated: Sequence[StatedCheck]
+    skipped: str | None = None
+
+
+def _e(text: object) -> str:
+    return html.escape(str(text))
+
+
+def _info_html(info: CampaignInfo | None, smoke: bool) -> str:
+    if info is None:
+        return "<p class='missing'>No <code>campaigns</code> row: the command and versions are unknown.</p>"
+    versions = ", ".join(f"{_e(k)} {_e(v)}" for k, v in info.versions.items()) or "not recorded"
+    state = (
+        f"finished {_e(info.finished_at)}, wall time {info.wall_s:.1f} s"
+        if info.complete and info.wall_s is not None
+        else (
+            "finished " + _e(info.finished_at)
+            if info.complete
+            else "<b>incomplete</b> (running, or killed: rerun the command to resume)"
+        )
+    )
+    return (
+        f"<p>Command ({'smoke' if smoke else 'full'} run): <code>{_e(info.command)}</code><br>"
+        f"Budget scale: {info.budget_scale:g} · started {_e(info.started_at)} · {state}<br>"
+        f"Versions: {versions}</p>"
+    )
+
+
+def _outcomes_html(data: CampaignData) -> str:
+    counts = Counter((r.config, r.outcome) for r in data.runs)
+    outcomes = sorted({o for _, o in counts})
+    head = "".join(f"<th>{_e(o)}</th>" for o in outcomes)
+    body = "".join(
+        f"<tr><td>{_e(c)}</td>"
+        + "".join(f"<td>{counts[(c, o)]}</td>" for o in outcomes)
+        + f"<td>{sum(counts[(c, o)] for o in outcomes)}</td></tr>"
+        for c in data.configs()
+    )
+    return f"<table><tr><th>configuration</th>{head}<th>rows</th></tr>{body}</table>"
+
+
+def _stated_html(checks: Sequence[StatedCheck]) -> str:
+    if not checks:
+        return "<p><small>The thesis' text states no number for this figure (shape only).</small></p>"
+    rows = []
+    for c in checks:
+        ours = "–" if c.ours is None else format_value(c.ours, unit_of(c.key))
+        match = {True: "in range", False: "outside", None: "not measured"}[c.matched]
+        rows.append(
+            f"<tr><td>{_e(describe(c.key))}</td><td>{_e(c.stated.label())}</td><td>{_e(ours)}</td>"
+            f"<td>{match}</td><td><small>{_e(c.stated.source)}: “{_e(c.stated.quote)}”</small></td></tr>"
+        )
+    return (
+        "<table><tr><th>quantity</th><th>thesis</th><th>flexrr</th><th></th><th>source</th></tr>"
+        + "".join(rows)
+        + "</table>"
+    )
+
+
+def _orderings_html(checks: Sequence[OrderingCheck]) -> str:
+    shown = [c for c in checks if c.verdict is not Verdict.MISSING]
+    if not shown:
+        return ""
+    items = "".join(f"<li class='{c.verdict.value}'>{_e(c.sentence())}</li>" for c in shown)
+    return f"<ul>{items}</ul>"
+
+
+def _figure_html(r: Rendered, orderings: Sequence[OrderingCheck]) -> str:
+    spec = r.spec
+    notes = "".join(f"<li>{_e(n)}</li>" for n in spec.notes)
+    head = f"<h3 id='fig{_e(spec.number)}'>Fig. {_e(spec.number)} — {_e(spec.caption)} <small>({_e(spec.section)})</small></h3>"
+    if r.filename is None:
+        return head + f"<p class='missing'>Skipped: {_e(r.skipped)}</p>"
+    mine = [c for c in orderings if c.ordering.where == f"Fig. {spec.number}"]
+    return (
+        head
+        + f"<figure><img src='{_e(r.filename)}' alt='Fig. {_e(spec.number)}'></figure>"
+        + f"<p><b>What the thesis says:</b></p><ul>{notes}</ul>"
+        + _stated_html(r.stated)
+        + _orderings_html(mine)
+    )
+
+
+def table_7_1_html(data: CampaignData) -> str:
+    """Table 7.1 as HTML: each cell our mean stability (with its count) above the thesis' value."""
+    head = "".join(f"<th>{_e(label)}</th>" for _, label in GROUPS)
+    rows = []
+    for row, label in TABLE_7_1_ROWS:
+        cells = []
+        for group, _ in GROUPS:
+            mean = summary.stability(data.runs, group, row)
+            thesis = TABLE_7_1.get((row, group))
+            ours = "–" if mean.value is None else f"{mean.value:.3f} <small>(n={mean.n})</small>"
+            value = "" if mean.value is None else f" data-value='{mean.value!r}'"
+            cells.append(
+                f"<td data-row='{row}' data-group='{group}'{value}>{ours}<br>"
+                f"<small>thesis {_e(thesis.label()) if thesis else '##'}</small></td>"
+            )
+        rows.append(f"<tr><th>{_e(label)}</th>{''.join(cells)}</tr>")
+    return f"<table id='table-7-1'><tr><th></th>{head}</tr>{''.join(rows)}</table>"
+
+
+def _experiment_html(
+    campaign: str,
+    data: CampaignData | None,
+    figures: Sequence[Rendered],
+    orderings: Sequence[OrderingCheck],
+    table_png: str | None,
+) -> str:
+    exp = EXPERIMENT_BY_CAMPAIGN[campaign]
+    parts = [
+        f"<h2 id='{_e(campaign)}'>{_e(exp.section)} — {_e(exp.title)}</h2>",
+        f"<p>{_e(exp.what)}</p>",
+        f"<p><b>Configurations:</b> {_e(exp.configs)}<br><b>Thesis budgets:</b> {_e(exp.budgets)}"
+        + (
+            f"<br><b>Budgets here:</b> the thesis' × {data.info.budget_scale:g}"
+            if data is not None and data.info is not None
+            else ""
+        )
+        + "</p>",
+    ]
+    if data is None:
+        parts.append(
+            f"<p class='missing'>This campaign is not in the database: run <code>{_e(exp.bench)}</code> "
+            f"(or <code>{_e(exp.bench)} --smoke</code>) with the same <code>--db</code> to add it.</p>"
+        )
+    else:
+        parts.append(_info_html(data.info, data.smoke))
+        parts.append(_outcomes_html(data))
+    for r in figures:
+        parts.append(_figure_html(r, orderings))
+    if campaign == "competence":
+        parts.append(
+            "<h3 id='table7.1'>Table 7.1 — The Stability measured for each domain <small>(§7.2.2)</small></h3>"
+        )
+        if data is None:
+            parts.append("<p class='missing'>Skipped: the competence campaign is not in the database.</p>")
+        else:
+            parts.append(table_7_1_html(data))
+            if table_png:
+                parts.append(f"<figure><img src='{_e(table_png)}' alt='Table 7.1'></figure>")
+            mine = [c for c in orderings if c.ordering.where == "Table 7.1"]
+            parts.append(_orderings_html(mine))
+    return "\n".join(parts)
+
+
+def _summary_row(campaign: str, data: CampaignData | None) -> str:
+    link = f"<td><a href='#{_e(campaign)}'>{_e(campaign)}</a></td>"
+    if data is None:
+        return f"<tr>{link}<td colspan='3' class='missing'>not in the database</td></tr>"
+    state = "complete" if data.info is not None and data.info.complete else "incomplete"
+    return f"<tr>{link}<td>{'smoke' if data.smoke else 'full'}</td><td>{len(data.runs)}</td><td>{state}</td></tr>"
+
+
+def index_html(
+    db: str,
+    data: Mapping[str, CampaignData],
+    figures: Sequence[Rendered],
+    orderings: Sequence[OrderingCheck],
+    table_png: str | None,
+) -> str:
+    """The whole report page."""
+    reversed_ = [c for c in orderings if c.verdict is Verdict.REVERSED]
+    summary_rows = "".join(_summary_row(c, data.get(c)) for c in CAMPAIGNS)
+    disagreements = (
+        "<ul>" + "".join(f"<li class='reversed'>{_e(c.sentence())}</li>" for c in reversed_) + "</ul>"
+        if reversed_
+        else "<p>None: no ordering the thesis claims is reversed by the rows of this database.</p>"
+    )
+    sections = "\n".join(
+        _experiment_html(
+            campaign,
+            data.get(campaign),
+            [r for r in figures if r.spec.campaign == campaign],
+            orderings,
+            table_png if campaign == "competence" else None,
+        )
+        for campaign in CAMPAIGNS
+    )
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8">
+<title>flexrr: Chapters 7 and 8 of the thesis, reproduced</title>
+<style>{STYLE}</style></head><body>
+<h1>flexrr: Chapters 7 and 8 of the thesis, reproduced</h1>
+<p>Each figure and table of Ch. 7 and §8.5, drawn from <code>{_e(db)}</code> by <code>flexrr figures</code>,
+beside the values the thesis' text states ({_e(THESIS)}). Where the text gives only a plot, the figure says so;
+nothing is read off the thesis' plots.</p>
+<table><tr><th>campaign</th><th>run</th><th>rows</th><th>state</th></tr>{summary_rows}</table>
+<h2>Where our numbers disagree with the thesis in direction</h2>
+{disagreements}
+{sections}
+</body></html>
+"""
