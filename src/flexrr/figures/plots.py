@@ -24,6 +24,7 @@ from pathlib import Path
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from flexrr.figures import summary
 from flexrr.figures.compare import StatedCheck, config_label, describe, group_label, unit_of
@@ -170,6 +171,7 @@ def cpu_figure(spec: FigureSpec, data: CampaignData, checks: Sequence[StatedChec
                 if n:
                     ax.text(x, n, str(n), ha="center", va="bottom", fontsize=7)
         ax.set_xticks(range(len(labels)), labels, fontsize=8)
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel("cases")
         ax.set_title(f"{group_label(group)}: CPU time of the repairs of a case", fontsize=9)
         ax.legend(fontsize=8)
@@ -202,7 +204,16 @@ def _thesis_bar(
             y = bottom + mid if bucket == 0 else bottom
             span = 100 * (s.high - s.low) / 2
             ax.errorbar(x, y, yerr=span, color="black", capsize=3, lw=1)
-        ax.text(x, bottom + mid / 2, s.label(), ha="center", va="center", fontsize=6, rotation=90)
+        ax.text(
+            x,
+            bottom + mid / 2,
+            s.label(),
+            ha="center",
+            va="center",
+            fontsize=6.5,
+            rotation=90,
+            bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0},
+        )
         drawn = True
     return drawn
 

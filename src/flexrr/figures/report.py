@@ -11,12 +11,14 @@ claims — saying so wherever ours points the other way.
 from __future__ import annotations
 
 import html
+import math
+import statistics
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from flexrr.figures import summary
-from flexrr.figures.compare import OrderingCheck, StatedCheck, Verdict, describe, unit_of
+from flexrr.figures.compare import OrderingCheck, StatedCheck, Verdict, config_label, describe, unit_of
 from flexrr.figures.query import CAMPAIGNS, CampaignData, CampaignInfo
 from flexrr.figures.thesis import (
     EXPERIMENT_BY_CAMPAIGN,
@@ -54,7 +56,13 @@ class Rendered:
 
 
 def _e(text: object) -> str:
-    return html.escape(str(text))
+    """Text content, escaped (quotes kept as they are, for readability)."""
+    return html.escape(str(text), quote=False)
+
+
+def _a(text: object) -> str:
+    """An attribute value, escaped for a single-quoted attribute."""
+    return html.escape(str(text), quote=True)
 
 
 def _info_html(info: CampaignInfo | None, smoke: bool) -> str:
@@ -90,6 +98,93 @@ def _outcomes_html(data: CampaignData) -> str:
     return f"<table><tr><th>configuration</th>{head}<th>rows</th></tr>{body}</table>"
 
 
+def _cell(value: float | None, unit: str) -> str:
+    return "–" if value is None else _e(format_value(value, unit))
+
+
+def _ratio(high: float | None, low: float | None) -> str:
+    if high is None or low is None or low <= 0 or not math.isfinite(high):
+        return "–"
+    return f"{high / low:.1f}×"
+
+
+def competence_headline_html(data: CampaignData) -> str:
+    """Per §7.2 test set: competence, median repair CPU (and FLEX-REPLAN/FLEX-RR ratio), mean stability."""
+    configs = [c for c in ("flex-rr", "flex-r", "flex-replan") if c in data.configs()]
+    head = (
+        "<tr><th>test set</th>"
+        + "".join(f"<th>{_e(config_label(c))} competence</th>" for c in configs)
+        + "".join(f"<th>{_e(config_label(c))} median repair CPU</th>" for c in configs)
+        + "<th>FLEX-REPLAN / FLEX-RR median CPU</th><th>FLEX-RR stability</th><th>FLEX-REPLAN stability</th></tr>"
+    )
+    rows = []
+    for group, label in GROUPS:
+        if not summary.in_group(data.runs, group):
+            continue
+        rates = [summary.competence(data.runs, group, c) for c in configs]
+        cpus = {c: summary.median_repair_cpu(data.runs, group, c) for c in configs}
+        rows.append(
+            f"<tr><td>{_e(label)}</td>"
+            + "".join(
+                f"<td>{_cell(r.value, '%')} <small>({r.successes}/{r.total})</small></td>" for r in rates
+            )
+            + "".join(f"<td>{_cell(cpus[c], 's')}</td>" for c in configs)
+            + f"<td>{_ratio(cpus.get('flex-replan'), cpus.get('flex-rr'))}</td>"
+            + f"<td>{_cell(summary.stability(data.runs, group, 'flex-rr').value, '')}</td>"
+            + f"<td>{_cell(summary.stability(data.runs, group, 'flex-replan').value, '')}</td></tr>"
+        )
+    return f"<table class='headline'>{head}{''.join(rows)}</table>"
+
+
+def buckets_headline_html(data: CampaignData) -> str:
+    """Per domain and backend (§7.3/§7.4): cases, share answered within the limit, share very fast, median time."""
+    rows = []
+    for domain in summary.domains_of(data.runs):
+        for backend in dict.fromkeys(r.config for r in data.runs if r.domain == domain):
+            shares = summary.overall_shares(data.runs, domain, backend) or []
+            times = [
+                r.seconds
+                for r in data.runs
+                if r.domain == domain and r.config == backend and r.seconds is not None
+            ]
+            n = sum(1 for r in data.runs if r.domain == domain and r.config == backend)
+            rows.append(
+                f"<tr><td>{_e(domain)}</td><td>{_e(backend)}</td><td>{n}</td>"
+                f"<td>{_cell(1 - shares[-1] if shares else None, '%')}</td><td>{_cell(shares[0] if shares else None, '%')}</td>"
+                f"<td>{_cell(statistics.median(times) if times else None, 's')}</td></tr>"
+            )
+    return (
+        "<table class='headline'><tr><th>domain</th><th>backend</th><th>cases</th><th>success (answer within the "
+        "limit)</th><th>very fast (≤ 100 ms)</th><th>median time</th></tr>" + "".join(rows) + "</table>"
+    )
+
+
+def kernel_headline_html(data: CampaignData) -> str:
+    """Per §8.5 variant and configuration: solved instances, mean CPU and mean plan length over the cases."""
+    rows = []
+    for variant in dict.fromkeys(r.variant for r in data.runs):
+        for config in dict.fromkeys(r.config for r in data.runs if r.variant == variant):
+            mine = [r for r in data.runs if r.variant == variant and r.config == config]
+            solved = sum(r.outcome == summary.KERNEL_SOLVED for r in mine)
+            rows.append(
+                f"<tr><td>{_e(variant)}</td><td>{_e(config_label(config))}</td><td>{solved}/{len(mine)}</td>"
+                f"<td>{_cell(summary.kernel_mean(data.runs, variant, config, 'cpu'), 's')}</td>"
+                f"<td>{_cell(summary.kernel_mean(data.runs, variant, config, 'length'), '')}</td></tr>"
+            )
+    return (
+        "<table class='headline'><tr><th>variant</th><th>configuration</th><th>solved</th><th>mean CPU</th>"
+        "<th>mean plan length</th></tr>" + "".join(rows) + "</table>"
+    )
+
+
+HEADLINES = {
+    "competence": competence_headline_html,
+    "scaling": buckets_headline_html,
+    "optimise": buckets_headline_html,
+    "kernel-replanning": kernel_headline_html,
+}
+
+
 def _stated_html(checks: Sequence[StatedCheck]) -> str:
     if not checks:
         return "<p><small>The thesis' text states no number for this figure (shape only).</small></p>"
@@ -112,20 +207,20 @@ def _orderings_html(checks: Sequence[OrderingCheck]) -> str:
     shown = [c for c in checks if c.verdict is not Verdict.MISSING]
     if not shown:
         return ""
-    items = "".join(f"<li class='{c.verdict.value}'>{_e(c.sentence())}</li>" for c in shown)
+    items = "".join(f"<li class='{_a(c.verdict.value)}'>{_e(c.sentence())}</li>" for c in shown)
     return f"<ul>{items}</ul>"
 
 
 def _figure_html(r: Rendered, orderings: Sequence[OrderingCheck]) -> str:
     spec = r.spec
     notes = "".join(f"<li>{_e(n)}</li>" for n in spec.notes)
-    head = f"<h3 id='fig{_e(spec.number)}'>Fig. {_e(spec.number)} — {_e(spec.caption)} <small>({_e(spec.section)})</small></h3>"
+    head = f"<h3 id='fig{_a(spec.number)}'>Fig. {_e(spec.number)} — {_e(spec.caption)} <small>({_e(spec.section)})</small></h3>"
     if r.filename is None:
         return head + f"<p class='missing'>Skipped: {_e(r.skipped)}</p>"
     mine = [c for c in orderings if c.ordering.where == f"Fig. {spec.number}"]
     return (
         head
-        + f"<figure><img src='{_e(r.filename)}' alt='Fig. {_e(spec.number)}'></figure>"
+        + f"<figure><img src='{_a(r.filename)}' alt='Fig. {_a(spec.number)}'></figure>"
         + f"<p><b>What the thesis says:</b></p><ul>{notes}</ul>"
         + _stated_html(r.stated)
         + _orderings_html(mine)
@@ -160,7 +255,7 @@ def _experiment_html(
 ) -> str:
     exp = EXPERIMENT_BY_CAMPAIGN[campaign]
     parts = [
-        f"<h2 id='{_e(campaign)}'>{_e(exp.section)} — {_e(exp.title)}</h2>",
+        f"<h2 id='{_a(campaign)}'>{_e(exp.section)} — {_e(exp.title)}</h2>",
         f"<p>{_e(exp.what)}</p>",
         f"<p><b>Configurations:</b> {_e(exp.configs)}<br><b>Thesis budgets:</b> {_e(exp.budgets)}"
         + (
@@ -177,7 +272,8 @@ def _experiment_html(
         )
     else:
         parts.append(_info_html(data.info, data.smoke))
-        parts.append(_outcomes_html(data))
+        parts.append("<p><b>Outcomes:</b></p>" + _outcomes_html(data))
+        parts.append("<p><b>Headline numbers:</b></p>" + HEADLINES[campaign](data))
     for r in figures:
         parts.append(_figure_html(r, orderings))
     if campaign == "competence":
@@ -189,14 +285,14 @@ def _experiment_html(
         else:
             parts.append(table_7_1_html(data))
             if table_png:
-                parts.append(f"<figure><img src='{_e(table_png)}' alt='Table 7.1'></figure>")
+                parts.append(f"<figure><img src='{_a(table_png)}' alt='Table 7.1'></figure>")
             mine = [c for c in orderings if c.ordering.where == "Table 7.1"]
             parts.append(_orderings_html(mine))
     return "\n".join(parts)
 
 
 def _summary_row(campaign: str, data: CampaignData | None) -> str:
-    link = f"<td><a href='#{_e(campaign)}'>{_e(campaign)}</a></td>"
+    link = f"<td><a href='#{_a(campaign)}'>{_e(campaign)}</a></td>"
     if data is None:
         return f"<tr>{link}<td colspan='3' class='missing'>not in the database</td></tr>"
     state = "complete" if data.info is not None and data.info.complete else "incomplete"

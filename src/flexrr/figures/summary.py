@@ -83,17 +83,16 @@ def _interval(run: Run) -> int:
 
 
 def interval_labels() -> list[str]:
-    """Labels of the CPU-time intervals of :func:`cpu_histogram`."""
+    """Labels of the CPU-time intervals of :func:`cpu_histogram`: ``0-50 ms``, ``0.1-1 s``, …, ``not solved``."""
     labels: list[str] = []
     low = 0.0
     for edge in CPU_INTERVALS_S:
-        labels.append(f"{_short(low)}-{_short(edge)}")
+        if edge <= 0.1:
+            labels.append(f"{low * 1000:g}-{edge * 1000:g} ms")
+        else:
+            labels.append(f"{low:g}-{edge:g} s")
         low = edge
     return [*labels, "not solved"]
-
-
-def _short(seconds: float) -> str:
-    return f"{seconds * 1000:g} ms" if seconds < 1 else f"{seconds:g} s"
 
 
 def solved_within(runs: Sequence[Run], group: str, config: str, seconds: float) -> float | None:

@@ -48,6 +48,8 @@ class Stated:
             return "≥ " + format_value(self.low, self.unit)
         if self.low <= 0.0:
             return "≤ " + format_value(self.high, self.unit)
+        if self.unit == "%":
+            return f"{100 * self.low:.3g}–{100 * self.high:.3g} %"
         return f"{format_value(self.low, self.unit)}–{format_value(self.high, self.unit)}"
 
     def contains(self, value: float, slack: float = 0.0) -> bool:
@@ -114,17 +116,17 @@ _T71_QUOTE = "Table 7.1: The Stability measured for each domain"
 #: Table 7.1, "The Stability measured for each domain": (row, group) -> stated stability. The thesis leaves
 #: FLEX-RR VIA REPLAN on Planetary Rover (Medium) as "##" (no case was solved via REPLAN), so it is absent.
 TABLE_7_1: Mapping[tuple[str, str], Stated] = {
-    ("flex-rr", "rover-medium"): Stated(0.907, 0.907, _T71, _T71_QUOTE),
-    ("flex-rr", "rover-hard"): Stated(0.807, 0.807, _T71, _T71_QUOTE),
-    ("flex-rr", "driverlog"): Stated(0.971, 0.971, _T71, _T71_QUOTE),
-    ("flex-rr", "zenotravel"): Stated(0.97, 0.97, _T71, _T71_QUOTE),
-    ("flex-replan", "rover-medium"): Stated(0.709, 0.709, _T71, _T71_QUOTE),
-    ("flex-replan", "rover-hard"): Stated(0.646, 0.646, _T71, _T71_QUOTE),
-    ("flex-replan", "driverlog"): Stated(0.791, 0.791, _T71, _T71_QUOTE),
-    ("flex-replan", "zenotravel"): Stated(0.50, 0.50, _T71, _T71_QUOTE),
-    ("via-replan", "rover-hard"): Stated(0.40, 0.40, _T71, _T71_QUOTE),
-    ("via-replan", "driverlog"): Stated(0.85, 0.85, _T71, _T71_QUOTE),
-    ("via-replan", "zenotravel"): Stated(0.62, 0.62, _T71, _T71_QUOTE),
+    ("flex-rr", "rover-medium"): Stated(0.907, 0.907, _T71, _T71_QUOTE, unit=""),
+    ("flex-rr", "rover-hard"): Stated(0.807, 0.807, _T71, _T71_QUOTE, unit=""),
+    ("flex-rr", "driverlog"): Stated(0.971, 0.971, _T71, _T71_QUOTE, unit=""),
+    ("flex-rr", "zenotravel"): Stated(0.97, 0.97, _T71, _T71_QUOTE, unit=""),
+    ("flex-replan", "rover-medium"): Stated(0.709, 0.709, _T71, _T71_QUOTE, unit=""),
+    ("flex-replan", "rover-hard"): Stated(0.646, 0.646, _T71, _T71_QUOTE, unit=""),
+    ("flex-replan", "driverlog"): Stated(0.791, 0.791, _T71, _T71_QUOTE, unit=""),
+    ("flex-replan", "zenotravel"): Stated(0.50, 0.50, _T71, _T71_QUOTE, unit=""),
+    ("via-replan", "rover-hard"): Stated(0.40, 0.40, _T71, _T71_QUOTE, unit=""),
+    ("via-replan", "driverlog"): Stated(0.85, 0.85, _T71, _T71_QUOTE, unit=""),
+    ("via-replan", "zenotravel"): Stated(0.62, 0.62, _T71, _T71_QUOTE, unit=""),
 }
 
 #: §7.2.2: the stability costs the thesis used (Lowrance–Wagner operations).
