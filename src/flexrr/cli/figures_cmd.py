@@ -14,8 +14,6 @@ from typing import Any
 
 from rich.console import Console
 
-from flexrr.figures.render import render
-
 EXIT_OK = 0
 
 
@@ -37,6 +35,8 @@ def add_parser(sub: Any) -> None:
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
+    from flexrr.figures.render import render  # matplotlib takes a second to import: only for this command
+
     result = render(args.db, args.output, smoke=args.smoke)
     if args.json:
         doc = {
