@@ -385,3 +385,19 @@ def test_ordering_verdicts() -> None:
     }
     inf = OrderingCheck(o, "a", "b", float("inf"), float("inf"))
     assert inf.verdict is Verdict.EQUAL
+
+
+def test_competence_beside_the_thesis_is_computed_from_the_rows(full: tuple[Path, Path, Any]) -> None:
+    db, out, _ = full
+    conn = sqlite3.connect(db)
+    done, total = conn.execute(
+        "SELECT SUM(outcome = 'success'), COUNT(*) FROM runs "
+        "WHERE campaign = 'competence' AND domain = 'zenotravel' AND config = 'flex-replan'"
+    ).fetchone()
+    conn.close()
+    page = (out / "index.html").read_text()
+    row = re.search(r"<tr><td>FLEX-REPLAN competence, ZenoTravel</td><td>([^<]+)</td><td>([^<]+)</td>", page)
+    assert row is not None
+    assert row.group(1) == "≈ 75 %"  # the thesis (§7.2.1: about 25 % unsolved)
+    assert row.group(2) == f"{100 * done / total:.3g} %"
+    assert "share of cases where kernel replanning is faster (normal)" in page

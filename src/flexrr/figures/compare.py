@@ -77,6 +77,8 @@ def describe(key: str) -> str:
         return f"{config_label(parts[1])} mean CPU ({parts[0]})"
     if kind == "kernel-max-cpu":
         return f"{config_label(parts[1])} worst CPU ({parts[0]})"
+    if kind == "kernel-faster":
+        return f"share of cases where kernel replanning is faster ({parts[0]})"
     if kind == "kernel-length":
         return f"{config_label(parts[1])} mean plan length ({parts[0]})"
     return key

@@ -260,7 +260,7 @@ def _experiment_html(
         f"<p><b>Configurations:</b> {_e(exp.configs)}<br><b>Thesis budgets:</b> {_e(exp.budgets)}"
         + (
             f"<br><b>Budgets here:</b> the thesis' × {data.info.budget_scale:g}"
-            if data is not None and data.info is not None
+            if data is not None and data.info is not None and campaign != "kernel-replanning"
             else ""
         )
         + "</p>",

@@ -353,7 +353,21 @@ def kernel_metrics(runs: Sequence[Run]) -> dict[str, float]:
             cpus = [c for p in kernel_points(runs, variant, config) for c in p.cpus]
             if cpus:
                 out[f"kernel-max-cpu/{variant}/{config}"] = max(cpus)
+        _put(out, f"kernel-faster/{variant}", kernel_faster(runs, variant))
     return out
+
+
+def kernel_faster(runs: Sequence[Run], variant: str) -> float | None:
+    """The share of a variant's problems where kernel replanning's mean CPU time is below scratch's.
+
+    Only problems where both have a solved instance count; ``None`` when there is none.
+    """
+    kernel = {p.problem: p.cpu.value for p in kernel_points(runs, variant, "kernel")}
+    scratch = {p.problem: p.cpu.value for p in kernel_points(runs, variant, "scratch")}
+    pairs = [(k, scratch[p]) for p, k in kernel.items() if k is not None and scratch.get(p) is not None]
+    if not pairs:
+        return None
+    return sum(k < s for k, s in pairs if s is not None) / len(pairs)
 
 
 def metrics(data: Mapping[str, CampaignData]) -> dict[str, float]:

@@ -456,6 +456,11 @@ FIGURES: tuple[FigureSpec, ...] = (
         "§8.5.1",
         variant="normal",
         stated={
+            "kernel-faster/normal": _s(
+                1.0,
+                "§8.5.1, Figs. 8.1-8.2",
+                "the repair mechanism outperforms the replanning from scratch in all cases we tested",
+            ),
             "kernel-max-cpu/normal/kernel": Stated(
                 0.0,
                 1.0,
@@ -479,6 +484,11 @@ FIGURES: tuple[FigureSpec, ...] = (
         "§8.5.1",
         variant="hard",
         stated={
+            "kernel-faster/hard": _s(
+                1.0,
+                "§8.5.1, Figs. 8.1-8.2",
+                "the repair mechanism outperforms the replanning from scratch in all cases we tested",
+            ),
             "kernel-max-cpu/hard/kernel": Stated(
                 0.0,
                 1.0,
