@@ -33,6 +33,8 @@ from flexrr.figures.thesis import BUCKET_LABELS, GROUPS, TABLE_7_1, TABLE_7_1_RO
 
 DPI = 110
 SHAPE_ONLY = "thesis: shape only, values not stated in text"
+#: The ReCon backends in the order the panels show them (others follow in the order of the rows).
+BACKEND_ORDER = ("search", "smt", "milp", "portfolio")
 
 COLOURS = {
     "flex-rr": "#c0392b",
@@ -226,7 +228,7 @@ def bucket_figure(spec: FigureSpec, data: CampaignData, checks: Sequence[StatedC
     a share for a class, a hatched "thesis" bar beside it shows that share.
     """
     runs = [r for r in data.runs if r.domain == spec.domain]
-    backends = list(dict.fromkeys(r.config for r in runs))
+    backends = _ordered(list(dict.fromkeys(r.config for r in runs)), BACKEND_ORDER)
     fig = _figure(10, 1.6 + 3.4 * len(backends))
     axes = fig.subplots(len(backends), 1, squeeze=False)[:, 0]
     for ax, backend in zip(axes, backends, strict=True):

@@ -105,7 +105,8 @@ def _cell(value: float | None, unit: str) -> str:
 def _ratio(high: float | None, low: float | None) -> str:
     if high is None or low is None or low <= 0 or not math.isfinite(high):
         return "–"
-    return f"{high / low:.1f}×"
+    ratio = high / low
+    return f"{ratio:.0f}×" if ratio >= 10 else f"{ratio:.2g}×"
 
 
 def competence_headline_html(data: CampaignData) -> str:
@@ -133,7 +134,13 @@ def competence_headline_html(data: CampaignData) -> str:
             + f"<td>{_cell(summary.stability(data.runs, group, 'flex-rr').value, '')}</td>"
             + f"<td>{_cell(summary.stability(data.runs, group, 'flex-replan').value, '')}</td></tr>"
         )
-    return f"<table class='headline'>{head}{''.join(rows)}</table>"
+    return (
+        f"<table class='headline'>{head}{''.join(rows)}</table>"
+        "<p><small>Competence: the share of cases whose run reached the goal. Median repair CPU: over every "
+        "repair (one impasse, with all the ReCon and Replan calls it took) of every case, failed ones included; "
+        "a job killed at its hard limit counts as one repair of infinite time. Stability: the mean over the "
+        "repaired cases (Table 7.1).</small></p>"
+    )
 
 
 def buckets_headline_html(data: CampaignData) -> str:
