@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.table import Table
 
 from flexrr import domains
-from flexrr.cli import figures_cmd, kernel_cmd, plan_cmd, recon_cmd, run_cmd
+from flexrr.cli import bench_cmd, figures_cmd, kernel_cmd, plan_cmd, recon_cmd, run_cmd
 from flexrr.errors import FlexrrError, InputError, UsageError
 from flexrr.lang.flatten import compact, flatten
 from flexrr.lang.load import load_domain, load_problem
@@ -302,6 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan_cmd.add_parser(sub)
     run_cmd.add_parsers(sub)
     kernel_cmd.add_parser(sub)
+    bench_cmd.add_parser(sub)
     figures_cmd.add_parser(sub)
 
     p = sub.add_parser("domains", help="list the shipped domains, problems, plans and states")

@@ -1,0 +1,525 @@
+"""The suites of each campaign as job lists: which cases, which configurations, which budgets and limits.
+
+A :class:`Job` is everything a worker needs to run one (case, configuration)
+pair — names and seeds, not objects: the case is rebuilt in the worker from
+its generator arguments (the generators are deterministic), so a job is a
+small JSON document that travels to a local process or a Dask worker alike.
+
+Budgets are the thesis' (§7.1: ReCon 30 s, Replan 170 s, FLEX-REPLAN 200 s;
+§7.3-7.4: 60 s; §8.5 as ``bench/kernel_replanning.py``: patch 30 s, scratch
+170 s, original plan 300 s) times a scale: ``--budget-scale`` times
+:data:`SMOKE_SCALE` for ``--smoke``. A job's hard wall-time limit is its
+total budget times :data:`LIMIT_FACTOR` plus :data:`LIMIT_MARGIN_S`: a job
+that is still running then is killed and recorded as ``timeout``.
+
+The §7.2 suites are :func:`competence_cases`; see its docstring for how a
+case's noise is chosen.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from flexrr.generate import Generated, competence_suite, generate, scaling_suite
+
+log = logging.getLogger(__name__)
+
+CAMPAIGNS = ("competence", "scaling", "optimise", "kernel-replanning")
+
+#: Extra budget factor of ``--smoke`` (on top of ``--budget-scale``).
+SMOKE_SCALE = 0.05
+#: A job's hard limit: LIMIT_FACTOR × its budget + LIMIT_MARGIN_S seconds (setup, grounding, checks).
+LIMIT_FACTOR = 2.0
+LIMIT_MARGIN_S = 20.0
+
+# §7.1 budgets (seconds)
+RECON_BUDGET_S = 30.0
+REPLAN_BUDGET_S = 170.0
+FLEX_REPLAN_BUDGET_S = 200.0
+# §7.3, §7.4
+SCALING_BUDGET_S = 60.0
+# §8.5 (bench/kernel_replanning.py)
+KERNEL_PATCH_BUDGET_S = 30.0
+KERNEL_SCRATCH_BUDGET_S = 170.0
+KERNEL_PLAN_BUDGET_S = 300.0
+
+COMPETENCE_DOMAINS = ("zenotravel", "driverlog", "rover")
+COMPETENCE_CONFIGS = ("flex-rr", "flex-r", "flex-replan")
+SCALING_DOMAINS = ("rover", "driverlog")
+SCALING_BACKENDS = ("search", "smt", "milp")
+KERNEL_VARIANTS = ("normal", "hard")
+KERNEL_CONFIGS = ("kernel", "scratch")
+KERNEL_PROBLEMS = tuple(range(14, 21))
+KERNEL_LEVELS = (0.10, 0.25, 0.50, 0.75, 1.00)
+
+#: §7.4 criteria: minimise this fluent (Rover: communication cost; DriverLog: fuel used).
+OBJECTIVE = {"rover": "comm_cost", "driverlog": "fuel-used"}
+
+#: Run-time noise of §7.2 (``flexrr.supervise.noise`` syntax): two-sided Gaussian on the fluents that
+#: model time and resource use, ``{level}`` the relative standard deviation.
+NOISE = {
+    "zenotravel": "time-spent:gauss:{level},total-fuel-used:gauss:{level}",
+    "driverlog": "time-spent:gauss:{level},fuel-used:gauss:{level}",
+    "rover": "time:gauss:{level},power:gauss:{level},powerc:gauss:{level}",
+}
+NOISE_LEVEL = 0.05
+#: Noise seeds tried per case (the first that meets §7.2's condition is used).
+NOISE_SEEDS = 20
+
+# How many cases ``--smoke`` keeps per domain (and variant).
+SMOKE_CASES = {"competence": 2, "scaling": 4, "optimise": 4, "kernel-replanning": 2}
+
+
+@dataclass(frozen=True, slots=True)
+class Job:
+    """One (case, configuration) of a campaign: what to run, with which seeds, budgets and hard limit.
+
+    ``params`` holds the budgets and whatever the job function needs beyond
+    the generator arguments (noise specification, tightness, backend, …);
+    ``limit_s`` is the wall time after which the job is killed.
+    """
+
+    campaign: str
+    smoke: bool
+    case_id: str
+    config: str
+    domain: str
+    variant: str
+    limit_s: float
+    size: int | None = None
+    seed: int | None = None
+    noise_seed: int | None = None
+    noise_level: float | None = None
+    plan_length: int | None = None
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def key(self) -> tuple[str, str]:
+        return (self.case_id, self.config)
+
+    def as_json(self) -> dict[str, Any]:
+        doc = asdict(self)
+        doc["params"] = dict(self.params)
+        return doc
+
+    @classmethod
+    def from_json(cls, doc: Mapping[str, Any]) -> Job:
+        return cls(**{**doc, "params": dict(doc.get("params", {}))})
+
+    def base_row(self) -> dict[str, Any]:
+        """The columns every row of this job has, whatever its outcome."""
+        return {
+            "campaign": self.campaign,
+            "smoke": int(self.smoke),
+            "case_id": self.case_id,
+            "config": self.config,
+            "domain": self.domain,
+            "variant": self.variant,
+            "size": self.size,
+            "seed": self.seed,
+            "noise_seed": self.noise_seed,
+            "noise_level": self.noise_level,
+            "plan_length": self.plan_length,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Selection:
+    """What part of a campaign to build: smoke or full, which domains, at most how many cases each."""
+
+    smoke: bool = False
+    domains: tuple[str, ...] | None = None
+    limit: int | None = None
+    budget_scale: float = 1.0
+
+    @property
+    def scale(self) -> float:
+        """The factor applied to the thesis' budgets."""
+        return self.budget_scale * (SMOKE_SCALE if self.smoke else 1.0)
+
+
+def limit_for(budget_s: float) -> float:
+    return LIMIT_FACTOR * budget_s + LIMIT_MARGIN_S
+
+
+def spread(items: Sequence[Any], count: int | None) -> list[Any]:
+    """At most ``count`` items spread evenly over ``items`` (all of them when ``count`` is None)."""
+    if count is None or len(items) <= count:
+        return list(items)
+    if count <= 0:
+        return []
+    step = len(items) / count
+    return [items[int(k * step + step / 2)] for k in range(count)]
+
+
+def domains_of(campaign: str, wanted: tuple[str, ...] | None) -> tuple[str, ...]:
+    known = {
+        "competence": COMPETENCE_DOMAINS,
+        "scaling": SCALING_DOMAINS,
+        "optimise": SCALING_DOMAINS,
+        "kernel-replanning": ("zenotravel",),
+    }[campaign]
+    if wanted is None:
+        return known
+    unknown = [d for d in wanted if d not in known]
+    if unknown:
+        raise ValueError(
+            f"campaign {campaign} has no domain {', '.join(unknown)} (known: {', '.join(known)})"
+        )
+    return tuple(d for d in known if d in wanted)
+
+
+def jobs_for(campaign: str, selection: Selection) -> list[Job]:
+    """Every job of ``campaign`` for ``selection``, in a deterministic order."""
+    if campaign == "competence":
+        return competence_jobs(selection)
+    if campaign in ("scaling", "optimise"):
+        return scaling_jobs(selection, optimise=campaign == "optimise")
+    if campaign == "kernel-replanning":
+        return kernel_jobs(selection)
+    raise ValueError(f"unknown campaign '{campaign}' (known: {', '.join(CAMPAIGNS)})")
+
+
+# ---------------------------------------------------------------------------------------- §7.2
+
+
+@dataclass(frozen=True, slots=True)
+class CompetenceCase:
+    """A §7.2 case: a generated problem and plan, and the noise seed its execution is perturbed with."""
+
+    generated: Generated
+    variant: str
+    noise_seed: int
+    first_partial: int  # the first step at which the noisy execution finds the plan partially valid
+
+    @property
+    def case_id(self) -> str:
+        g = self.generated
+        middle = f"-{self.variant}" if self.variant else ""
+        return f"{g.domain}{middle}-n{g.size}-s{g.seed}"
+
+
+def noise_spec(domain: str, level: float) -> str:
+    return NOISE[domain].format(level=f"{level:g}")
+
+
+def competence_cases(domain: str, *, smoke: bool = False, limit: int | None = None) -> list[CompetenceCase]:
+    """The §7.2 test set of ``domain`` with a noise seed per case (cached; see below).
+
+    The problems and plans are ``flexrr.generate.competence_suite``'s, with
+    the generators' own strictness: each numeric goal is drawn a fraction of
+    the way between what the plan reaches and what a known reconfiguration
+    (the *witness*) reaches, so most plans are **partially valid at step 0**
+    and a few — the goals drawn past the witness — have no reconfiguration.
+    This is how §7.2 describes its cases ("vary … for the strictness of the
+    constraints involving numeric fluents", FLEX-R repairing 99 % of
+    ZenoTravel but not all DriverLog cases, where "ReCon has been always able
+    to prove that the assigned DMAP had actually no solution") and how App.
+    B.1 says the thesis' own DMAPs arose: some "directly at the beginning of
+    the execution", the rest from discrepancies injected while the plan runs.
+    A valid base plan (``tightness <= 0``) was tried and rejected: its goals
+    are 1 % slack, so the noise breaks them only near the end of the plan,
+    where no repair — reconfiguration or replan — can win back time already
+    spent; those cases test nothing but luck.
+
+    During execution the simulator perturbs every change to the time and
+    resource fluents by two-sided Gaussian noise (:data:`NOISE`,
+    :data:`NOISE_LEVEL`). The noise seed of a case is the first in
+    0 … :data:`NOISE_SEEDS`-1 under which the noisy execution of the plan as
+    it is (no repair), predicted from the observed state before every step,
+    is partially valid at least once and never invalid — §7.2's condition.
+    A case for which no seed qualifies is left out (and logged).
+    """
+    suite = competence_suite(domain)
+    if domain == "rover":
+        groups = [("medium", [g for g in suite if not g.hard]), ("hard", [g for g in suite if g.hard])]
+    else:
+        groups = [("", suite)]
+    count = SMOKE_CASES["competence"] if smoke else None
+    if limit is not None:
+        count = limit if count is None else min(count, limit)
+    chosen = [(variant, g) for variant, gs in groups for g in spread(gs, count)]
+    seeds = _noise_seeds(domain, chosen)
+    out = []
+    for variant, g in chosen:
+        found = seeds.get(g.name)
+        if found is None:
+            log.warning(
+                "%s: no noise seed in 0..%d makes it partially valid and never invalid", g.name, NOISE_SEEDS
+            )
+            continue
+        out.append(CompetenceCase(g, variant, found[0], found[1]))
+    return out
+
+
+def _noise_seeds(domain: str, chosen: list[tuple[str, Generated]]) -> dict[str, tuple[int, int] | None]:
+    """Case name → (noise seed, first partially valid step), from the cache or by simulating."""
+    cache = _cache_file(domain)
+    known: dict[str, Any] = {}
+    if cache is not None and cache.is_file():
+        try:
+            known = json.loads(cache.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            known = {}
+    out: dict[str, tuple[int, int] | None] = {}
+    changed = False
+    for _, g in chosen:
+        if g.name in known:
+            value = known[g.name]
+            out[g.name] = None if value is None else (int(value[0]), int(value[1]))
+            continue
+        found = choose_noise_seed(g, noise_spec(domain, NOISE_LEVEL))
+        out[g.name] = found
+        known[g.name] = None if found is None else list(found)
+        changed = True
+    if changed and cache is not None:
+        try:
+            cache.parent.mkdir(parents=True, exist_ok=True)
+            tmp = cache.with_suffix(f".tmp{os.getpid()}")
+            tmp.write_text(json.dumps(known, sort_keys=True), encoding="utf-8")
+            tmp.replace(cache)
+        except OSError as exc:  # a cache that cannot be written only costs time
+            log.info("cannot write %s: %s", cache, exc)
+    return out
+
+
+def cache_dir() -> Path | None:
+    """Where suites and plans are cached: ``$FLEXRR_CACHE``, else ``$XDG_CACHE_HOME/flexrr`` (``~/.cache``)."""
+    explicit = os.environ.get("FLEXRR_CACHE")
+    if explicit is not None:
+        return Path(explicit) if explicit else None
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "flexrr"
+
+
+def _cache_file(domain: str) -> Path | None:
+    """The noise-seed cache of ``domain``, keyed by everything the seed choice depends on."""
+    folder = cache_dir()
+    if folder is None:
+        return None
+    key = _source_hash(
+        ["generate", "supervise/noise.py", "supervise/environment.py", "simulate", "task", "lang"],
+        extra=f"{domain}|{noise_spec(domain, NOISE_LEVEL)}|{NOISE_SEEDS}",
+    )
+    return folder / f"competence-{domain}-{key}.json"
+
+
+def _source_hash(parts: list[str], extra: str) -> str:
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256(extra.encode())
+    for part in parts:
+        path = root / part
+        files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
+        for f in files:
+            digest.update(f.relative_to(root).as_posix().encode())
+            digest.update(f.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def choose_noise_seed(generated: Generated, spec: str) -> tuple[int, int] | None:
+    """The first seed under which the noisy, unrepaired execution is partially valid at least once and never invalid.
+
+    Returns (seed, first step found partially valid), or ``None``. The
+    execution stops at the first step whose numeric precondition fails in
+    the simulated world (the plan is not invalid there: it could be
+    reconfigured, which is what the campaign's configurations then do).
+    """
+    from flexrr.simulate.predict import Status, predict
+    from flexrr.supervise.environment import ExecutionError, SimulatedEnvironment, bind_observation
+    from flexrr.supervise.noise import parse_noise
+
+    task, plan = load_generated(generated)
+    noise = parse_noise(spec)
+    for seed in range(NOISE_SEEDS):
+        env = SimulatedEnvironment(task, noise, seed=seed)
+        first: int | None = None
+        invalid = False
+        for i in range(len(plan) + 1):
+            now_task, state = bind_observation(task, env.observe())
+            status = predict(now_task, plan, state, i).status
+            if status is Status.INVALID:
+                invalid = True
+                break
+            if status is Status.PARTIALLY_VALID and first is None:
+                first = i
+            if i == len(plan):
+                break
+            try:
+                env.execute(plan[i])
+            except ExecutionError:
+                break
+        if first is not None and not invalid:
+            return seed, first
+    return None
+
+
+def load_generated(generated: Generated) -> tuple[Any, Any]:
+    """Ground a generated problem on its shipped domain and bind its plan: (task, plan)."""
+    from flexrr import domains
+    from flexrr.lang.load import load_domain, problem_from_text
+    from flexrr.lang.planfile import parse_plan_text
+    from flexrr.task.ground import ground
+    from flexrr.task.plan import bind_plan
+
+    domain = load_domain(domains.resolve_domain(generated.domain))
+    task = ground(domain, problem_from_text(generated.problem_text, domain, f"{generated.name}.pddl"))
+    plan = bind_plan(task, parse_plan_text(generated.plan_text, f"{generated.name}.plan"), generated.name)
+    return task, plan
+
+
+def competence_jobs(selection: Selection) -> list[Job]:
+    """§7.2: every case × FLEX-RR, FLEX-R, FLEX-REPLAN, with the §7.1 budgets scaled."""
+    scale = selection.scale
+    budgets = {
+        "flex-rr": (RECON_BUDGET_S * scale, REPLAN_BUDGET_S * scale),
+        "flex-r": (RECON_BUDGET_S * scale, 0.0),
+        "flex-replan": (0.0, FLEX_REPLAN_BUDGET_S * scale),
+    }
+    jobs = []
+    for domain in domains_of("competence", selection.domains):
+        for case in competence_cases(domain, smoke=selection.smoke, limit=selection.limit):
+            g = case.generated
+            for config in COMPETENCE_CONFIGS:
+                recon, replan = budgets[config]
+                params = {
+                    "hard": g.hard,
+                    "noise": noise_spec(domain, NOISE_LEVEL),
+                    "recon_budget_s": recon,
+                    "replan_budget_s": replan,
+                    "first_partial": case.first_partial,
+                }
+                jobs.append(
+                    Job(
+                        "competence",
+                        selection.smoke,
+                        case.case_id,
+                        config,
+                        domain,
+                        case.variant,
+                        limit_for(recon + replan),
+                        g.size,
+                        g.seed,
+                        case.noise_seed,
+                        NOISE_LEVEL,
+                        g.plan_length,
+                        params,
+                    )
+                )
+    return jobs
+
+
+# ---------------------------------------------------------------------------------------- §7.3 / §7.4
+
+
+def scaling_jobs(selection: Selection, *, optimise: bool) -> list[Job]:
+    """§7.3 (§7.4 with ``optimise``): one ReCon call from step 0 per case and backend (FLEX-R).
+
+    The suites are ``flexrr.generate.scaling_suite``'s (App. B): every plan
+    is partially valid at step 0, so ReCon solves a DMAP over the whole plan,
+    with the fewest changed modalities asked for (§7.3) or minimising
+    :data:`OBJECTIVE` (§7.4). The noise of §7.3 is the generators'
+    strictness (App. B.1); no execution is simulated.
+    """
+    campaign = "optimise" if optimise else "scaling"
+    budget = SCALING_BUDGET_S * selection.scale
+    count = SMOKE_CASES[campaign] if selection.smoke else None
+    if selection.limit is not None:
+        count = selection.limit if count is None else min(count, selection.limit)
+    jobs = []
+    for domain in domains_of(campaign, selection.domains):
+        for g in spread(scaling_suite(domain), count):
+            for backend in SCALING_BACKENDS:
+                params: dict[str, Any] = {"backend": backend, "budget_s": budget}
+                if optimise:
+                    params["objective"] = OBJECTIVE[domain]
+                jobs.append(
+                    Job(
+                        campaign,
+                        selection.smoke,
+                        g.name,
+                        backend,
+                        domain,
+                        "",
+                        limit_for(budget),
+                        g.size,
+                        g.seed,
+                        None,
+                        None,
+                        g.plan_length,
+                        params,
+                    )
+                )
+    return jobs
+
+
+def scaling_generated(job: Job) -> Generated:
+    assert job.size is not None and job.seed is not None
+    return generate(job.domain, job.size, job.seed)
+
+
+# ---------------------------------------------------------------------------------------- §8.5
+
+
+def kernel_case_id(variant: str, problem: int, level: float) -> str:
+    return f"zeno-{variant}-p{problem:02d}-l{level:g}"
+
+
+def kernel_jobs(selection: Selection) -> list[Job]:
+    """§8.5: the 7 hardest IPC-2002 ZenoTravel problems × 5 fuel-noise levels, normal and hard domain.
+
+    Each job finds the original plan (cached across jobs, not timed), runs it
+    with extra fuel burnt by every flight until the kernels say it is not
+    valid, and repairs there by kernel replanning (``kernel``) or replanning
+    from scratch (``scratch``), as ``bench/kernel_replanning.py`` does.
+    """
+    domains_of("kernel-replanning", selection.domains)
+    scale = selection.scale
+    problems: tuple[int, ...]
+    levels: tuple[float, ...]
+    if selection.smoke:
+        problems, levels = (14, 15), (0.25, 1.00)
+    else:
+        problems, levels = KERNEL_PROBLEMS, KERNEL_LEVELS
+    cases = [(v, p, level) for v in KERNEL_VARIANTS for p in problems for level in levels]
+    if selection.limit is not None:
+        cases = [c for v in KERNEL_VARIANTS for c in spread([c for c in cases if c[0] == v], selection.limit)]
+    budgets = {
+        "kernel": (KERNEL_PATCH_BUDGET_S * scale, KERNEL_SCRATCH_BUDGET_S * scale),
+        "scratch": (0.0, KERNEL_SCRATCH_BUDGET_S * scale),
+    }
+    plan_budget = KERNEL_PLAN_BUDGET_S * max(scale, 0.2)
+    jobs = []
+    for variant, problem, level in cases:
+        for config in KERNEL_CONFIGS:
+            patch, scratch = budgets[config]
+            params = {
+                "problem": problem,
+                "patch_budget_s": patch,
+                "scratch_budget_s": scratch,
+                "plan_budget_s": plan_budget,
+            }
+            jobs.append(
+                Job(
+                    "kernel-replanning",
+                    selection.smoke,
+                    kernel_case_id(variant, problem, level),
+                    config,
+                    "zenotravel",
+                    variant,
+                    limit_for(patch + scratch + plan_budget),
+                    problem,
+                    None,
+                    None,
+                    level,
+                    None,
+                    params,
+                )
+            )
+    return jobs

@@ -1,0 +1,384 @@
+"""What one job does: run its case under its configuration and return its ``runs`` row.
+
+One function per campaign, chosen by :data:`JOB_FUNCTIONS`; each takes a
+:class:`~flexrr.experiment.cases.Job` and returns the row's columns (the
+worker adds ``wall_s`` and turns exceptions into ``error`` rows). Jobs run
+in worker processes, never in the campaign's own process, so that a hard
+limit can stop them.
+
+* §7.2 ``competence`` — the case is executed in the noisy simulator under
+  FLEX-RR, FLEX-R or FLEX-REPLAN (:class:`~flexrr.supervise.loop.Supervisor`);
+  a *repair* is one impasse (the plan predicted not valid), whose CPU time
+  is that of every ReCon and Replan call it took.
+* §7.3 ``scaling`` / §7.4 ``optimise`` — one ReCon call from step 0.
+* §8.5 ``kernel-replanning`` — kernel replanning vs replanning from scratch
+  at the first step where fuel noise makes the plan not valid. The case
+  logic duplicates ``bench/kernel_replanning.py`` (same stations, same
+  noise, same seeds) without importing it: bench scripts are not part of
+  the package.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import re
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from flexrr.experiment.cases import Job, cache_dir, load_generated, scaling_generated
+from flexrr.generate import generate
+
+JobFunction = Callable[[Job], dict[str, Any]]
+
+
+def _cpu() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+# ---------------------------------------------------------------------------------------- §7.2
+
+
+def competence_job(job: Job) -> dict[str, Any]:
+    """Supervise the case's plan in the noisy simulator under the job's configuration (§7.2)."""
+    from flexrr.supervise.environment import SimulatedEnvironment
+    from flexrr.supervise.log import EventLog
+    from flexrr.supervise.loop import Config, Supervisor
+    from flexrr.supervise.noise import parse_noise
+
+    assert job.size is not None and job.seed is not None
+    params = job.params
+    generated = generate(job.domain, job.size, job.seed, hard=bool(params.get("hard", False)))
+    task, plan = load_generated(generated)
+    impasses: list[list[dict[str, Any]]] = []
+
+    def listen(event: dict[str, Any]) -> None:
+        if event.get("event") == "step" and event.get("repairs"):
+            impasses.append(list(event["repairs"]))
+
+    env = SimulatedEnvironment(task, parse_noise(str(params["noise"])), seed=job.noise_seed or 0)
+    config = Config(
+        mode=job.config,
+        recon_budget_s=float(params["recon_budget_s"]) or 1.0,
+        replan_budget_s=float(params["replan_budget_s"]) or None,
+    )
+    summary = Supervisor(task, plan, env, config, EventLog(listener=listen)).run()
+    repair_cpu = [sum(float(r["cpu_s"]) for r in records) for records in impasses]
+    calls: dict[str, dict[str, int]] = {}
+    for records in impasses:
+        for r in records:
+            kind = calls.setdefault(str(r["kind"]), {})
+            kind[str(r["answer"])] = kind.get(str(r["answer"]), 0) + 1
+    success = summary.outcome == "success"
+    recon_cpu = sum(float(r["cpu_s"]) for rs in impasses for r in rs if r["kind"] == "reconfigure")
+    return {
+        **job.base_row(),
+        "outcome": summary.outcome,
+        "reason": None if success else summary.reason,
+        "cpu_s": summary.repair_cpu_s,
+        "repairs": len(impasses),
+        "reconfigurations": summary.reconfigurations,
+        "replans": summary.replans + summary.kernel_replans,
+        "repair_cpu": repair_cpu,
+        "stability": summary.stability if success else None,
+        "final_length": summary.steps,
+        "stats": {
+            "calls": calls,
+            "recon_cpu_s": recon_cpu,
+            "replan_cpu_s": summary.repair_cpu_s - recon_cpu,
+            "repair_wall_s": summary.repair_wall_s,
+            "via_replan": summary.replans + summary.kernel_replans > 0,
+            "first_partial": params.get("first_partial"),
+            "end": summary.reason,
+            "recon_budget_s": params["recon_budget_s"],
+            "replan_budget_s": params["replan_budget_s"],
+        },
+        "seed_info": {
+            "generator_seed": job.seed,
+            "noise_seed": job.noise_seed,
+            "noise": params["noise"],
+            "pythonhashseed": os.environ.get("PYTHONHASHSEED"),
+        },
+    }
+
+
+# ---------------------------------------------------------------------------------------- §7.3 / §7.4
+
+
+def scaling_job(job: Job) -> dict[str, Any]:
+    """One ReCon call from step 0 (§7.3), minimising the job's objective when it has one (§7.4)."""
+    from flexrr.lang.model import FluentTerm
+    from flexrr.recon.dmap import Dmap
+    from flexrr.recon.reconfigure import reconfigure
+    from flexrr.recon.result import Answer
+    from flexrr.task.ground import compile_expression
+
+    params = job.params
+    task, plan = load_generated(scaling_generated(job))
+    objective = None
+    if params.get("objective"):
+        name = str(params["objective"])
+        objective = ("minimize", compile_expression(task, FluentTerm(name, ())), f"({name})")
+    cpu0 = _cpu()
+    result = reconfigure(
+        task,
+        plan,
+        0,
+        task.init,
+        backend=str(params["backend"]),
+        timeout_s=float(params["budget_s"]),
+        objective=objective,
+        dmap=Dmap(task, plan),
+    )
+    cpu = _cpu() - cpu0
+    stats = dict(result.stats)
+    outcomes = {
+        Answer.RECONFIGURED: "reconfigured",
+        Answer.INFEASIBLE: "infeasible",
+        Answer.ALREADY_VALID: "already-valid",
+        Answer.TIMEOUT: "timeout",
+    }
+    outcome = outcomes.get(result.status, "error")
+    reason = None
+    if outcome == "error":
+        reason = f"ReCon answered {result.status.value}: {result.detail}"
+    elif outcome == "timeout":
+        reason = f"no answer within {params['budget_s']:g} s"
+    elif objective is not None and outcome == "reconfigured" and not result.optimal:
+        reason = "best found within the budget, optimality not proven"
+    return {
+        **job.base_row(),
+        "outcome": outcome,
+        "reason": reason,
+        "cpu_s": float(stats.get("cpu_s", cpu)),
+        "optimal": None if objective is None else bool(result.optimal),
+        "objective": result.objective_value if objective is not None else None,
+        "variables": int(stats.get("modality_variables", 0)) + int(stats.get("numeric_variables", 0)),
+        "constraints": int(stats.get("constraints", 0)),
+        "stats": {
+            **stats,
+            "backend_used": result.backend,
+            "changed": result.changed,
+            "conflict": list(result.conflict),
+            "detail": result.detail,
+            "budget_s": params["budget_s"],
+        },
+        "seed_info": {"generator_seed": job.seed, "pythonhashseed": os.environ.get("PYTHONHASHSEED")},
+    }
+
+
+# ---------------------------------------------------------------------------------------- §8.5
+
+
+def repo_root() -> Path:
+    """The source checkout flexrr runs from (``src/flexrr/..``/..)."""
+    return Path(__file__).resolve().parents[3]
+
+
+def benchmarks_dir(params: dict[str, Any] | None = None) -> Path:
+    """The shared IPC benchmarks: the job's ``benchmarks``, ``$FLEXRR_BENCHMARKS``, or ``../shared/benchmarks``."""
+    given = (params or {}).get("benchmarks") or os.environ.get("FLEXRR_BENCHMARKS")
+    return Path(given) if given else repo_root().parent / "shared" / "benchmarks"
+
+
+def hard_zenotravel_domain() -> Path:
+    """§8.5's hard ZenoTravel (refuel only at a station), kept with the benchmarks in ``bench/data``."""
+    return repo_root() / "bench" / "data" / "zenotravel-hard" / "domain.pddl"
+
+
+def with_stations(text: str) -> str:
+    """The problem with ``(station c)`` for every even-numbered city and every aircraft's starting city."""
+    cities = sorted(set(re.findall(r"\b(city\d+)\s*-\s*city", text)), key=lambda c: int(c[4:]))
+    init = text.split("(:goal")[0]
+    starts = set(re.findall(r"\(at\s+plane\d+\s+(city\d+)\)", init))
+    stations = [c for c in cities if int(c[4:]) % 2 == 0 or c in starts]
+    return text.replace("(:init", "(:init " + " ".join(f"(station {c})" for c in stations), 1)
+
+
+def kernel_task(variant: str, problem: int, benchmarks: Path) -> tuple[Any, str]:
+    """The grounded IPC-2002 ZenoTravel problem ``problem`` in the normal or hard domain, and its text."""
+    from flexrr.lang.load import load_domain, problem_from_text
+    from flexrr.task.ground import ground
+
+    folder = benchmarks / "zenotravel-numeric"
+    text = (folder / f"p{problem:02d}.pddl").read_text(encoding="utf-8")
+    if variant == "hard":
+        domain = load_domain(str(hard_zenotravel_domain()))
+        text = with_stations(text)
+    else:
+        domain = load_domain(str(folder / "domain.pddl"))
+    return ground(domain, problem_from_text(text, domain, f"{variant}-p{problem:02d}.pddl")), text
+
+
+def original_plan(task: Any, key: str, budget_s: float) -> tuple[Any, float, bool]:
+    """The plan of the case found by the built-in planner (cached by problem text): (plan, seconds, cached)."""
+    from flexrr.lang.planfile import parse_plan_text
+    from flexrr.plan.planner import PlanStatus, plan
+    from flexrr.simulate.predict import Status, predict
+    from flexrr.task.plan import bind_plan, plan_text
+
+    folder = cache_dir()
+    path = None if folder is None else folder / "plans" / f"{key}.plan"
+    if path is not None and path.is_file():
+        try:
+            found = bind_plan(task, parse_plan_text(path.read_text(encoding="utf-8"), str(path)), str(path))
+            if predict(task, found).status is Status.VALID:
+                return found, 0.0, True
+        except Exception:  # a stale or broken cache entry: plan again
+            pass
+    t0 = time.process_time()
+    result = plan(task, timeout_s=budget_s)
+    seconds = time.process_time() - t0
+    if result.status is not PlanStatus.SOLVED or predict(task, result.plan).status is not Status.VALID:
+        raise RuntimeError(f"no valid original plan ({result.status.value} after {seconds:.1f} s)")
+    if path is not None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".tmp{os.getpid()}")
+            tmp.write_text(plan_text(result.plan), encoding="utf-8")
+            tmp.replace(path)
+        except OSError:
+            pass
+    return result.plan, seconds, False
+
+
+def execute_with_fuel_noise(task: Any, plan: Any, kernels: Any, level: float, seed: str) -> Any:
+    """Run the plan with extra fuel burnt by every flight until the kernels say it is not valid (§8.5).
+
+    Every flight burns ``level × u`` more fuel than modelled (``u`` uniform
+    in [0.5, 1.5], drawn from ``seed``; never below an empty tank). Returns
+    (step, observed state) at the first step not valid, or ``None``.
+    """
+    from flexrr.kernel.monitor import classify
+    from flexrr.simulate.apply import apply
+    from flexrr.simulate.predict import Status
+    from flexrr.task.task import State
+
+    rng = random.Random(seed)
+    used = task.fluent_ids["(total-fuel-used)"]
+    state = task.init
+    for i, step in enumerate(plan):
+        if classify(kernels, state, i) is not Status.VALID:
+            return i, state
+        after = apply(state, step.action, step.modality)
+        if step.action.schema in ("fly", "zoom"):
+            values = list(after.values)
+            for e in step.modality.effects:
+                if e.op == "decrease" and task.fluents[e.target].startswith("(fuel "):
+                    extra = (state.values[e.target] - after.values[e.target]) * level * rng.uniform(0.5, 1.5)
+                    extra = min(extra, max(0.0, after.values[e.target]))
+                    values[e.target] -= extra
+                    values[used] += extra
+            after = State(after.atoms, tuple(values))
+        state = after
+    if classify(kernels, state, len(plan)) is not Status.VALID:
+        return len(plan), state
+    return None
+
+
+def kernel_job(job: Job) -> dict[str, Any]:
+    """Kernel replanning (``kernel``) or replanning from scratch (``scratch``) at the first failure (§8.5)."""
+    import hashlib
+
+    from flexrr.kernel.regress import compute_kernels
+    from flexrr.kernel.replan import RepairStatus, kernel_replan, replan_from_scratch
+    from flexrr.simulate.predict import Status, predict
+
+    params = dict(job.params)
+    problem = int(params["problem"])
+    level = float(job.noise_level or 0.0)
+    task, text = kernel_task(job.variant, problem, benchmarks_dir(params))
+    key = f"zeno-{job.variant}-p{problem:02d}-" + hashlib.sha256(text.encode()).hexdigest()[:12]
+    plan, plan_s, cached = original_plan(task, key, float(params["plan_budget_s"]))
+    kernels = compute_kernels(task, plan)
+    noise_seed = f"{job.variant}-{problem}-{level}"
+    found = execute_with_fuel_noise(task, plan, kernels, level, noise_seed)
+    row: dict[str, Any] = {**job.base_row(), "plan_length": len(plan)}
+    seed_info = {
+        "noise_seed": noise_seed,
+        "noise": f"flights burn level × U(0.5, 1.5) more fuel, level {level:g}",
+        "pythonhashseed": os.environ.get("PYTHONHASHSEED"),
+    }
+    base_stats = {"plan_s": plan_s, "plan_cached": cached, "problem": problem}
+    if found is None:
+        return {
+            **row,
+            "outcome": "solved",
+            "reason": "nothing to repair: the plan stayed valid under the noise",
+            "cpu_s": 0.0,
+            "final_length": len(plan),
+            "stats": {**base_stats, "failed_at": None, "repair_length": len(plan), "status": "already-valid"},
+            "seed_info": seed_info,
+        }
+    step, state = found
+    if job.config == "kernel":
+        result = kernel_replan(
+            task,
+            plan,
+            step,
+            state,
+            kernels,
+            timeout_s=float(params["patch_budget_s"]),
+            scratch_timeout_s=float(params["scratch_budget_s"]),
+        )
+    else:
+        result = replan_from_scratch(task, state, timeout_s=float(params["scratch_budget_s"]))
+    solved = result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED, RepairStatus.ALREADY_VALID)
+    if solved and predict(task, result.plan, state).status is not Status.VALID:
+        raise RuntimeError(f"{job.config}: the repaired plan fails the predictor's check")
+    return {
+        **row,
+        "outcome": "solved" if solved else "unsolved",
+        "reason": None if solved else result.detail,
+        "cpu_s": result.cpu_s,
+        "final_length": step + len(result.plan) if solved else None,
+        "stats": {
+            **base_stats,
+            "failed_at": step,
+            "status": result.status.value,
+            "repair_length": len(result.plan) if solved else None,
+            "patch_length": len(result.patch),
+            "kernel": result.kernel,
+            "repair_wall_s": result.wall_s,
+            "attempts": [[a.kernel, a.status, a.cpu_s] for a in result.attempts],
+            "detail": result.detail,
+        },
+        "seed_info": seed_info,
+    }
+
+
+# ---------------------------------------------------------------------------------------- tests
+
+
+def sleep_job(job: Job) -> dict[str, Any]:
+    """For tests of the runner: sleep ``params['seconds']`` (a stuck solver), then succeed."""
+    time.sleep(float(job.params.get("seconds", 0.0)))
+    return {**job.base_row(), "outcome": "success", "stats": {"pid": os.getpid()}}
+
+
+#: Campaign → job function (``sleep`` is for tests of the runner).
+JOB_FUNCTIONS: dict[str, JobFunction] = {
+    "competence": competence_job,
+    "scaling": scaling_job,
+    "optimise": scaling_job,
+    "kernel-replanning": kernel_job,
+}
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """The row of ``job`` (without ``wall_s``); exceptions propagate to the worker."""
+    if job.config == "sleep" or job.params.get("test_sleep"):
+        return sleep_job(job)
+    try:
+        function = JOB_FUNCTIONS[job.campaign]
+    except KeyError:
+        raise ValueError(f"unknown campaign '{job.campaign}'") from None
+    return function(job)
+
+
+def encode(job: Job) -> str:
+    return json.dumps(job.as_json(), sort_keys=True)
