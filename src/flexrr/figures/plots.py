@@ -24,6 +24,7 @@ from pathlib import Path
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
 from flexrr.figures import summary
@@ -111,7 +112,6 @@ def competence_figure(
     fig = _figure(8.5, 6.2)
     ax, panel = fig.subplots(2, 1, height_ratios=[3, 1])
     width = 0.8 / max(1, len(configs))
-    thesis_label: str | None = "thesis (stated in text)"
     for g, group in enumerate(spec.groups):
         for i, config in enumerate(configs):
             rate = summary.competence(data.runs, group, config)
@@ -143,14 +143,15 @@ def competence_figure(
                     color="white",
                     edgecolor=colour(config, i),
                     hatch="///",
-                    label=thesis_label,
                 )
-                thesis_label = None
                 ax.text(x + width / 4, mid + 1, s.label(), ha="center", va="bottom", fontsize=7)
     ax.set_xticks(range(len(spec.groups)), [group_label(g) for g in spec.groups])
     ax.set_ylabel("cases repaired (%)")
-    ax.set_ylim(0, 118)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.set_ylim(0, 132)
+    ax.set_yticks(range(0, 101, 20))
+    handles, _ = ax.get_legend_handles_labels()
+    handles.append(Patch(facecolor="white", edgecolor="black", hatch="///", label="thesis (stated in text)"))
+    ax.legend(handles=handles, loc="upper center", ncols=len(handles), fontsize=8, frameon=False)
     stated_panel(panel, checks)
     _title(fig, spec, data)
     return _save(fig, path)
