@@ -143,7 +143,7 @@ BUCKETS: tuple[tuple[str, float], ...] = (
     ("slow (5-15 s)", 15.0),
     ("very slow (15-60 s)", 60.0),
 )
-FAILURE = "failure (> 60 s)"
+FAILURE = "failure (no answer in the limit)"
 BUCKET_LABELS: tuple[str, ...] = (*(label for label, _ in BUCKETS), FAILURE)
 
 #: §7.3: "5 classes of problems (0-10,11-20,...,41-50) for the Planetary Rover and 5 classes ... (0-15,...,61-75)
