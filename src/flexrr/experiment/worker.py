@@ -34,8 +34,9 @@ from typing import IO, Any
 
 from flexrr.experiment.cases import Job
 
-#: How long a worker may take to start and import flexrr (counted on top of a job's limit once).
-STARTUP_S = 30.0
+#: How long a worker may take to start and import flexrr before it says it is ready.
+STARTUP_S = 60.0
+READY = '{"ready": true}'
 
 
 def execute(job: Job) -> dict[str, Any]:
@@ -88,7 +89,11 @@ def main() -> int:
     protocol = os.fdopen(os.dup(sys.stdout.fileno()), "w", encoding="utf-8")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # prints from libraries must not corrupt the protocol
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the campaign process decides when to stop
+    import flexrr.experiment.jobs  # noqa: F401 - import before "ready", so a job's limit is its own time
+
     try:
+        protocol.write(READY + "\n")
+        protocol.flush()
         serve(sys.stdin, protocol)
     except BrokenPipeError:
         return 1
@@ -112,13 +117,13 @@ class WorkerProcess:
         self.proc: subprocess.Popen[bytes] | None = None
         self.stderr: IO[bytes] | None = None
         self.buffer = b""
-        self.fresh = True
 
     @property
     def pid(self) -> int | None:
         return None if self.proc is None else self.proc.pid
 
-    def start(self) -> None:
+    def start(self) -> str:
+        """Start the worker and wait until it is ready; "" or why it could not start."""
         self.stderr = tempfile.TemporaryFile()  # noqa: SIM115 - kept open for the worker's life
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "flexrr.experiment.worker"],
@@ -129,7 +134,14 @@ class WorkerProcess:
             start_new_session=True,
         )
         self.buffer = b""
-        self.fresh = True
+        try:
+            line = self._read_line(time.monotonic() + STARTUP_S)
+        except EOFError:
+            return self._death()
+        if line is None or line.decode("utf-8", "replace").strip() != READY:
+            self.kill()
+            return "worker did not start" if line is None else f"worker said {line[:200]!r} at start"
+        return ""
 
     def kill(self) -> None:
         """SIGKILL the worker's whole process group and reap it."""
@@ -183,18 +195,19 @@ class WorkerProcess:
     def run(self, job: Job, stop: threading.Event | None = None) -> tuple[dict[str, Any] | None, str]:
         """Run ``job`` under its hard limit: (row, "") or (None, why the worker died).
 
-        A job still running at ``job.limit_s`` (plus the start-up allowance
-        for a fresh worker) is killed with its worker: the row is then a
+        A job still running ``job.limit_s`` after it was sent (to a worker
+        that said it is ready) is killed with its worker: the row is then a
         ``timeout``. ``stop`` set (Ctrl-C) kills the worker and returns
         (None, "stopped").
         """
         if self.proc is None or self.proc.poll() is not None:
             if self.proc is not None:
                 self.kill()
-            self.start()
+            why = self.start()
+            if why:
+                return None, why
         assert self.proc is not None and self.proc.stdin is not None
-        limit = job.limit_s + (STARTUP_S if self.fresh else 0.0)
-        self.fresh = False
+        limit = job.limit_s
         t0 = time.monotonic()
         try:
             self.proc.stdin.write((json.dumps(job.as_json(), sort_keys=True) + "\n").encode())
