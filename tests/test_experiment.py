@@ -20,6 +20,7 @@ from typing import Any
 import pytest
 
 from flexrr.cli.main import main
+from flexrr.errors import UsageError
 from flexrr.experiment.campaign import run_campaign, summarize
 from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, competence_cases, jobs_for
 from flexrr.experiment.runner import LocalRunner
@@ -334,6 +335,11 @@ def test_bad_usage_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert main(["bench", "competence", "--budget-scale", "-1", "--db", db]) == 2
     assert main(["bench", "scaling", "--domains", "mars", "--db", db]) == 2
     assert main(["bench", "status", "--db", str(tmp_path / "missing.sqlite")]) == 2
+    jobs = sleep_jobs(1, 0.0)
+    with Store(db) as store:
+        run_campaign("test", Selection(), store, LocalRunner(1), "test", None, jobs)
+        with pytest.raises(UsageError, match="same --budget-scale"):  # rows of other budgets are not mixed in
+            run_campaign("test", Selection(budget_scale=0.5), store, LocalRunner(1), "test", None, jobs)
     with pytest.raises(SystemExit) as exc:
         main(["bench", "everything"])
     assert exc.value.code == 2

@@ -192,6 +192,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         os.environ["FLEXRR_BENCHMARKS"] = os.path.abspath(args.benchmarks)
     if args.campaign == "kernel-replanning":
         _check_benchmarks()
+    if not args.quiet:
+        Console(stderr=True, highlight=False).print(f"{args.campaign}: building the suite …")
     try:
         jobs: list[Job] = jobs_for(args.campaign, selection)
     except ValueError as exc:

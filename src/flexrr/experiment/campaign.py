@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+from flexrr.errors import UsageError
 from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, jobs_for
 from flexrr.experiment.store import Store
 
@@ -103,6 +104,16 @@ def run_campaign(
     if campaign not in CAMPAIGNS and jobs is None:
         raise ValueError(f"unknown campaign '{campaign}' (known: {', '.join(CAMPAIGNS)})")
     t0 = time.perf_counter()
+    previous = store.campaign_row(campaign, selection.smoke)
+    if (
+        previous is not None
+        and abs(float(previous["budget_scale"]) - selection.scale) > 1e-12
+        and store.done(campaign, selection.smoke)
+    ):
+        raise UsageError(
+            f"{store.path} holds {campaign} rows run with budgets × {previous['budget_scale']:g}, not "
+            f"× {selection.scale:g}: use the same --budget-scale to resume, or another --db"
+        )
     all_jobs = jobs if jobs is not None else jobs_for(campaign, selection)
     store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
     done = store.done(campaign, selection.smoke)
