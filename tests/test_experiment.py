@@ -358,3 +358,30 @@ def test_summary_of_competence_rows_checks_the_targets() -> None:
     (check,) = summary["tables"][1]["rows"]
     assert check["flex_rr_competence_100"] and check["stability_at_least_thesis"]
     assert check["stability_above_flex_replan"] and check["cpu_ratio_replan_over_rr"] == pytest.approx(25.0)
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_finished_rows(tmp_path: Path) -> None:
+    db = tmp_path / "sigint.sqlite"
+    command = [sys.executable, "-m", "flexrr.cli.main", "bench", "scaling", "--smoke", "--db", str(db)]
+    command += ["--workers", "1", "--quiet", "--budget-scale", "0.4"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+        try:
+            with sqlite3.connect(db) as con:
+                if con.execute("SELECT COUNT(*) FROM runs").fetchone()[0] >= 1:
+                    break
+        except sqlite3.OperationalError:
+            continue
+    assert proc.poll() is None, "the campaign ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "the same command resumes" in err
+    assert 1 <= len(rows(db, "scaling")) < len(jobs_for("scaling", Selection(smoke=True)))
+    for _ in range(50):
+        if not _workers_of(proc.pid):
+            break
+        time.sleep(0.2)
+    assert not _workers_of(proc.pid)

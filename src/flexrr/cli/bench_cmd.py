@@ -323,5 +323,5 @@ def cmd_status(args: argparse.Namespace) -> int:
             "–" if s.wall_s is None else f"{s.wall_s:.0f}",
             s.command or "",
         )
-    Console(highlight=False).print(table)
+    Console(highlight=False, width=None if sys.stdout.isatty() else 200).print(table)
     return EXIT_OK

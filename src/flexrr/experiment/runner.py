@@ -94,7 +94,10 @@ class LocalRunner:
         running = len(threads)
         try:
             while running:
-                item = results.get()
+                try:
+                    item = results.get(timeout=0.5)  # a timeout keeps Ctrl-C responsive
+                except queue.Empty:
+                    continue
                 if item is _DONE:
                     running -= 1
                     continue
