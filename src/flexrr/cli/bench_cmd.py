@@ -16,6 +16,7 @@ import json
 import math
 import os
 import shlex
+import signal
 import sys
 import time
 from typing import Any
@@ -200,6 +201,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     command = shlex.join(["flexrr", "bench", *sys.argv[2:]]) if _from_console() else _command(args)
     runner = _runner(args)
+    signal.signal(signal.SIGTERM, _terminate)  # stop as cleanly on SIGTERM as on Ctrl-C
     try:
         with Store(args.db) as store:
             done = store.done(args.campaign, selection.smoke)
@@ -227,6 +229,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     summary = summarize(args.campaign, rows, selection.scale)
     _report(result, summary, args)
     return EXIT_ERRORS if any(r["outcome"] == "error" for r in rows) else EXIT_OK
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def _from_console() -> bool:

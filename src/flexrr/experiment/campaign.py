@@ -236,6 +236,14 @@ def _competence_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
                 "median_case_cpu_s": _median([float(r["cpu_s"]) for r in ok if r["cpu_s"] is not None]),
                 "mean_stability": _mean([float(r["stability"]) for r in ok if r["stability"] is not None]),
             }
+            if config != "flex-r":
+                # failures where the planner proved the goal unreachable from the observed state: no repair existed
+                entry["unreachable_failures"] = sum(
+                    1
+                    for r in rs
+                    if r["outcome"] == "failure"
+                    and ((r["stats"] or {}).get("calls", {}).get("replan", {}).get("unsolvable", 0) > 0)
+                )
             if config == "flex-rr":
                 via = [
                     float(r["stability"])
@@ -281,6 +289,7 @@ def _competence_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         ("mean_stability", "stability"),
         ("thesis_stability", "thesis (T. 7.1)"),
         ("stability_via_replan", "via replan"),
+        ("unreachable_failures", "failed: goal unreachable"),
     ]
     check_columns = [
         ("group", "domain"),

@@ -31,13 +31,37 @@ from typing import Any
 
 from flexrr.experiment.cases import Job, cache_dir, load_generated, scaling_generated
 from flexrr.generate import generate
+from flexrr.supervise.loop import Supervisor
+from flexrr.task.plan import Plan
+from flexrr.task.task import State
 
 JobFunction = Callable[[Job], dict[str, Any]]
 
 
 def _cpu() -> float:
+    """CPU seconds of this process (nanosecond clock) and of its reaped children (the ReCon portfolio).
+
+    ``os.times`` alone counts in clock ticks (10 ms): most reconfigurations
+    take less than one tick, and their CPU time would read 0.
+    """
     t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
+    return time.process_time() + t.children_user + t.children_system
+
+
+class TimedSupervisor(Supervisor):
+    """The supervisor, with ``cpu_fine_s`` in every repair record, measured with :func:`_cpu`."""
+
+    def reconfigure(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+        cpu0 = _cpu()
+        new, record = super().reconfigure(state, i)
+        record["cpu_fine_s"] = _cpu() - cpu0
+        return new, record
+
+    def replan(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+        cpu0 = _cpu()
+        new, record = super().replan(state, i)
+        record["cpu_fine_s"] = _cpu() - cpu0
+        return new, record
 
 
 # ---------------------------------------------------------------------------------------- §7.2
@@ -47,7 +71,7 @@ def competence_job(job: Job) -> dict[str, Any]:
     """Supervise the case's plan in the noisy simulator under the job's configuration (§7.2)."""
     from flexrr.supervise.environment import SimulatedEnvironment
     from flexrr.supervise.log import EventLog
-    from flexrr.supervise.loop import Config, Supervisor
+    from flexrr.supervise.loop import Config
     from flexrr.supervise.noise import parse_noise
 
     assert job.size is not None and job.seed is not None
@@ -66,20 +90,21 @@ def competence_job(job: Job) -> dict[str, Any]:
         recon_budget_s=float(params["recon_budget_s"]) or 1.0,
         replan_budget_s=float(params["replan_budget_s"]) or None,
     )
-    summary = Supervisor(task, plan, env, config, EventLog(listener=listen)).run()
-    repair_cpu = [sum(float(r["cpu_s"]) for r in records) for records in impasses]
+    summary = TimedSupervisor(task, plan, env, config, EventLog(listener=listen)).run()
+    repair_cpu = [sum(float(r["cpu_fine_s"]) for r in records) for records in impasses]
     calls: dict[str, dict[str, int]] = {}
     for records in impasses:
         for r in records:
             kind = calls.setdefault(str(r["kind"]), {})
             kind[str(r["answer"])] = kind.get(str(r["answer"]), 0) + 1
     success = summary.outcome == "success"
-    recon_cpu = sum(float(r["cpu_s"]) for rs in impasses for r in rs if r["kind"] == "reconfigure")
+    recon_cpu = sum(float(r["cpu_fine_s"]) for rs in impasses for r in rs if r["kind"] == "reconfigure")
+    total_cpu = sum(repair_cpu)
     return {
         **job.base_row(),
         "outcome": summary.outcome,
         "reason": None if success else summary.reason,
-        "cpu_s": summary.repair_cpu_s,
+        "cpu_s": total_cpu,
         "repairs": len(impasses),
         "reconfigurations": summary.reconfigurations,
         "replans": summary.replans + summary.kernel_replans,
@@ -89,7 +114,8 @@ def competence_job(job: Job) -> dict[str, Any]:
         "stats": {
             "calls": calls,
             "recon_cpu_s": recon_cpu,
-            "replan_cpu_s": summary.repair_cpu_s - recon_cpu,
+            "replan_cpu_s": total_cpu - recon_cpu,
+            "supervisor_cpu_s": summary.repair_cpu_s,
             "repair_wall_s": summary.repair_wall_s,
             "via_replan": summary.replans + summary.kernel_replans > 0,
             "first_partial": params.get("first_partial"),
@@ -123,6 +149,7 @@ def scaling_job(job: Job) -> dict[str, Any]:
     if params.get("objective"):
         name = str(params["objective"])
         objective = ("minimize", compile_expression(task, FluentTerm(name, ())), f"({name})")
+    dmap = Dmap(task, plan)  # the plan's model, built once per plan (Alg. 3); the call solves its DMAP
     cpu0 = _cpu()
     result = reconfigure(
         task,
@@ -132,7 +159,7 @@ def scaling_job(job: Job) -> dict[str, Any]:
         backend=str(params["backend"]),
         timeout_s=float(params["budget_s"]),
         objective=objective,
-        dmap=Dmap(task, plan),
+        dmap=dmap,
     )
     cpu = _cpu() - cpu0
     stats = dict(result.stats)
@@ -154,7 +181,7 @@ def scaling_job(job: Job) -> dict[str, Any]:
         **job.base_row(),
         "outcome": outcome,
         "reason": reason,
-        "cpu_s": float(stats.get("cpu_s", cpu)),
+        "cpu_s": cpu,
         "optimal": None if objective is None else bool(result.optimal),
         "objective": result.objective_value if objective is not None else None,
         "variables": int(stats.get("modality_variables", 0)) + int(stats.get("numeric_variables", 0)),

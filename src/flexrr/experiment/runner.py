@@ -47,7 +47,7 @@ class LocalRunner:
         with self.lock:
             slots = list(self.slots)
         for slot in slots:
-            slot.kill()
+            slot.interrupt()
 
     def _slot(self, todo: queue.Queue[Job], results: queue.Queue[Any]) -> None:
         worker = WorkerProcess()

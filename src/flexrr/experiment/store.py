@@ -204,13 +204,14 @@ class Store:
 
     def runs(self, campaign: str | None = None, smoke: bool | None = None) -> list[dict[str, Any]]:
         """Rows as dicts, JSON columns decoded; optionally of one campaign and smoke flag."""
-        where, args = [], []
+        where: list[str] = []
+        args: list[Any] = []
         if campaign is not None:
             where.append("campaign = ?")
             args.append(campaign)
         if smoke is not None:
             where.append("smoke = ?")
-            args.append(str(int(smoke)))
+            args.append(int(smoke))
         sql = f"SELECT {', '.join(RUN_COLUMNS)} FROM runs"
         if where:
             sql += " WHERE " + " AND ".join(where)

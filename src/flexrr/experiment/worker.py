@@ -143,8 +143,15 @@ class WorkerProcess:
             return "worker did not start" if line is None else f"worker said {line[:200]!r} at start"
         return ""
 
+    def interrupt(self) -> None:
+        """SIGKILL the worker's process group from another thread; the owning thread sees it die and cleans up."""
+        proc = self.proc
+        if proc is not None:
+            with contextlib.suppress(OSError):
+                os.killpg(proc.pid, signal.SIGKILL)
+
     def kill(self) -> None:
-        """SIGKILL the worker's whole process group and reap it."""
+        """SIGKILL the worker's whole process group and reap it (from the thread that owns the worker)."""
         proc = self.proc
         if proc is None:
             return
