@@ -22,7 +22,10 @@ the tank holds), levels 10, 25, 50, 75 and 100 %. Before each step the plan is m
   old suffix — falling back to replanning from scratch if no patch is found
   within its budget (``lookahead=0``);
 * **kernel+**: the same with the extension of §8.6: the kernels Kⁱ … Kⁱ⁺ᵏ
-  are tried in the order of their estimated repaired-plan length;
+  are tried in the order of their estimated repaired-plan length, and the
+  repaired plan is shortened by its own kernels (the steps a detour of the
+  old plan or of the patch adds are dropped, as triangle tables execute the
+  latest kernel that holds; :mod:`flexrr.kernel.shortcut`);
 * **scratch**: replanning from scratch (the observed state to the goal).
 
 Each repair is timed in CPU seconds (``time.process_time``, the planner
@@ -32,6 +35,17 @@ predictor. The thesis' findings (Metric-FF, 2013): kernel replanning always
 under 1 s and never slower than replanning from scratch (which took up to
 25 s on the hard domain); plan lengths similar, kernel replanning slightly
 shorter on the hard domain.
+
+For each domain and each kernel method the report ends with one PASS/FAIL
+line per target: faster than replanning from scratch on every case
+(comparing like with like: a repair that falls back to replanning from
+scratch is compared by its total time, so it counts as a failure of the
+target even though it costs only its kernel checks more; when both fail,
+the times to failure are compared), and mean plan length not above
+scratch's over the cases both solved. For information it also gives the
+mean length scratch's plans would have if they were shortened by their
+kernels in the same way (not timed; the scratch baseline is the planner's
+plan as it is, like the thesis' Replan).
 
 The built-in planner breaks ties in an order that depends on Python's string
 hashing, so the script re-runs itself with ``PYTHONHASHSEED=0`` (unless the
@@ -64,6 +78,7 @@ from flexrr.kernel.kernel import KernelSet
 from flexrr.kernel.monitor import classify
 from flexrr.kernel.regress import compute_kernels
 from flexrr.kernel.replan import RepairStatus, ReplanResult, kernel_replan, replan_from_scratch
+from flexrr.kernel.shortcut import shortcut
 from flexrr.lang.load import load_domain, problem_from_text
 from flexrr.lang.model import Domain
 from flexrr.plan.planner import PlanStatus, plan
@@ -140,6 +155,9 @@ class Repair:
     kernel: int | None  # the kernel the patch reaches
     # (kernel, or None for the goal; outcome; CPU seconds) of each planning call or dead-end check
     attempts: list[tuple[int | None, str, float]]
+    dropped: int = 0  # steps the shortcut by the kernels dropped (included in length)
+    # scratch only: the length of its plan shortened by its kernels as kernel+ does (not timed)
+    shortened: int | None = None
 
     @property
     def overhead_s(self) -> float:
@@ -160,12 +178,24 @@ class Row:
     scratch: Repair | None
 
 
-def _repair(result: ReplanResult, task: Task, state: State) -> Repair:
+def _repair(result: ReplanResult, task: Task, state: State, window: int = 0) -> Repair:
     if result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED):
         assert predict(task, result.plan, state).status is Status.VALID  # kernel_replan checked it too
     attempts = [(a.kernel, a.status, a.cpu_s) for a in result.attempts]
+    shortened = None
+    if window and result.kernels is not None and result.kernels.kernels[0].holds(state, task.tolerance):
+        short = shortcut(result.kernels, state, window=window)
+        assert predict(task, short.plan, state).status is Status.VALID
+        shortened = len(short.plan)
     return Repair(
-        result.status.value, result.cpu_s, len(result.plan), len(result.patch), result.kernel, attempts
+        result.status.value,
+        result.cpu_s,
+        len(result.plan),
+        len(result.patch),
+        result.kernel,
+        attempts,
+        len(result.dropped),
+        shortened,
     )
 
 
@@ -208,11 +238,14 @@ def run_case(
             timeout_s=args.kernel_timeout,
             scratch_timeout_s=args.scratch_timeout,
             lookahead=args.lookahead,
+            shortcut_window=args.shortcut_window,
         ),
         task,
         state,
     )
-    row.scratch = _repair(replan_from_scratch(task, state, timeout_s=args.scratch_timeout), task, state)
+    row.scratch = _repair(
+        replan_from_scratch(task, state, timeout_s=args.scratch_timeout), task, state, args.shortcut_window
+    )
     return row
 
 
@@ -243,6 +276,8 @@ def _fmt(r: Repair | None) -> str:
     how = {"patched": f"K^{r.kernel}+{r.patch}", "replanned": "scratch", "failed": "failed"}.get(
         r.status, r.status
     )
+    if r.dropped:
+        how += f"-{r.dropped}"
     return f"{how:>10} {r.length:>4} {r.cpu_s:>8.3f}s"
 
 
@@ -252,23 +287,52 @@ def report(rows: list[Row]) -> None:
     )
     header = (
         f"{'domain':>6} {'prob':>4} {'noise':>5} {'plan':>4} {'fail@':>5} | {'kernel: how len cpu':>24} |"
-        f" {'kernel+: how len cpu':>24} | {'scratch: how len cpu':>24} | faster"
+        f" {'kernel+: how len cpu':>24} | {'scratch: how len cpu':>24} | faster: kernel kernel+ (fb: fell back)"
     )
+    targets: list[str] = []
     for variant in sorted({r.variant for r in rows}, key=["normal", "hard"].index):
         print()
         print(header)
         for r in (r for r in rows if r.variant == variant):
-            faster = ""
-            if r.kernel is not None and r.scratch is not None:
-                faster = "yes" if r.kernel.cpu_s < r.scratch.cpu_s else "NO"
-                if r.kernel.status != "patched":
-                    faster = f"fallback (+{r.kernel.overhead_s:.3f}s on kernels)"
             fail = "-" if r.failed_at is None else str(r.failed_at)
             print(
                 f"{r.variant:>6} {f'p{r.problem:02d}':>4} {r.level:>5.2f} {r.plan_length:>4} {fail:>5} |"
-                f" {_fmt(r.kernel)} | {_fmt(r.kernel_plus)} | {_fmt(r.scratch)} | {faster}"
+                f" {_fmt(r.kernel)} | {_fmt(r.kernel_plus)} | {_fmt(r.scratch)} |"
+                f" {_faster_cell(r.kernel, r.scratch)} {_faster_cell(r.kernel_plus, r.scratch)}"
             )
-        summary(variant, [r for r in rows if r.variant == variant])
+        targets += summary(variant, [r for r in rows if r.variant == variant])
+    print()
+    print("targets (PASS/FAIL in this run):")
+    for line in targets:
+        print(f"  {line}")
+
+
+def _solved(r: Repair) -> bool:
+    return r.status != "failed"
+
+
+def _fell_back(k: Repair) -> bool:
+    """The kernel method gave up on the kernels and ran the same search as scratch."""
+    return any(kernel is None for kernel, _, _ in k.attempts)
+
+
+def _beats(k: Repair, s: Repair) -> bool:
+    """Like with like: a solution beats a failure; otherwise the shorter CPU time (to a plan or to failure).
+
+    A fallback runs the very search that scratch runs, after its kernel checks: it is never faster
+    (when its clock says so, that is timing noise).
+    """
+    if _fell_back(k):
+        return False
+    if _solved(k) != _solved(s):
+        return _solved(k)
+    return k.cpu_s < s.cpu_s
+
+
+def _faster_cell(k: Repair | None, s: Repair | None) -> str:
+    if k is None or s is None:
+        return f"{'':>6}"
+    return f"{'fb' if _fell_back(k) else 'yes' if _beats(k, s) else 'NO':>6}"
 
 
 Pick = Callable[[Row], "Repair | None"]
@@ -284,15 +348,17 @@ def _pairs(rows: list[Row], pick: Pick) -> list[tuple[Row, Repair, Repair]]:
     return out
 
 
-def summary(variant: str, rows: list[Row]) -> None:
+def summary(variant: str, rows: list[Row]) -> list[str]:
+    """Print the summary of one domain; return its PASS/FAIL lines."""
     repaired = _pairs(rows, lambda r: r.kernel)
     print(f"  {variant}: {len(rows)} cases, {len(repaired)} became not valid under noise")
     if not repaired:
-        return
+        return []
     picks: tuple[tuple[str, Pick], ...] = (
         ("kernel", lambda r: r.kernel),
         ("kernel+", lambda r: r.kernel_plus),
     )
+    targets = []
     for label, pick in picks:
         cases = _pairs(rows, pick)
         patched = [(r, k, sc) for r, k, sc in cases if k.status == "patched"]
@@ -301,7 +367,7 @@ def summary(variant: str, rows: list[Row]) -> None:
         if patched:
             ks = [k for _, k, _ in patched]
             print(
-                f"  {'':>8}  on those: faster than scratch on {sum(1 for _, k, sc in patched if k.cpu_s < sc.cpu_s)}"
+                f"  {'':>8}  on those: faster than scratch on {sum(1 for _, k, sc in patched if _beats(k, sc))}"
                 f"/{len(patched)}, cpu max {max(k.cpu_s for k in ks):.3f}s median"
                 f" {statistics.median(k.cpu_s for k in ks):.3f}s, under 1 s on {sum(1 for k in ks if k.cpu_s < 1)}"
                 f"/{len(patched)} (scratch on the same cases: median"
@@ -314,31 +380,55 @@ def summary(variant: str, rows: list[Row]) -> None:
                 f" {sum(1 for _, k, _ in fallback if k.status == 'failed')} of these then failed"
                 f" (scratch alone failed on {sum(1 for _, _, sc in fallback if sc.status == 'failed')})"
             )
-        both = [(k, sc) for _, k, sc in cases if k.status != "failed" and sc.status != "failed"]
+        faster = sum(1 for _, k, sc in cases if _beats(k, sc))
+        verdict = "PASS" if faster == len(cases) else "FAIL"
+        note = ""
+        fell_back = [k for _, k, _ in cases if _fell_back(k)]
+        if fell_back:
+            note = (
+                f"; not faster: {len(fell_back)} fallback(s) to replanning from scratch, where no kernel is"
+                f" reachable, each costing scratch's search plus its kernel checks"
+                f" ({max(k.overhead_s for k in fell_back):.3f}s at most)"
+            )
+        targets.append(
+            f"{variant:>6} {label:<8} faster than scratch on every case: {verdict} ({faster}/{len(cases)}{note})"
+        )
+        both = [(k, sc) for _, k, sc in cases if _solved(k) and _solved(sc)]
         if both:
+            mean_k = statistics.mean(k.length for k, _ in both)
+            mean_s = statistics.mean(sc.length for _, sc in both)
             print(
-                f"  {'':>8}  mean plan length {statistics.mean(k.length for k, _ in both):.1f}"
-                f" vs scratch {statistics.mean(sc.length for _, sc in both):.1f}"
+                f"  {'':>8}  mean plan length {mean_k:.2f} vs scratch {mean_s:.2f}"
                 f" (over the {len(both)} cases both solved); never longer on average per problem:"
                 f" {_never_longer(cases)}"
             )
+            verdict = "PASS" if mean_k <= mean_s else "FAIL"
+            targets.append(
+                f"{variant:>6} {label:<8} mean plan length not above scratch's: {verdict}"
+                f" ({mean_k:.2f} vs {mean_s:.2f} over {len(both)} cases both solved)"
+            )
     scratch = [s for _, _, s in repaired]
     print(
-        f"   scratch: solved {sum(1 for s in scratch if s.status != 'failed')}/{len(scratch)};"
+        f"   scratch: solved {sum(1 for s in scratch if _solved(s))}/{len(scratch)};"
         f" cpu max {max(s.cpu_s for s in scratch):.3f}s median {statistics.median(s.cpu_s for s in scratch):.3f}s"
     )
+    shortened = [s.shortened for s in scratch if _solved(s) and s.shortened is not None]
+    if shortened:
+        print(
+            f"  {'':>8}  (for information: scratch's plans shortened by their kernels as kernel+ does would"
+            f" have mean length {statistics.mean(shortened):.2f} over {len(shortened)} cases; not timed)"
+        )
     print(
         "    thesis: kernel replanning always under 1 s and never slower than from scratch (up to 25 s on"
         " the hard domain); plan lengths similar, kernel replanning slightly shorter on the hard domain"
     )
+    return targets
 
 
 def _never_longer(cases: list[tuple[Row, Repair, Repair]]) -> str:
     worse = []
     for p in sorted({r.problem for r, _, _ in cases}):
-        both = [
-            (k, s) for r, k, s in cases if r.problem == p and k.status != "failed" and s.status != "failed"
-        ]
+        both = [(k, s) for r, k, s in cases if r.problem == p and _solved(k) and _solved(s)]
         if both and statistics.mean(k.length for k, _ in both) > statistics.mean(s.length for _, s in both):
             worse.append(f"p{p:02d}")
     return "yes" if not worse else f"no (longer on {', '.join(worse)})"
@@ -370,6 +460,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--lookahead", type=int, default=5, metavar="K", help="kernels tried after K^i by kernel+"
+    )
+    parser.add_argument(
+        "--shortcut-window",
+        type=int,
+        default=8,
+        metavar="W",
+        help="kernels tested ahead at each step when kernel+ shortens its plan (0: no shortcut)",
     )
     parser.add_argument("--smoke", action="store_true", help="p14 and p15, two noise levels: under 2 minutes")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the rows as JSON")

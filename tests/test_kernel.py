@@ -35,6 +35,7 @@ from flexrr.kernel.notation import comparison, kernel_lines
 from flexrr.kernel.regress import compute_kernels, prepend, reconfigured
 from flexrr.kernel.replan import RepairStatus, kernel_goal, kernel_replan, replan_from_scratch
 from flexrr.kernel.safe import safe_modalities
+from flexrr.kernel.shortcut import shortcut
 from flexrr.kernel.substitute import compose, substitute
 from flexrr.lang.load import domain_from_text, load_domain, load_problem, problem_from_text
 from flexrr.lang.planfile import parse_plan_text, read_plan_file
@@ -624,6 +625,53 @@ def test_prepended_kernels_equal_rebuilt_ones(seed: int, sites: int, data: st.Da
     assert prepend(kernels, patch, start).kernels == compute_kernels(task, patch + plan[start:]).kernels
 
 
+# ---------------------------------------------------------------- shortcuts by the kernels (triangle tables)
+
+
+@PROPERTY
+@given(seed=st.integers(0, 40), sites=st.integers(2, 10), data=st.data())
+def test_shortcut_keeps_the_plan_valid(seed: int, sites: int, data: st.DataObject) -> None:
+    task, nominal = chain(seed, sites)
+    steps: list[Step] = []
+    for s in nominal:  # random modalities, some looks repeated: detours the kernels can drop
+        steps.append(Step(s.action, data.draw(st.sampled_from(s.action.modalities))))
+        if s.action.schema == "look" and data.draw(st.booleans()):
+            steps.append(Step(s.action, data.draw(st.sampled_from(s.action.modalities))))
+    plan = tuple(steps)
+    kernels = compute_kernels(task, plan)
+    values = list(task.init.values)
+    values[task.fluent_ids["(power)"]] = 1000.0  # enough power and time for any modalities
+    values[task.fluent_ids["(time)"]] = -1000.0
+    start = State(task.init.atoms, tuple(values))
+    state = start if data.draw(st.booleans(), label="start") else perturbed(data, task, kernels, [start])
+    window = data.draw(st.integers(0, 6), label="window")
+    if not kernels.kernels[0].holds(state, task.tolerance):
+        event("not valid from the state")
+        with pytest.raises(ValueError, match="K⁰"):
+            shortcut(kernels, state, window=window)
+        return
+    short = shortcut(kernels, state, window=window)
+    kept = [s for i, s in enumerate(plan) if i not in set(short.dropped)]
+    assert list(short.plan) == kept and list(short.dropped) == sorted(set(short.dropped))
+    assert predict(task, short.plan, state).status is Status.VALID
+    assert short.kernels.kernels == compute_kernels(task, short.plan).kernels
+    if window == 0:
+        assert short.dropped == () and short.plan == plan
+    event(f"dropped {min(len(short.dropped), 3)}{'+' if len(short.dropped) >= 3 else ''} steps")
+
+
+def test_shortcut_drops_a_detour_and_keeps_needed_steps() -> None:
+    task, plan, _ = shipped("zenotravel")
+    detour = make_plan(task, "(board p2 f1 a1) @normal\n(debark p2 f1 a1) @normal\n")
+    longer = detour + plan
+    assert predict(task, longer).status is Status.VALID
+    short = shortcut(compute_kernels(task, longer), task.init, window=4)
+    assert short.dropped == (0, 1) and short.plan == plan
+    assert shortcut(compute_kernels(task, plan), task.init).dropped == ()
+    with pytest.raises(ValueError, match="window"):
+        shortcut(compute_kernels(task, plan), task.init, window=-1)
+
+
 # ---------------------------------------------------------------- kernel replanning (§8.4.3)
 
 
@@ -644,18 +692,28 @@ def _low_fuel(task: Task, state: State, factor: float) -> State:
     return State(state.atoms, tuple(values))
 
 
-@pytest.mark.parametrize("lookahead", [0, 4])
-def test_kernel_replanning_patches_a_fuel_shortage(lookahead: int) -> None:
+@pytest.mark.parametrize(("lookahead", "window"), [(0, 0), (4, 0), (4, 8)])
+def test_kernel_replanning_patches_a_fuel_shortage(lookahead: int, window: int) -> None:
     task, plan = _zeno_trajectory("pfile7")
     kernels = compute_kernels(task, plan)
     state = _low_fuel(task, trajectory(task, plan)[3], 0.3)
     assert classify(kernels, state, 3) is Status.PARTIALLY_VALID
     result = kernel_replan(
-        task, plan, 3, state, kernels, timeout_s=20, scratch_timeout_s=0, lookahead=lookahead
+        task,
+        plan,
+        3,
+        state,
+        kernels,
+        timeout_s=20,
+        scratch_timeout_s=0,
+        lookahead=lookahead,
+        shortcut_window=window,
     )
     assert result.status is RepairStatus.PATCHED and result.kernel is not None
     assert [s.action.schema for s in result.patch] == ["refuel"]
-    assert result.plan == result.patch + plan[result.kernel :]
+    repaired = result.patch + plan[result.kernel :]
+    assert result.plan == tuple(s for i, s in enumerate(repaired) if i not in result.dropped)
+    assert window or not result.dropped
     assert predict(task, result.plan, state).status is Status.VALID
     assert result.kernels is not None and result.kernels.kernels == compute_kernels(task, result.plan).kernels
     if lookahead:

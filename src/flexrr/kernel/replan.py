@@ -13,9 +13,17 @@ h_FF(Sⁱ, Kʲ) + (n − j), earliest kernel first on ties, all within the same
 budget (each attempt gets half of what is left, the last one all of it).
 ``lookahead=0`` is the thesis' conservative setting.
 
+Also beyond the thesis: with ``shortcut_window`` w > 0 the repaired plan
+(patch + old suffix) is shortened by its own kernels, as Fikes' triangle
+tables execute the latest kernel that holds (:mod:`flexrr.kernel.shortcut`):
+the steps of a detour of the old plan, or of a patch, that the state does
+not need are dropped. ``shortcut_window=0`` keeps the patch and the old
+suffix as they are.
+
 Every plan returned has been re-checked with the predictor from Sⁱ; a patch
 that fails the check (it cannot, up to rounding, but the check is what
-counts) is rejected and the next candidate is tried.
+counts) is rejected and the next candidate is tried, and a shortened plan
+that fails it is not used (the plan before shortening is returned).
 """
 
 from __future__ import annotations
@@ -28,6 +36,7 @@ from enum import Enum
 from flexrr.kernel.kernel import Kernel, KernelSet
 from flexrr.kernel.monitor import classify
 from flexrr.kernel.regress import compute_kernels, prepend
+from flexrr.kernel.shortcut import shortcut
 from flexrr.kernel.substitute import variable
 from flexrr.plan import planner
 from flexrr.plan.heuristic import NumericRelaxation, planning_goal
@@ -64,8 +73,9 @@ class ReplanResult:
     """What a repair returns: the plan to run from the observed state (with its kernels) and how it was found.
 
     ``plan`` is the patch followed by the old suffix from ``kernel`` on
-    (PATCHED), a plan from scratch (REPLANNED) or the old suffix
-    (ALREADY_VALID); it is empty when the repair FAILED. ``cpu_s`` and
+    (PATCHED; without the steps ``dropped`` by the shortcut, counted in
+    the patch followed by the old suffix), a plan from scratch (REPLANNED)
+    or the old suffix (ALREADY_VALID); it is empty when the repair FAILED. ``cpu_s`` and
     ``wall_s`` cover the whole repair (ordering, planning, checks).
     """
 
@@ -78,6 +88,7 @@ class ReplanResult:
     wall_s: float
     kernels: KernelSet | None
     detail: str = ""
+    dropped: tuple[int, ...] = ()
 
 
 def kernel_goal(task: Task, kernel: Kernel, state: State) -> Goal:
@@ -131,6 +142,7 @@ def kernel_replan(
     timeout_s: float = 10.0,
     scratch_timeout_s: float = 60.0,
     lookahead: int = 0,
+    shortcut_window: int = 0,
     search: str = "gbfs",
 ) -> ReplanResult:
     """Repair ``plan`` at ``step`` from the observed ``state`` by kernel replanning (§8.4.3).
@@ -138,12 +150,15 @@ def kernel_replan(
     ``timeout_s`` bounds the patch search (all kernels tried together);
     ``scratch_timeout_s`` bounds the fallback, replanning from scratch
     (0: no fallback). ``kernels`` are those of ``plan`` (computed when not
-    given).
+    given). ``lookahead`` and ``shortcut_window`` (0: off, the thesis) are
+    the extensions described in the module's docstring.
     """
     if not 0 <= step <= len(plan):
         raise ValueError(f"step {step} is outside the plan (0..{len(plan)})")
     if lookahead < 0:
         raise ValueError("lookahead must be at least 0")
+    if shortcut_window < 0:
+        raise ValueError("shortcut_window must be at least 0")
     clock = _Clock()
     ks = compute_kernels(task, plan) if kernels is None else kernels
     if ks.plan is not plan and ks.plan != plan:
@@ -200,6 +215,15 @@ def kernel_replan(
         attempts.append(
             Attempt(j, estimate, "solved", len(result.plan), clock.cpu() - t_cpu, clock.wall() - t_wall)
         )
+        repaired_kernels = prepend(ks, result.plan, j)
+        detail = f"patch of {len(result.plan)} step(s) to K^{j}, then steps {j}..{n - 1} of the old plan"
+        dropped: tuple[int, ...] = ()
+        if shortcut_window > 0:
+            repaired, repaired_kernels, dropped = _shortened(
+                task, repaired, repaired_kernels, state, shortcut_window
+            )
+            if dropped:
+                detail += f"; {len(dropped)} step(s) the kernels show unneeded dropped"
         return ReplanResult(
             RepairStatus.PATCHED,
             repaired,
@@ -208,8 +232,9 @@ def kernel_replan(
             tuple(attempts),
             clock.cpu(),
             clock.wall(),
-            prepend(ks, result.plan, j),
-            f"patch of {len(result.plan)} step(s) to K^{j}, then steps {j}..{n - 1} of the old plan",
+            repaired_kernels,
+            detail,
+            dropped,
         )
     if scratch_timeout_s <= 0:
         return ReplanResult(
@@ -237,6 +262,18 @@ def kernel_replan(
         if fallback.status is RepairStatus.FAILED
         else "no patch found: replanned from scratch",
     )
+
+
+def _shortened(
+    task: Task, plan: Plan, kernels: KernelSet, state: State, window: int
+) -> tuple[Plan, KernelSet, tuple[int, ...]]:
+    """``plan`` (valid from ``state``) shortened by its kernels, if the shorter plan passes the predictor."""
+    if not kernels.kernels[0].holds(state, task.tolerance):  # valid by the predictor, not by K⁰ (rounding)
+        return plan, kernels, ()
+    short = shortcut(kernels, state, window=window)
+    if not short.dropped or predict(task, short.plan, state).status is not Status.VALID:
+        return plan, kernels, ()
+    return short.plan, short.kernels, short.dropped
 
 
 def replan_from_scratch(

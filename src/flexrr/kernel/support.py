@@ -51,7 +51,10 @@ class SupervisorSupport:
         return explained
 
     def replan(self, task: Task, plan: Plan, state: State, step: int, config: Any) -> Plan | None:
-        """A patch to the kernel Kⁱ (or a later one) followed by the old suffix; None when none is found."""
+        """A patch to the kernel Kⁱ (or a later one) followed by the old suffix, shortened by its kernels.
+
+        None when no patch is found (the supervisor then replans from scratch).
+        """
         result = kernel_replan(
             task,
             plan,
@@ -61,6 +64,7 @@ class SupervisorSupport:
             timeout_s=min(10.0, float(config.replan_budget)),
             scratch_timeout_s=0.0,
             lookahead=2,
+            shortcut_window=8,
         )
         if result.status is not RepairStatus.PATCHED:
             return None
