@@ -6,8 +6,8 @@ state Sⁱ. The predictor simulates the remaining n − i steps
 against Kⁱ (``classify(kernels, Sⁱ, i)``), whose size does not grow with
 what is left of the plan.
 
-Plans: the chain rover (the ReCon tests' generated-like domain): a line of
-sites, a plan that drives along it and looks at each site, every modality
+Plans: the chain rover (bench/data/chain-rover/domain.pddl, the ReCon
+tests' generated-like domain): a line of sites, a plan that drives along it and looks at each site, every modality
 drawn at random, numeric goals on time and data with some slack, so that
 the plan is valid and the predictor has to simulate all of it. Plan lengths
 10 … 200 in the same run. The observed states come from one execution with
@@ -43,10 +43,11 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 from flexrr.kernel.monitor import classify
 from flexrr.kernel.regress import compute_kernels
-from flexrr.lang.load import domain_from_text, problem_from_text
+from flexrr.lang.load import load_domain, problem_from_text
 from flexrr.lang.planfile import parse_plan_text
 from flexrr.simulate.apply import apply
 from flexrr.simulate.predict import Status, predict
@@ -56,31 +57,7 @@ from flexrr.task.task import State, Task
 
 TARGET_RATIO_AT_50 = 10.0
 
-CHAIN_DOMAIN = """
-(define (domain chain-rover)
- (:requirements :typing :fluents)
- (:types site)
- (:predicates (at ?s - site) (road ?a ?b - site) (seen ?s - site))
- (:functions (power) (time) (data) (dist ?a ?b - site))
- (:action drive
-  :parameters (?a ?b - site)
-  :precondition (and (at ?a) (road ?a ?b))
-  :effect (and (at ?b) (not (at ?a)))
-  :modalities
-   ((safe :precondition (>= (power) (* 1 (dist ?a ?b)))
-          :effect (and (decrease (power) (* 1 (dist ?a ?b))) (increase (time) (* 3 (dist ?a ?b)))))
-    (cruise :precondition (>= (power) (* 2 (dist ?a ?b)))
-          :effect (and (decrease (power) (* 2 (dist ?a ?b))) (increase (time) (* 2 (dist ?a ?b)))))
-    (agile :precondition (>= (power) (* 4 (dist ?a ?b)))
-          :effect (and (decrease (power) (* 4 (dist ?a ?b))) (increase (time) (dist ?a ?b))))))
- (:action look
-  :parameters (?s - site)
-  :precondition (at ?s)
-  :effect (seen ?s)
-  :modalities
-   ((lr :precondition (>= (power) 1) :effect (and (decrease (power) 1) (increase (data) 1) (increase (time) 1)))
-    (hr :precondition (>= (power) 3) :effect (and (decrease (power) 3) (increase (data) 3) (increase (time) 1))))))
-"""
+CHAIN_DOMAIN = Path(__file__).resolve().parent / "data" / "chain-rover" / "domain.pddl"
 COST = {
     "safe": (1, 3),
     "cruise": (2, 2),
@@ -93,12 +70,11 @@ COST = {
 def chain_rover(length: int, seed: int) -> tuple[Task, Plan]:
     """A chain-rover task and a valid plan of ``length`` steps (drive, look, drive, look, …)."""
     rng = random.Random(seed)
-    sites = length // 2 + 1
-    names = [f"s{k}" for k in range(sites)]
-    dists = [rng.randint(1, 9) for _ in range(sites - 1)]
+    sites = [f"s{k}" for k in range(length // 2 + 1)]
+    legs = [(a, b, rng.randint(1, 9)) for a, b in itertools.pairwise(sites)]
     steps: list[str] = []
     power = time_used = data = 0
-    for (a, b), d in zip(itertools.pairwise(names), dists, strict=True):
+    for a, b, d in legs:
         drive = rng.choice(["safe", "cruise", "agile"])
         look = rng.choice(["lr", "hr"])
         steps += [f"(drive {a} {b}) @{drive}", f"(look {b}) @{look}"]
@@ -106,17 +82,21 @@ def chain_rover(length: int, seed: int) -> tuple[Task, Plan]:
         time_used += COST[drive][1] * d + 1
         data += 1 if look == "lr" else 3
     steps = steps[:length]
-    init = ["(at s0)", *(f"(road {a} {b})" for a, b in itertools.pairwise(names))]
-    init += [f"(= (dist {a} {b}) {d})" for (a, b), d in zip(itertools.pairwise(names), dists, strict=True)]
-    init += [f"(= (power) {int(power * 1.5) + 10})", "(= (time) 0)", "(= (data) 0)"]
-    visited = {s.split()[1].rstrip(")") for s in steps if s.startswith("(look")}
-    goal = " ".join(f"(seen {s})" for s in sorted(visited))
+    facts = ["(at s0)"]
+    for a, b, d in legs:
+        facts += [f"(road {a} {b})", f"(= (dist {a} {b}) {d})"]
+    facts += [f"(= (power) {int(power * 1.5) + 10})", "(= (time) 0)", "(= (data) 0)"]
+    visited = sorted({s.split()[1].rstrip(")") for s in steps if s.startswith("(look")})
+    goal = [
+        *(f"(seen {s})" for s in visited),
+        f"(<= (time) {int(time_used * 1.5) + 10})",
+        f"(>= (data) {data // 2})",
+    ]
     problem = (
-        f"(define (problem chain-{length}-{seed}) (:domain chain-rover) (:objects {' '.join(names)} - site)"
-        f" (:init {' '.join(init)}) (:goal (and {goal} (<= (time) {int(time_used * 1.5) + 10})"
-        f" (>= (data) {data // 2}))))"
+        f"(define (problem chain-{length}-{seed}) (:domain chain-rover) (:objects {' '.join(sites)} - site)"
+        f" (:init {' '.join(facts)}) (:goal (and {' '.join(goal)})))"
     )
-    domain = domain_from_text(CHAIN_DOMAIN, "chain.pddl")
+    domain = load_domain(CHAIN_DOMAIN)
     task = ground(domain, problem_from_text(problem, domain, f"chain-{length}.pddl"))
     plan = bind_plan(task, parse_plan_text("\n".join(steps), "chain.plan"))
     if predict(task, plan).status is not Status.VALID:
