@@ -15,7 +15,7 @@ from flexrr.task.task import State, Task
 from recon_cases import brute_force, chain_case, compacted_zeno, state_before, zeno_problems
 from toy import PROBLEM, toy_plan, toy_task
 
-BACKENDS = ["search", "smt", "milp"]
+BACKENDS = ["auto", "search", "smt", "milp"]
 SLOW_SLOW = "(drive r1 a b) @slow\n(drive r1 b c) @slow\n(look r1 c)\n"
 
 
@@ -68,7 +68,9 @@ def test_optimise_a_final_layer_expression() -> None:
     plan = toy_plan(task, SLOW_SLOW)
     time_expr = compile_expression(task, FluentTerm("time", ()))
     for backend in BACKENDS:
-        result = reconfigure(task, plan, 0, task.init, backend=backend, objective=("minimize", time_expr, "(time)"))
+        result = reconfigure(
+            task, plan, 0, task.init, backend=backend, objective=("minimize", time_expr, "(time)")
+        )
         assert result.status is Answer.RECONFIGURED and result.optimal, backend
         assert result.objective_value == pytest.approx(7.0), backend  # fast, fast: 2 + 4 + 1
         assert result.plan is not None and task.value(predict(task, result.plan).final_state, "(time)") == 7
@@ -78,7 +80,9 @@ PROBLEMS = zeno_problems()
 
 
 @pytest.mark.skipif(not PROBLEMS, reason="benchmarks not present")
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
 @given(data=st.data())
 def test_backends_agree_with_brute_force(data: st.DataObject) -> None:
     problem = data.draw(st.sampled_from(PROBLEMS))
@@ -92,7 +96,9 @@ def test_backends_agree_with_brute_force(data: st.DataObject) -> None:
     _check_against_brute_force(task, plan, start, state)
 
 
-@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
 @given(seed=st.integers(0, 10**6), sites=st.integers(2, 5), data=st.data())
 def test_backends_agree_with_brute_force_on_random_chains(seed: int, sites: int, data: st.DataObject) -> None:
     task, plan = chain_case(seed, sites)

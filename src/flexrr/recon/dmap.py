@@ -12,6 +12,12 @@ observed state Sⁱ before step i (Alg. 3's update, with executed steps in the
   ``distance * burn`` becomes a number, a comparison between constants is
   decided at once, a modality whose precondition becomes a false constant is
   pruned, and a goal that becomes false proves the DMAP infeasible;
+* modality-independent fluents (beyond §5.4): a fluent that every modality of
+  every remaining step changes in the same way, from fluents of the same kind
+  only, takes the same value in a layer whatever the modalities are (a
+  DriverLog truck's load and fuel rates). It is simulated once and becomes a
+  per-layer constant, so ``(* (fuel-per-minute t1) (time-to-drive a b))`` is a
+  constant increment and a load modality that the load rules out is pruned;
 * normalisation (§5.4.3): every remaining expression is a linear form over the
   *variable* fluents (a :class:`~flexrr.task.expr.Linear`), or a small
   non-linear tree where no substitution could linearise it.
@@ -21,6 +27,7 @@ Backends (:mod:`flexrr.recon.backends`) read the :class:`DmapInstance` only.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -66,6 +73,7 @@ class DmapStats:
     numeric_variables: int
     constraints: int
     invariant_fluents: int
+    determined_fluents: int
     pruned_modalities: int
     decided_conditions: int
     build_s: float
@@ -78,6 +86,7 @@ class DmapStats:
             "numeric_variables": self.numeric_variables,
             "constraints": self.constraints,
             "invariant_fluents": self.invariant_fluents,
+            "determined_fluents": self.determined_fluents,
             "pruned_modalities": self.pruned_modalities,
             "decided_conditions": self.decided_conditions,
             "build_s": self.build_s,
@@ -93,11 +102,14 @@ class DmapInstance:
     ``current[k]`` is the index among them of the step's modality in the plan
     (-1 when invariant analysis pruned it). ``infeasible`` holds the reason when
     the instance is proved infeasible without search (a false constant goal,
-    or a step left with no modality).
+    or a step left with no modality). ``fixed_final`` is the value in the last
+    layer of every task fluent that is not a variable (by fluent id; ``nan``
+    for the variables), for objectives that read one.
     """
 
     start: int
     variables: tuple[str, ...]
+    variable_ids: tuple[int, ...]
     initial: tuple[float, ...]
     choices: tuple[tuple[Choice, ...], ...]
     current: tuple[int, ...]
@@ -105,6 +117,7 @@ class DmapInstance:
     tolerance: float
     infeasible: str | None
     stats: DmapStats
+    fixed_final: tuple[float, ...] = ()
 
     @property
     def steps(self) -> int:
@@ -195,17 +208,20 @@ class Dmap:
             raise ValueError(f"step {start} is outside the plan (0..{len(self.plan)})")
         started = time.perf_counter()
         task = self.task
+        suffix = self.steps[start:]
         changed: set[int] = set()
-        for options in self.steps[start:]:
+        for options in suffix:
             for mod in options:
                 changed.update(f for f, _ in mod.transitions)
-        variables = sorted(changed)
+        determined = _determined(suffix, changed)
+        variables = sorted(changed - determined)
         index = {f: k for k, f in enumerate(variables)}
-        values = state.values
+        layers = _determined_layers(suffix, determined, state.values)
         tol = task.tolerance
-        invariant = len(task.fluents) - len(variables)
+        invariant = len(task.fluents) - len(changed)
 
-        def subst(e: x.NumExpr) -> x.NumExpr:
+        def subst(e: x.NumExpr, values: Sequence[float]) -> x.NumExpr:
+            """``e`` over the variables, every other fluent replaced by its value in the layer."""
             if isinstance(e, x.Linear):
                 const = e.const
                 terms: list[tuple[int, float]] = []
@@ -216,7 +232,7 @@ class Dmap:
                     else:
                         terms.append((k, c))
                 return x.Linear(const, tuple(terms))
-            args = tuple(subst(a) for a in e.args)
+            args = tuple(subst(a, values) for a in e.args)
             if all(isinstance(a, x.Linear) and a.is_constant for a in args):
                 return x.Linear(x.NonLinear(e.op, args).evaluate(()))
             if e.op == "+":
@@ -240,8 +256,9 @@ class Dmap:
         current: list[int] = []
         constraints = 0
         numeric_variables = len(variables)
-        for offset, options in enumerate(self.steps[start:]):
+        for offset, options in enumerate(suffix):
             step = self.plan[start + offset]
+            values = layers[offset]
             kept: list[Choice] = []
             cur = -1
             touched: set[int] = set()
@@ -252,7 +269,7 @@ class Dmap:
                 conds: list[Condition] = []
                 possible = True
                 for c in mod.conditions:
-                    e = subst(c.expr)
+                    e = subst(c.expr, values)
                     if isinstance(e, x.Linear) and e.is_constant:
                         decided += 1
                         if x.NumCondition(e, c.op, c.text).holds((), tol):
@@ -263,7 +280,7 @@ class Dmap:
                 if not possible:
                     pruned += 1
                     continue
-                effects = tuple((index[f], subst(e)) for f, e in mod.transitions)
+                effects = tuple((index[f], subst(e, values)) for f, e in mod.transitions if f in index)
                 touched.update(k for k, _ in effects)
                 if mod.name == step.modality.name:
                     cur = len(kept)
@@ -276,12 +293,16 @@ class Dmap:
             current.append(cur)
 
         goal: list[Condition] = []
+        final = layers[-1]
         for c in task.goal.numeric:
-            e = subst(c.expr)
+            e = subst(c.expr, final)
             if isinstance(e, x.Linear) and e.is_constant:
                 decided += 1
                 if not x.NumCondition(e, c.op, c.text).holds((), tol) and infeasible is None:
-                    infeasible = f"the goal {c.text} cannot hold: no remaining step changes what it reads"
+                    reason = "no remaining step changes what it reads"
+                    if c.expr.fluents() & determined:
+                        reason = "what it reads does not depend on the remaining modalities"
+                    infeasible = f"the goal {c.text} cannot hold: {reason}"
                 continue
             goal.append(Condition(e, c.op, c.text))
         constraints += len(goal) + len(variables)  # goal, and layer 0 fixed to the observation
@@ -291,6 +312,7 @@ class Dmap:
             numeric_variables=numeric_variables,
             constraints=constraints,
             invariant_fluents=invariant,
+            determined_fluents=len(determined),
             pruned_modalities=pruned,
             decided_conditions=decided,
             build_s=self.build_s,
@@ -299,11 +321,63 @@ class Dmap:
         return DmapInstance(
             start=start,
             variables=tuple(task.fluents[f] for f in variables),
-            initial=tuple(values[f] for f in variables),
+            variable_ids=tuple(variables),
+            initial=tuple(state.values[f] for f in variables),
             choices=tuple(choices),
             current=tuple(current),
             goal=tuple(goal),
             tolerance=tol,
             infeasible=infeasible,
             stats=stats,
+            fixed_final=tuple(math.nan if f in index else v for f, v in enumerate(final)),
         )
+
+
+def _identity(f: int) -> x.NumExpr:
+    return x.Linear(0.0, ((f, 1.0),))
+
+
+def _determined(suffix: Sequence[tuple[_CompiledModality, ...]], changed: set[int]) -> set[int]:
+    """The changed fluents whose value in every layer does not depend on the modalities.
+
+    A fluent qualifies when, at every step, all runnable modalities give it
+    the same new value expression, and every fluent that expression reads
+    qualifies too or is unchanged (a greatest fixpoint).
+    """
+    candidates = set(changed)
+    reads: dict[int, set[int]] = {f: set() for f in changed}
+    for options in suffix:
+        runnable = [m for m in options if not m.blocked]
+        if not runnable:
+            continue
+        maps = [dict(m.transitions) for m in runnable]
+        for f in changed:
+            exprs = [mp.get(f, _identity(f)) for mp in maps]
+            if any(e != exprs[0] for e in exprs[1:]):
+                candidates.discard(f)
+            else:
+                reads[f] |= set(exprs[0].fluents())
+    while True:
+        drop = {f for f in candidates if any(g in changed and g not in candidates for g in reads[f])}
+        if not drop:
+            return candidates
+        candidates -= drop
+
+
+def _determined_layers(
+    suffix: Sequence[tuple[_CompiledModality, ...]], determined: set[int], values: Sequence[float]
+) -> list[tuple[float, ...]]:
+    """The state's values per layer with the determined fluents simulated (others as observed)."""
+    current = tuple(values)
+    layers = [current]
+    for options in suffix:
+        runnable = [m for m in options if not m.blocked]
+        if determined and runnable:
+            updates = [(f, e.evaluate(current)) for f, e in runnable[0].transitions if f in determined]
+            if updates:
+                new = list(current)
+                for f, v in updates:
+                    new[f] = v
+                current = tuple(new)
+        layers.append(current)
+    return layers

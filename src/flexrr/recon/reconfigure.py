@@ -16,7 +16,7 @@ from dataclasses import replace
 from queue import Empty
 from typing import Any
 
-from flexrr.recon.backends import Backend, registry
+from flexrr.recon.backends import DEFAULT_BACKEND, Backend, registry
 from flexrr.recon.dmap import Dmap, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Objective, ReconResult, Request
 from flexrr.simulate.predict import Status, predict
@@ -30,10 +30,12 @@ PORTFOLIO = ("search", "milp", "smt")
 def objective_over(
     instance: DmapInstance, task: Task, direction: str, expression: x.NumExpr, text: str
 ) -> Objective:
-    """Restate an objective over the task's fluents as one over the instance's final-layer variables."""
-    index = {name: k for k, name in enumerate(instance.variables)}
-    fluent_to_var = {task.fluent_ids[name]: k for name, k in index.items()}
-    initial = dict(zip((task.fluent_ids[n] for n in instance.variables), instance.initial, strict=True))
+    """Restate an objective over the task's fluents as one over the instance's final-layer variables.
+
+    A fluent that is not a variable of the instance (the remaining modalities
+    cannot change its final value) is replaced by that value.
+    """
+    fluent_to_var = {f: k for k, f in enumerate(instance.variable_ids)}
 
     def subst(e: x.NumExpr) -> x.NumExpr:
         if isinstance(e, x.Linear):
@@ -43,13 +45,23 @@ def objective_over(
                 if f in fluent_to_var:
                     terms.append((fluent_to_var[f], c))
                 else:
-                    raise ValueError(
-                        f"{task.fluents[f]} is not changed by the remaining steps: it cannot be optimised"
-                    )
+                    const += c * instance.fixed_final[f]
             return x.Linear(const, tuple(sorted(terms)))
-        return x.NonLinear(e.op, tuple(subst(a) for a in e.args))
+        args = tuple(subst(a) for a in e.args)
+        if all(isinstance(a, x.Linear) and a.is_constant for a in args):
+            return x.Linear(x.NonLinear(e.op, args).evaluate(()))
+        if e.op == "+":
+            out: x.NumExpr = args[0]
+            for a in args[1:]:
+                out = x.add(out, a)
+            return out
+        if e.op == "*":
+            out = args[0]
+            for a in args[1:]:
+                out = x.multiply(out, a)
+            return out
+        return x.NonLinear(e.op, args)
 
-    del initial
     return Objective(direction, subst(expression), text)
 
 
@@ -132,7 +144,7 @@ def reconfigure(
     step: int,
     state: State,
     *,
-    backend: str | Backend = "search",
+    backend: str | Backend = DEFAULT_BACKEND,
     timeout_s: float = 30.0,
     minimal_change: bool = True,
     objective: tuple[str, x.NumExpr, str] | None = None,

@@ -33,11 +33,16 @@ class Objective:
 
 @dataclass(frozen=True, slots=True)
 class Request:
-    """What a backend is asked: within ``timeout_s``, any / fewest-changes / optimal assignment."""
+    """What a backend is asked: within ``timeout_s``, any / fewest-changes / optimal assignment.
+
+    ``start`` is an assignment known to be valid (choice indices per remaining
+    step), which a backend may start from (a MILP start, a first incumbent).
+    """
 
     timeout_s: float = 30.0
     minimal_change: bool = True
     objective: Objective | None = None
+    start: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -22,11 +22,15 @@ class Backend(Protocol):
 
 def registry() -> dict[str, Backend]:
     """Every backend by name (imported lazily: z3 and HiGHS load only when used)."""
+    from flexrr.recon.backends.auto import AutoBackend
     from flexrr.recon.backends.milp import MilpBackend
     from flexrr.recon.backends.search import SearchBackend
     from flexrr.recon.backends.smt import SmtBackend
 
-    return {"search": SearchBackend(), "smt": SmtBackend(), "milp": MilpBackend()}
+    return {"auto": AutoBackend(), "search": SearchBackend(), "smt": SmtBackend(), "milp": MilpBackend()}
 
 
-BACKEND_NAMES = ("search", "smt", "milp", "portfolio")
+#: Every name :func:`flexrr.recon.reconfigure.reconfigure` accepts ("portfolio" runs several in parallel).
+BACKEND_NAMES = ("auto", "search", "smt", "milp", "portfolio")
+#: The backend to use when none is asked for: see :mod:`flexrr.recon.backends.auto` and bench/recon_scaling.py.
+DEFAULT_BACKEND = "auto"

@@ -18,6 +18,7 @@ premise: the propositional part is untouched).
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Sequence
 
@@ -84,19 +85,30 @@ def _possible(op: str, lo: float, hi: float, tol: float) -> bool:
 
 
 class SearchBackend:
+    """The search, within the request's time budget and, optionally, a budget of nodes.
+
+    With ``node_limit`` the search gives up (a ``TIMEOUT``, with the best
+    assignment found so far if any) after about that many nodes, whatever the
+    machine's load: the ``auto`` backend uses it to try the search first.
+    """
+
     name = "search"
+
+    def __init__(self, node_limit: int | None = None) -> None:
+        self.node_limit = node_limit
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
         if instance.infeasible is not None:
             return BackendAnswer(
                 Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
             )
-        return _Search(instance, request).run()
+        return _Search(instance, request, self.node_limit).run()
 
 
 class _Search:
-    def __init__(self, inst: DmapInstance, request: Request) -> None:
+    def __init__(self, inst: DmapInstance, request: Request, node_limit: int | None = None) -> None:
         self.inst = inst
+        self.node_limit = node_limit if node_limit is not None else sys.maxsize
         self.request = request
         self.tol = inst.tolerance
         self.bounds = _suffix_bounds(inst)
@@ -133,7 +145,8 @@ class _Search:
             finished = True
         if self.best is None:
             status = Answer.INFEASIBLE if finished else Answer.TIMEOUT
-            return BackendAnswer(status, nodes=self.nodes, detail="exhaustive search" if finished else "")
+            detail = "exhaustive search" if finished else f"gave up after {self.nodes} nodes"
+            return BackendAnswer(status, nodes=self.nodes, detail=detail)
         optimal: bool | None = None if self.mode == "any" else finished
         value = None
         if self.objective is not None:
@@ -164,7 +177,7 @@ class _Search:
 
     def dfs(self, k: int, values: tuple[float, ...], changes: int) -> None:
         self.nodes += 1
-        if self.nodes & 1023 == 0 and time.perf_counter() > self.deadline:
+        if self.nodes & 255 == 0 and (time.perf_counter() > self.deadline or self.nodes >= self.node_limit):
             raise _Timeout
         budget = self.budget(changes)
         if budget < 0:
