@@ -375,7 +375,7 @@ def summary(variant: str, rows: list[Row]) -> list[str]:
             )
         if fallback:
             print(
-                f"  {'':>8}  no kernel reachable on {len(fallback)}: fell back to scratch after"
+                f"  {'':>8}  no kernel tried is reachable on {len(fallback)}: fell back to scratch after"
                 f" {max(k.overhead_s for _, k, _ in fallback):.3f}s at most on kernels;"
                 f" {sum(1 for _, k, _ in fallback if k.status == 'failed')} of these then failed"
                 f" (scratch alone failed on {sum(1 for _, _, sc in fallback if sc.status == 'failed')})"
@@ -386,8 +386,8 @@ def summary(variant: str, rows: list[Row]) -> list[str]:
         fell_back = [k for _, k, _ in cases if _fell_back(k)]
         if fell_back:
             note = (
-                f"; not faster: {len(fell_back)} fallback(s) to replanning from scratch, where no kernel is"
-                f" reachable, each costing scratch's search plus its kernel checks"
+                f"; not faster: {len(fell_back)} fallback(s) to replanning from scratch, where no kernel tried"
+                f" is reachable, each costing scratch's search plus its kernel checks"
                 f" ({max(k.overhead_s for k in fell_back):.3f}s at most)"
             )
         targets.append(

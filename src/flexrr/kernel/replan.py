@@ -59,7 +59,7 @@ class Attempt:
     """One planning call: towards kernel ``kernel`` (``None``: the goal, from scratch)."""
 
     kernel: int | None
-    estimate: float  # h_FF(Sⁱ, Kʲ) + (n − j); nan when not computed
+    estimate: float  # h_FF(Sⁱ, Kʲ) + (n − j); nan for the goal (replanning from scratch)
     # a PlanStatus value, "rejected" (failed the predictor's check), "dead-end" (h = ∞ from the state)
     # or "impossible" (no state satisfies the kernel)
     status: str
@@ -175,6 +175,8 @@ def kernel_replan(
         )
     attempts: list[Attempt] = []
     # Candidate kernels K^step … K^(step+lookahead), never the goal itself (that is the fallback).
+    # Each is first checked by the relaxation alone: a dead end (h = ∞) is not searched, which
+    # costs less than the planner's own set-up, and is what a fallback costs before scratch.
     last = min(n - 1, step + lookahead)
     candidates: list[tuple[float, int, Goal]] = []
     for j in range(step, last + 1):
@@ -183,17 +185,13 @@ def kernel_replan(
             attempts.append(Attempt(j, math.inf, "impossible", 0, 0.0, 0.0))
             continue
         goal = kernel_goal(task, kernel, state)
-        estimate = math.nan
-        if last > step:
-            t_cpu, t_wall = clock.cpu(), clock.wall()
-            h = _estimate(task, goal, state)
-            if h == math.inf:
-                attempts.append(Attempt(j, h, "dead-end", 0, clock.cpu() - t_cpu, clock.wall() - t_wall))
-                continue
-            estimate = h + (n - j)
-        candidates.append((estimate, j, goal))
-    if last > step:
-        candidates.sort(key=lambda c: (c[0], c[1]))
+        t_cpu, t_wall = clock.cpu(), clock.wall()
+        h = _estimate(task, goal, state)
+        if h == math.inf:
+            attempts.append(Attempt(j, h, "dead-end", 0, clock.cpu() - t_cpu, clock.wall() - t_wall))
+            continue
+        candidates.append((h + (n - j), j, goal))
+    candidates.sort(key=lambda c: (c[0], c[1]))
     for k, (estimate, j, goal) in enumerate(candidates):
         remaining = timeout_s - clock.wall()
         if remaining <= 0:
