@@ -73,10 +73,11 @@ class ReplanResult:
     """What a repair returns: the plan to run from the observed state (with its kernels) and how it was found.
 
     ``plan`` is the patch followed by the old suffix from ``kernel`` on
-    (PATCHED; without the steps ``dropped`` by the shortcut, counted in
-    the patch followed by the old suffix), a plan from scratch (REPLANNED)
-    or the old suffix (ALREADY_VALID); it is empty when the repair FAILED. ``cpu_s`` and
-    ``wall_s`` cover the whole repair (ordering, planning, checks).
+    (PATCHED), a plan from scratch (REPLANNED) or the old suffix
+    (ALREADY_VALID); it is empty when the repair FAILED. ``dropped`` are
+    the positions, in the patch followed by the old suffix, of the steps
+    the shortcut left out of ``plan``. ``cpu_s`` and ``wall_s`` cover the
+    whole repair (ordering, planning, checks).
     """
 
     status: RepairStatus
