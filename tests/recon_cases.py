@@ -39,15 +39,33 @@ def zeno_problems() -> list[str]:
     return sorted(p.stem for p in ZENO.glob("pfile*.pddl"))
 
 
-def state_before(task: Task, plan: Plan, step: int, factors: dict[str, float]) -> State:
-    """The nominal state before ``step``, with some fluents multiplied by a factor."""
+def state_before(
+    task: Task, plan: Plan, step: int, factors: dict[str, float], offsets: dict[str, float] | None = None
+) -> State:
+    """The nominal state before ``step``, with some fluents multiplied by a factor, some shifted."""
     state = task.init
     for s in plan[:step]:
         state = apply(state, s.action, s.modality)
     values = list(state.values)
     for name, factor in factors.items():
         values[task.fluent_ids[name]] *= factor
+    for name, offset in (offsets or {}).items():
+        values[task.fluent_ids[name]] += offset
     return State(state.atoms, tuple(values))
+
+
+@lru_cache(maxsize=64)
+def generated_case(domain: str, size: int, seed: int) -> tuple[Task, Plan]:
+    """A problem and plan from :mod:`flexrr.generate` on a shipped domain, grounded."""
+    from flexrr import domains
+    from flexrr.generate import generate
+    from flexrr.lang.load import problem_from_text
+    from flexrr.lang.planfile import parse_plan_text
+
+    gen = generate(domain, size, seed)
+    dom = load_domain(domains.resolve_domain(domain))
+    task = ground(dom, problem_from_text(gen.problem_text, dom, gen.name))
+    return task, bind_plan(task, parse_plan_text(gen.plan_text, gen.name), gen.name)
 
 
 def brute_force(task: Task, plan: Plan, step: int, state: State) -> int | None:
@@ -64,7 +82,15 @@ def brute_force(task: Task, plan: Plan, step: int, state: State) -> int | None:
     return best
 
 
-__all__ = ["Path", "PlanLine", "brute_force", "compacted_zeno", "state_before", "zeno_problems"]
+__all__ = [
+    "Path",
+    "PlanLine",
+    "brute_force",
+    "compacted_zeno",
+    "generated_case",
+    "state_before",
+    "zeno_problems",
+]
 
 
 CHAIN_DOMAIN = """
@@ -112,8 +138,10 @@ def chain_case(seed: int, sites: int) -> tuple[Task, Plan]:
     init += [f"(= (dist {a} {b}) {d})" for a, b, d in zip(names, names[1:], dists, strict=False)]
     init += [f"(= (power) {power})", "(= (time) 0)", "(= (data) 0)"]
     goal = " ".join(f"(seen {s})" for s in names[1:])
-    problem = (f"(define (problem chain-{seed}) (:domain chain-rover) (:objects {' '.join(names)} - site)"
-               f" (:init {' '.join(init)}) (:goal (and {goal} (<= (time) {time_limit}) (>= (data) {data_min}))))")
+    problem = (
+        f"(define (problem chain-{seed}) (:domain chain-rover) (:objects {' '.join(names)} - site)"
+        f" (:init {' '.join(init)}) (:goal (and {goal} (<= (time) {time_limit}) (>= (data) {data_min}))))"
+    )
     domain = domain_from_text(CHAIN_DOMAIN, "chain.pddl")
     task = ground(domain, problem_from_text(problem, domain, f"chain-{seed}.pddl"))
     steps = []

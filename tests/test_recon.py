@@ -10,9 +10,10 @@ from flexrr.recon.dmap import Dmap
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import Status, predict
+from flexrr.task import expr as x
 from flexrr.task.plan import Plan
 from flexrr.task.task import State, Task
-from recon_cases import brute_force, chain_case, compacted_zeno, state_before, zeno_problems
+from recon_cases import brute_force, chain_case, compacted_zeno, generated_case, state_before, zeno_problems
 from toy import PROBLEM, toy_plan, toy_task
 
 BACKENDS = ["auto", "search", "smt", "milp"]
@@ -76,6 +77,32 @@ def test_optimise_a_final_layer_expression() -> None:
         assert result.plan is not None and task.value(predict(task, result.plan).final_state, "(time)") == 7
 
 
+def test_modality_independent_fluents_become_layer_constants() -> None:
+    # DriverLog: loading changes a truck's load and fuel rates in the same way in every modality
+    task, plan = generated_case("driverlog", 4, 1)
+    instance = Dmap(task, plan).at(0, task.init)
+    assert set(instance.variables) == {"(fuel-used)", "(time-spent)"}
+    assert instance.stats.determined_fluents >= 3
+    for options in instance.choices:  # so every drive's fuel is a constant increment
+        for choice in options:
+            for v, e in choice.effects:
+                assert isinstance(e, x.Linear) and e.terms == ((v, 1.0),), (choice.name, e)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_objective_on_a_fluent_the_modalities_cannot_change(backend: str) -> None:
+    from flexrr.lang.expression import parse_expression
+    from flexrr.task.ground import compile_expression
+
+    task, plan = generated_case("driverlog", 4, 1)
+    assert predict(task, plan).status is Status.PARTIALLY_VALID
+    load = next(name for name in task.fluents if name.startswith("(load "))
+    expr = compile_expression(task, parse_expression(load, task.domain, task.problem, where="test"))
+    result = reconfigure(task, plan, 0, task.init, backend=backend, objective=("maximize", expr, load))
+    assert result.status is Answer.RECONFIGURED and result.optimal and result.plan is not None
+    assert result.objective_value == pytest.approx(task.value(predict(task, result.plan).final_state, load))
+
+
 PROBLEMS = zeno_problems()
 
 
@@ -109,9 +136,37 @@ def test_backends_agree_with_brute_force_on_random_chains(seed: int, sites: int,
     _check_against_brute_force(task, plan, start, state)
 
 
+# Deviations of the observed state (factors, offsets) around the plan's tight goals.
+RESOURCES = {
+    "rover": ({}, {"(power r1)": (-20.0, 20.0), "(time)": (-3.0, 3.0)}),
+    "driverlog": ({}, {"(time-spent)": (-4.0, 6.0), "(fuel-used)": (-8.0, 12.0)}),
+}
+
+
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
+@given(
+    domain=st.sampled_from(sorted(RESOURCES)), size=st.integers(2, 7), seed=st.integers(0, 30), data=st.data()
+)
+def test_backends_agree_with_brute_force_on_generated_problems(
+    domain: str, size: int, seed: int, data: st.DataObject
+) -> None:
+    task, plan = generated_case(domain, size, seed)
+    first = max(0, len(plan) - 7)
+    start = data.draw(st.one_of(st.just(first), st.integers(first, len(plan) - 1)))
+    scales, shifts = RESOURCES[domain]
+    factors = {name: data.draw(st.floats(*bounds)) for name, bounds in scales.items()}
+    offsets = {name: data.draw(st.floats(*bounds)) for name, bounds in shifts.items()}
+    state = state_before(task, plan, start, factors, offsets)
+    assume(predict(task, plan, state, start).status is Status.PARTIALLY_VALID)
+    _check_against_brute_force(task, plan, start, state)
+
+
 def _check_against_brute_force(task: Task, plan: Plan, start: int, state: State) -> None:
     best = brute_force(task, plan, start, state)
     event("infeasible" if best is None else f"{best} change(s)")
+    event(f"{len(plan) - start} step(s) to reconfigure")
     dmap = Dmap(task, plan)
     for backend in BACKENDS:
         result = reconfigure(task, plan, start, state, backend=backend, dmap=dmap)

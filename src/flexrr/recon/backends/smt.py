@@ -13,6 +13,7 @@ that an exact answer also passes the float simulation.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -43,6 +44,19 @@ def _expr(z3: Any, e: x.NumExpr, layer: Sequence[Any]) -> Any:
     return args[0] / args[1]
 
 
+def _changes(z3: Any, ctx: Any, mods: Sequence[Any], current: Sequence[int]) -> Any:
+    """The number of steps whose modality differs from the plan's (a pruned one always does)."""
+    return z3.Sum(
+        [
+            z3.If(m != c, z3.IntVal(1, ctx), z3.IntVal(0, ctx))
+            if m is not None
+            else z3.IntVal(0 if c == 0 else 1, ctx)
+            for m, c in zip(mods, current, strict=True)
+        ]
+        + [z3.IntVal(0, ctx)]
+    )
+
+
 def _comparison(z3: Any, c: Condition, layer: Sequence[Any], tol: float) -> Any:
     e = _expr(z3, c.expr, layer)
     margin = _num(z3, STRICT_MARGIN * tol)
@@ -71,46 +85,76 @@ class SmtBackend:
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
             )
+        if request.objective is None:
+            return self._fewest(z3, instance, request)
+        return self._optimise(z3, instance, request)
+
+    def _fewest(self, z3: Any, inst: DmapInstance, request: Request) -> BackendAnswer:
+        """Any assignment, or the fewest changes by descending bounds on one incremental solver.
+
+        Each model with c changes is followed by the constraint "at most c − 1
+        changes"; the first unsat proves the last model minimal. (z3's
+        ``Optimize`` on the same encoding is 10-100x slower on the §7.3 suites.)
+        """
+        ctx = z3.main_ctx()
+        deadline = time.perf_counter() + request.timeout_s
+        solver = z3.Solver(ctx=ctx)
+        mods, _, _ = self._encode(z3, ctx, inst, solver, track=False)
+        changes = _changes(z3, ctx, mods, inst.current)
+        best: tuple[int, ...] | None = None
+        while True:
+            left_ms = int((deadline - time.perf_counter()) * 1000)
+            if left_ms <= 0:
+                result = z3.unknown
+            else:
+                solver.set("timeout", left_ms)
+                result = solver.check()
+            if result == z3.sat:
+                model = solver.model()
+                best = tuple(
+                    model.eval(m, model_completion=True).as_long() if m is not None else 0 for m in mods
+                )
+                count = inst.changes(best)
+                if not request.minimal_change or count == 0:
+                    return BackendAnswer(Answer.RECONFIGURED, best, True if request.minimal_change else None)
+                solver.add(changes <= count - 1)
+                continue
+            if result == z3.unsat:
+                if best is not None:
+                    return BackendAnswer(Answer.RECONFIGURED, best, True, detail="fewest changes proven")
+                timeout_ms = max(1, int((deadline - time.perf_counter()) * 1000))
+                return BackendAnswer(
+                    Answer.INFEASIBLE, conflict=self._core(z3, inst, timeout_ms), detail="unsat"
+                )
+            if best is not None:
+                return BackendAnswer(Answer.RECONFIGURED, best, False, detail="budget ran out")
+            return BackendAnswer(Answer.TIMEOUT, detail=str(solver.reason_unknown()))
+
+    def _optimise(self, z3: Any, inst: DmapInstance, request: Request) -> BackendAnswer:
+        """The objective's optimum, then the fewest changes, with z3's ``Optimize`` (lexicographic)."""
+        assert request.objective is not None
         ctx = z3.main_ctx()
         timeout_ms = max(1, int(request.timeout_s * 1000))
-        optimise = request.minimal_change or request.objective is not None
-        solver: Any = z3.Optimize(ctx=ctx) if optimise else z3.Solver(ctx=ctx)
+        solver = z3.Optimize(ctx=ctx)
         solver.set("timeout", timeout_ms)
-        mods, _, final = self._encode(z3, ctx, instance, solver, track=False)
-        changes = z3.Sum(
-            [
-                z3.If(m != c, z3.IntVal(1, ctx), z3.IntVal(0, ctx))
-                if m is not None
-                else z3.IntVal(0 if c == 0 else 1, ctx)
-                for m, c in zip(mods, instance.current, strict=True)
-            ]
-            + [z3.IntVal(0, ctx)]
-        )
-        if request.objective is not None:
-            objective = _expr(z3, request.objective.expr, final)
-            if request.objective.direction == "minimize":
-                solver.minimize(objective)
-            else:
-                solver.maximize(objective)
-        if request.minimal_change or request.objective is not None:
-            solver.minimize(changes)
+        mods, _, final = self._encode(z3, ctx, inst, solver, track=False)
+        objective = _expr(z3, request.objective.expr, final)
+        if request.objective.direction == "minimize":
+            solver.minimize(objective)
+        else:
+            solver.maximize(objective)
+        solver.minimize(_changes(z3, ctx, mods, inst.current))
         result = solver.check()
         if result == z3.sat:
             model = solver.model()
             assignment = tuple(
                 model.eval(m, model_completion=True).as_long() if m is not None else 0 for m in mods
             )
-            value = None
-            if request.objective is not None:
-                v = model.eval(_expr(z3, request.objective.expr, final), model_completion=True)
-                value = (
-                    float(v.as_fraction()) if z3.is_rational_value(v) else float(v.as_decimal(12).rstrip("?"))
-                )
-            return BackendAnswer(Answer.RECONFIGURED, assignment, True if optimise else None, value)
+            v = model.eval(objective, model_completion=True)
+            value = float(v.as_fraction()) if z3.is_rational_value(v) else float(v.as_decimal(12).rstrip("?"))
+            return BackendAnswer(Answer.RECONFIGURED, assignment, True, value)
         if result == z3.unsat:
-            return BackendAnswer(
-                Answer.INFEASIBLE, conflict=self._core(z3, instance, timeout_ms), detail="unsat"
-            )
+            return BackendAnswer(Answer.INFEASIBLE, conflict=self._core(z3, inst, timeout_ms), detail="unsat")
         return BackendAnswer(Answer.TIMEOUT, detail=str(solver.reason_unknown()))
 
     def _encode(
