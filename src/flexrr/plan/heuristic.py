@@ -76,11 +76,21 @@ class NumericRelaxation:
     """h_add / h_FF over the numeric relaxation, with helpful operators; ``kind`` is ``"hadd"`` or ``"hff"``."""
 
     def __init__(
-        self, relaxed: RelaxedTask, goal: PlanningGoal, kind: str = "hff", consumption: bool = False
+        self,
+        relaxed: RelaxedTask,
+        goal: PlanningGoal,
+        kind: str = "hff",
+        consumption: bool = False,
+        costs: Sequence[float] | None = None,
     ) -> None:
         if kind not in ("hadd", "hff"):
             raise ValueError(f"unknown heuristic {kind!r}")
+        if costs is not None and len(costs) != len(relaxed.operators):
+            raise ValueError("one cost per operator")
         self.consumption = consumption
+        # operator costs (unit by default); positive, equal within a group of identical numeric effects
+        self.costs: list[float] = [1.0] * len(relaxed.operators) if costs is None else list(costs)
+        self.unit = costs is None
         self.relaxed = relaxed
         self.goal = goal
         self.kind = kind
@@ -161,15 +171,16 @@ class NumericRelaxation:
             if n == INF:
                 continue
             for g, delta in relaxed.achievers(f):
-                group_supports.setdefault(g, []).append((f, math.ceil(n / delta - 1e-9)))
+                group_supports.setdefault(g, []).append((f, max(1, math.ceil(n / delta - 1e-9))))
             for g, _ in relaxed.complex_achievers(f):
                 group_supports.setdefault(g, []).append((f, -1))
         fired: set[int] = set()
+        costs = self.costs
         heap: list[tuple[float, int, int, int]] = []  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
         seq = 0
         for o, r in enumerate(remaining):
             if r == 0:
-                heap.append((1.0, o, 0, o))
+                heap.append((costs[o], o, 0, o))
         seq = len(ops)
         heapq.heapify(heap)
         cost_sum = [0.0] * len(ops)
@@ -202,7 +213,7 @@ class NumericRelaxation:
                         if after is None:
                             after = x.apply_effects(values, op.modality.effects)
                         reps = self._complex_repetitions(after, f, values, need[f])
-                    candidate = cost - 1.0 + reps
+                    candidate = cost + (reps - 1) * costs[ident]
                     if candidate < form_cost[f]:
                         form_cost[f] = candidate
                         form_by[f] = (ident, reps)
@@ -217,7 +228,7 @@ class NumericRelaxation:
                     cost_sum[o] += cost
                     remaining[o] -= 1
                     if remaining[o] == 0:
-                        heapq.heappush(heap, (1.0 + cost_sum[o], seq, 0, o))
+                        heapq.heappush(heap, (costs[o] + cost_sum[o], seq, 0, o))
                         seq += 1
             else:
                 if cost > form_cost[ident]:
@@ -227,7 +238,7 @@ class NumericRelaxation:
                     cost_sum[o] += cost
                     remaining[o] -= 1
                     if remaining[o] == 0:
-                        heapq.heappush(heap, (1.0 + cost_sum[o], seq, 0, o))
+                        heapq.heappush(heap, (costs[o] + cost_sum[o], seq, 0, o))
                         seq += 1
         h_add = 0.0
         for a in self.goal.atoms:
@@ -286,8 +297,9 @@ class NumericRelaxation:
                 op = ops[o]
                 stack_atoms.extend(p for p in op.pre_atoms if atom_cost[p] > 0)
                 stack_forms.extend(f for f in op.pre_conds if form_cost.get(f, 0.0) > 0)
-        preferred = tuple(ops[o] for o in sorted(chosen) if op_cost[o] == 1.0)
-        h = h_add if self.kind == "hadd" else float(sum(chosen.values()))
+        costs = self.costs
+        preferred = tuple(ops[o] for o in sorted(chosen) if op_cost[o] == costs[o])
+        h = h_add if self.kind == "hadd" else float(sum(costs[o] * reps for o, reps in chosen.items()))
         if self.consumption and self.kind == "hff":
             h += self._consumption_repairs(chosen, values)
         return Evaluation(h, preferred)
@@ -327,3 +339,24 @@ class NumericRelaxation:
             group, gain = max(producers, key=lambda p: p[1])
             extra[group] = max(extra.get(group, 0), math.ceil(shortfall / gain - 1e-9))
         return float(sum(extra.values()))
+
+
+class GoalCount:
+    """The number of goal atoms missing and goal conditions failing: cheap, blind to how far they are.
+
+    With ties broken by path cost (see :func:`flexrr.plan.search.best_first`)
+    greedy search on it runs a uniform-cost search from one goal reached to
+    the next: on routing tasks, the nearest goal first.
+    """
+
+    def __init__(self, relaxed: RelaxedTask, goal: PlanningGoal) -> None:
+        self.forms = [relaxed.forms[f] for f in goal.forms]
+        self.goal = goal
+        self.tol = relaxed.task.tolerance
+
+    def __call__(self, state: State) -> Evaluation:
+        atoms = state.atoms
+        missing = sum(1 for a in self.goal.atoms if a not in atoms)
+        missing += sum(1 for a in self.goal.neg_atoms if a in atoms)
+        missing += sum(1 for f in self.forms if form_need(f, state.values, self.tol) > 0)
+        return Evaluation(float(missing))

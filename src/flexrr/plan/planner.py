@@ -1,20 +1,36 @@
 """The built-in planner: plan from any state to any goal, returning MMA steps (Alg. 5's mod_of).
 
 Search runs over operators (ground action × modality), so a plan comes back
-with its modalities directly. What is optimised: nothing is guaranteed; plan
-length is the search cost, the problem's ``:metric`` is not used (a greedy
-search returns the first plan it finds). Configurations: ``gbfs`` (lazy
-greedy best-first with helpful actions, the default), ``wastar`` (weighted
-A*, w = 2, eager), ``astar`` (w = 1 with h_add, not admissible).
+with its modalities directly. Configurations: ``gbfs`` (lazy greedy
+best-first with helpful actions, the default), ``wastar`` (weighted A*,
+w = 2, eager), ``astar`` (w = 1 with h_add, not admissible).
+
+A goal with *budgets* (bounds no step can help, such as ``(< (time) 50)``
+or ``(> (power r1) 100)``, see :mod:`flexrr.plan.costs`) makes ``gbfs`` run
+in three phases within the one time budget: a short complete search (small
+tasks are solved or proved unsolvable at once); plan-then-allocate
+(:mod:`flexrr.plan.allocate`: a skeleton that spends little of the budgets,
+its modalities chosen by ReCon) until 3/4 of the budget; then the complete
+search again for the rest. Every plan returned reaches the goal (the search
+checks it, ReCon's answers are re-checked by the predictor); ``unsolvable``
+comes only from an exhausted complete search.
+
+What is optimised: nothing is guaranteed. Without budgets plan length is the
+search cost; with budgets the skeleton search breaks ties by the budgets
+spent, which is what makes its plans frugal enough to allocate. The
+problem's ``:metric`` is not used.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
-from flexrr.plan.heuristic import NumericRelaxation, planning_goal
+from flexrr.plan.allocate import plan_then_allocate
+from flexrr.plan.costs import Budgets, budgets
+from flexrr.plan.heuristic import NumericRelaxation, PlanningGoal, planning_goal
 from flexrr.plan.relaxed import RelaxedTask
 from flexrr.plan.search import SearchResult, SearchStatus, best_first, greedy, weighted
 from flexrr.task.plan import Plan, Step
@@ -40,6 +56,11 @@ class PlanResult:
 
 
 SEARCHES = ("gbfs", "wastar", "astar")
+#: With budgets: the first complete search runs for this share of the time budget, at most PROBE_S.
+PROBE_SHARE = 0.1
+PROBE_S = 1.0
+#: ... and plan-then-allocate until this share of the time budget has passed.
+ALLOCATE_SHARE = 0.75
 _RELAXED: dict[int, RelaxedTask] = {}
 
 
@@ -76,21 +97,10 @@ def plan(
             PlanStatus.UNSOLVABLE, (), "builtin", detail=f"goal cannot hold: {wanted.blocked[0]}"
         )
     if search == "gbfs":
-        # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
-        # solves fewer problems within 60 s than plain h_FF, so it is not the default
-        heuristics = [NumericRelaxation(relaxed, target, "hff", consumption=False)]
-        result = best_first(
-            relaxed,
-            start,
-            target,
-            heuristics,
-            key=greedy,
-            lazy=True,
-            preferred=True,
-            timeout_s=timeout_s,
-            max_nodes=max_nodes,
-            progress=progress,
-        )
+        spend = budgets(relaxed, target, start.values)
+        if spend:
+            return _budgeted(task, relaxed, start, wanted, target, spend, timeout_s, max_nodes, progress)
+        result = _gbfs(relaxed, start, target, timeout_s, max_nodes, progress)
     elif search == "wastar":
         result = best_first(
             relaxed,
@@ -118,6 +128,82 @@ def plan(
             progress=progress,
         )
     return _result(result, search)
+
+
+def _gbfs(
+    relaxed: RelaxedTask,
+    start: State,
+    target: PlanningGoal,
+    timeout_s: float,
+    max_nodes: int | None,
+    progress: Callable[[int, float], None] | None,
+) -> SearchResult:
+    """The complete greedy search: lazy GBFS on h_FF with helpful actions."""
+    # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
+    # solves fewer problems within 60 s than plain h_FF, so it is not the default
+    return best_first(
+        relaxed,
+        start,
+        target,
+        [NumericRelaxation(relaxed, target, "hff", consumption=False)],
+        key=greedy,
+        lazy=True,
+        preferred=True,
+        timeout_s=timeout_s,
+        max_nodes=max_nodes,
+        progress=progress,
+    )
+
+
+def _budgeted(
+    task: Task,
+    relaxed: RelaxedTask,
+    start: State,
+    goal: Goal,
+    target: PlanningGoal,
+    spend: Budgets,
+    timeout_s: float,
+    max_nodes: int | None,
+    progress: Callable[[int, float], None] | None,
+) -> PlanResult:
+    """Complete search (short), plan-then-allocate, complete search (the rest): see the module's docstring."""
+    t0 = time.perf_counter()
+    deadline = t0 + timeout_s
+    probe = _gbfs(relaxed, start, target, min(PROBE_S, PROBE_SHARE * timeout_s), max_nodes, progress)
+    if probe.status is not SearchStatus.TIMEOUT:
+        return _result(probe, "gbfs")
+    outcome = plan_then_allocate(
+        task,
+        relaxed,
+        start,
+        goal,
+        target,
+        spend,
+        t0 + ALLOCATE_SHARE * timeout_s,
+        progress,
+        max_nodes=max_nodes,
+    )
+    work = (
+        probe.expanded + outcome.expanded,
+        probe.generated + outcome.generated,
+        probe.evaluated + outcome.evaluated,
+    )
+    if outcome.plan is not None:
+        return PlanResult(
+            PlanStatus.SOLVED, outcome.plan, "builtin-gbfs", *work, time.perf_counter() - t0, outcome.detail
+        )
+    rest = _gbfs(relaxed, start, target, max(0.0, deadline - time.perf_counter()), max_nodes, progress)
+    result = _result(rest, "gbfs")
+    return PlanResult(
+        result.status,
+        result.plan,
+        result.planner,
+        work[0] + rest.expanded,
+        work[1] + rest.generated,
+        work[2] + rest.evaluated,
+        time.perf_counter() - t0,
+        outcome.detail,
+    )
 
 
 def _result(result: SearchResult, search: str) -> PlanResult:

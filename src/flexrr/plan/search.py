@@ -137,8 +137,17 @@ def best_first(
     timeout_s: float = 60.0,
     max_nodes: int | None = None,
     progress: Callable[[int, float], None] | None = None,
+    costs: Sequence[float] | None = None,
+    key_fluents: Sequence[int] | None = None,
 ) -> SearchResult:
     """Search from ``start`` to ``goal``; ``key`` orders the open lists (greedy: h, weighted A*: g + w·h).
+
+    ``costs`` gives each operator's cost (default 1): g sums them, and
+    successors are generated cheapest first (for lazy search, where siblings
+    share their parent's value, that is the tie-break). ``key_fluents``
+    replaces the fluents that tell states apart (default: the relevant ones,
+    which keeps the search complete); a coarser key merges states that a
+    complete search would keep apart.
 
     With several heuristics there is one open list per heuristic (and one
     more per heuristic for helpful successors), used in turn, as Fast
@@ -155,7 +164,8 @@ def best_first(
     def doomed(state: State) -> bool:
         return any(form_need(relaxed.forms[f], state.values, tol) > 0 for f in dead_forms)
 
-    relevant = relevant_fluents(relaxed, goal)
+    relevant = relevant_fluents(relaxed, goal) if key_fluents is None else tuple(key_fluents)
+    goal_atoms = frozenset(goal.atoms)
 
     def key_of(state: State) -> tuple[frozenset[int], tuple[float, ...]]:
         values = state.values
@@ -167,7 +177,7 @@ def best_first(
     parents: dict[object, tuple[State | None, Operator | None, float]] = {}
     closed: set[object] = set()
     # lists 2k and 2k+1: regular and preferred list of heuristic k
-    open_lists: list[list[tuple[float, int, float, State]]] = [[] for _ in range(2 * len(hs))]
+    open_lists: list[list[tuple[float, float, int, float, State]]] = [[] for _ in range(2 * len(hs))]
     counter = 0
     expanded = generated = evaluated = 0
     first = evaluate(start)
@@ -177,7 +187,7 @@ def best_first(
     if any(e.h == math.inf for e in first) or doomed(start):
         return SearchResult(SearchStatus.UNSOLVABLE, (), 0, 0, 1, time.perf_counter() - t0, h_init)
     for k, e in enumerate(first):
-        heapq.heappush(open_lists[2 * k], (key(0.0, e.h), counter, 0.0, start))
+        heapq.heappush(open_lists[2 * k], (key(0.0, e.h), 0.0, counter, 0.0, start))
     cached: dict[State, list[Evaluation]] = {start: first}
     turn = 0
     boost = [0] * len(hs)
@@ -215,7 +225,7 @@ def best_first(
                 raise _Budget
             if (expanded & 63) == 0 and time.perf_counter() > deadline:
                 raise _Budget
-            _, _, g, state = heapq.heappop(open_lists[which])
+            _, _, _, g, state = heapq.heappop(open_lists[which])
             state_key = key_of(state)
             if state_key in closed:
                 continue
@@ -238,12 +248,15 @@ def best_first(
                 )
             expanded += 1
             helpful = {op.index for e in evaluations for op in e.preferred} if preferred else set()
-            for op in applicable(relaxed, state):
+            successors = applicable(relaxed, state)
+            if costs is not None:
+                successors = iter(sorted(successors, key=lambda o: costs[o.index]))
+            for op in successors:
                 child = successor(state, op)
                 child_key = key_of(child)
                 if child_key in closed or doomed(child):
                     continue
-                child_g = g + 1.0
+                child_g = g + (1.0 if costs is None else costs[op.index])
                 known = parents.get(child_key)
                 if known is not None and known[2] <= child_g:
                     continue
@@ -259,8 +272,15 @@ def best_first(
                         continue
                     cached[child] = child_evals
                     values = [e.h for e in child_evals]
+                # equal keys: with costs, a step that achieves a goal atom first, then the cheaper path
+                if costs is None:
+                    tie = 0.0
+                elif any(a in goal_atoms and a not in state.atoms for a in op.action.add):
+                    tie = child_g - 1e6
+                else:
+                    tie = child_g
                 for k, h in enumerate(values):
-                    entry = (key(child_g, h), counter, child_g, child)
+                    entry = (key(child_g, h), tie, counter, child_g, child)
                     heapq.heappush(open_lists[2 * k], entry)
                     if op.index in helpful:
                         heapq.heappush(open_lists[2 * k + 1], entry)

@@ -1,0 +1,120 @@
+"""Resource budgets: the goal's bounds on monotone resources, and what each operator spends of them.
+
+A goal condition whose expression no operator can raise — ``(< (time) 50)``
+when every action only adds time, ``(> (power r1) 100)`` when power is only
+consumed — is a *budget*: its slack at the start (``50 - time``) is all the
+plan may spend, and once spent it is gone. The relaxation the heuristics use
+cannot see a budget (a condition that holds now holds for ever), so plain
+search returns plans that overspend. Costing each operator by the fraction
+of every budget it spends makes the heuristics prefer short, frugal routes
+and cheap modalities; it is what the skeleton search of
+:mod:`flexrr.plan.planner` optimises greedily.
+
+Consumption that depends on the state (fuel burnt ∝ the truck's load, a
+transmission ∝ the data stored) is evaluated in the start state: a
+heuristic estimate, never used to prune.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from flexrr.plan.heuristic import PlanningGoal
+from flexrr.plan.relaxed import RelaxedTask
+from flexrr.task.expr import apply_effects
+
+#: The cost of an operator that spends no budget, relative to a whole budget.
+EPSILON = 1e-3
+
+
+@dataclass(frozen=True, slots=True)
+class Budgets:
+    """The goal's budget forms (ids of ≥-forms that can only decrease) and their slack at the start."""
+
+    forms: tuple[int, ...]
+    slack: tuple[float, ...]
+
+    def __bool__(self) -> bool:
+        return bool(self.forms)
+
+
+def likely_directions(relaxed: RelaxedTask, values: Sequence[float]) -> tuple[list[bool], list[bool]]:
+    """Which fluents operators raise and lower: :meth:`RelaxedTask.directions`, sharpened by a guess.
+
+    Where the sound analysis cannot sign a state-dependent change, its sign
+    in ``values`` is taken for its sign everywhere (fuel burnt at a rate
+    that grows with the load is taken to be burnt, never refunded). That is
+    good enough to choose what to cost; nothing is pruned with it. An
+    assignment, or a change that is zero or undefined in ``values``, may go
+    either way.
+    """
+    sound_up, sound_down = relaxed.directions(values)
+    n = len(values)
+    up = [False] * n
+    down = [False] * n
+    for op in relaxed.operators:
+        for f, k in op.increments:
+            if k > 0:
+                up[f] = True
+            elif k < 0:
+                down[f] = True
+        for e in op.modality.effects:
+            if e.target not in op.complex_targets:
+                continue
+            v = e.expr.evaluate(values)
+            if e.op in ("increase", "decrease") and not math.isnan(v) and v != 0:
+                if (v > 0) == (e.op == "increase"):
+                    up[e.target] = True
+                else:
+                    down[e.target] = True
+            else:
+                up[e.target] = down[e.target] = True
+    return (
+        [a and b for a, b in zip(up, sound_up, strict=True)],
+        [a and b for a, b in zip(down, sound_down, strict=True)],
+    )
+
+
+def budgets(relaxed: RelaxedTask, goal: PlanningGoal, values: Sequence[float]) -> Budgets:
+    """The goal forms that operators seem only to lower from ``values`` (:func:`likely_directions`)."""
+    up, down = likely_directions(relaxed, values)
+    forms: list[int] = []
+    slack: list[float] = []
+    for f in dict.fromkeys(goal.forms):
+        if relaxed.can_only_decrease(f, up, down):
+            expr, _ = relaxed.forms[f]
+            v = expr.evaluate(values)
+            forms.append(f)
+            slack.append(v if not math.isnan(v) else 0.0)
+    return Budgets(tuple(forms), tuple(slack))
+
+
+def operator_costs(
+    relaxed: RelaxedTask, spend: Budgets, values: Sequence[float], epsilon: float = EPSILON
+) -> list[float]:
+    """Per operator: ``epsilon`` plus the fraction of each budget one application spends (from ``values``).
+
+    Operators with the same numeric effects get the same cost, as the
+    relaxation's achiever groups require.
+    """
+    exprs = [relaxed.forms[f][0] for f in spend.forms]
+    before = [e.evaluate(values) for e in exprs]
+    scale = [1.0 / max(s, 1e-9) for s in spend.slack]
+    by_group: dict[int, float] = {}
+    costs: list[float] = []
+    for op in relaxed.operators:
+        group = relaxed.group_of[op.index]
+        cost = by_group.get(group)
+        if cost is None:
+            cost = epsilon
+            if op.modality.effects and exprs:
+                after = apply_effects(values, op.modality.effects)
+                for e, b, k in zip(exprs, before, scale, strict=True):
+                    spent = b - e.evaluate(after)
+                    if spent > 0 and not math.isnan(spent):
+                        cost += spent * k
+            by_group[group] = cost
+        costs.append(cost)
+    return costs
