@@ -501,6 +501,8 @@ def kernel_jobs(selection: Selection) -> list[Job]:
             patch, scratch = budgets[config]
             params = {
                 "problem": problem,
+                # a --benchmarks folder travels with the job (a Dask worker does not see the CLI's environment)
+                "benchmarks": os.environ.get("FLEXRR_BENCHMARKS"),
                 "patch_budget_s": patch,
                 "scratch_budget_s": scratch,
                 "plan_budget_s": plan_budget,
