@@ -316,10 +316,16 @@ def test_competence_suite_counts_and_noise_condition() -> None:
             case.noise_seed,
             case.first_partial,
         )
-    full = jobs_for("competence", Selection(domains=("rover",)))
-    assert len({j.case_id for j in full if j.variant == "medium"}) == 45
-    assert len({j.case_id for j in full if j.variant == "hard"}) == 36
-    assert all(15 <= (j.plan_length or 0) <= 20 for j in full)
+    from flexrr.generate import competence_suite
+
+    suite = competence_suite(
+        "rover"
+    )  # the cases the campaign takes (their noise seeds are cached once built)
+    assert sum(not g.hard for g in suite) == 45 and sum(g.hard for g in suite) == 36
+    some = jobs_for("competence", Selection(domains=("rover",), limit=2))
+    assert len(some) == 2 * 2 * 3 and {j.variant for j in some} == {"medium", "hard"}
+    assert all(15 <= (j.plan_length or 0) <= 20 for j in some)
+    assert {j.config for j in some} == {"flex-rr", "flex-r", "flex-replan"}
 
 
 def test_budgets_scale(capsys: pytest.CaptureFixture[str]) -> None:
