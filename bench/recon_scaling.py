@@ -25,9 +25,10 @@ too: on a loaded machine wall-clock times grow, CPU times much less.
     python bench/recon_scaling.py --extended           # ~100-200 actions (target: each <= 5 s)
     python bench/recon_scaling.py --optimise           # §7.4 (same as bench/recon_optimise.py)
 
-Targets (a PASS/FAIL line each): §7.3 — every case answered, >= 95 % within
-100 ms, none above 1 s; --extended — every case answered within 5 s;
---optimise — optimality proven for every case of up to 50 actions within 10 s.
+Targets (a PASS/FAIL line each, on wall-clock time, with the verdict on CPU
+time beside it): §7.3 — every case answered, >= 95 % within 100 ms, none
+above 1 s; --extended — every case answered within 5 s; --optimise —
+optimality proven for every case of up to 50 actions within 10 s.
 """
 
 from __future__ import annotations
@@ -242,32 +243,57 @@ def report(rows: list[Row], optimise: bool, extended: bool, out: Any) -> tuple[d
 def _verdicts(
     domain: str, backend: str, mine: list[Row], answered: list[Row], optimise: bool, extended: bool
 ) -> list[str]:
+    """PASS/FAIL per target, on wall-clock time (the target) and, in brackets, on CPU time."""
     where = f"{domain}/{backend}"
 
-    def line(ok: bool, text: str) -> str:
-        return f"{'PASS' if ok else 'FAIL'} {where}: {text}"
+    def line(ok: bool, ok_cpu: bool, text: str, text_cpu: str) -> str:
+        return f"{'PASS' if ok else 'FAIL'} {where}: {text}  [CPU time: {'PASS' if ok_cpu else 'FAIL'}, {text_cpu}]"
+
+    def wall(r: Row) -> float:
+        return r.seconds
+
+    def cpu(r: Row) -> float:
+        return r.cpu_seconds
 
     if optimise:
         upto50 = [r for r in mine if r.length <= 50]
-        proven = [r for r in upto50 if r.answer in ANSWERED and r.seconds <= 10.0]
+        proven = [sum(1 for r in upto50 if r.answer in ANSWERED and t(r) <= 10.0) for t in (wall, cpu)]
         return [
             line(
-                len(proven) == len(upto50),
-                f"optimum proven (or infeasibility) within 10 s for {len(proven)}/{len(upto50)} cases "
+                proven[0] == len(upto50),
+                proven[1] == len(upto50),
+                f"optimum (or infeasibility) proven within 10 s for {proven[0]}/{len(upto50)} cases "
                 f"of <= 50 actions (target: all)",
+                f"{proven[1]}/{len(upto50)}",
             )
         ]
     if extended:
-        fast = [r for r in answered if r.seconds <= 5.0]
+        fast = [sum(1 for r in answered if t(r) <= 5.0) for t in (wall, cpu)]
         return [
-            line(len(fast) == len(mine), f"{len(fast)}/{len(mine)} cases answered within 5 s (target: all)")
+            line(
+                fast[0] == len(mine),
+                fast[1] == len(mine),
+                f"{fast[0]}/{len(mine)} cases answered within 5 s (target: all)",
+                f"{fast[1]}/{len(mine)}",
+            )
         ]
-    within = sum(1 for r in answered if r.seconds <= 0.1)
-    over = [r for r in mine if r.seconds > 1.0]
+    within = [sum(1 for r in answered if t(r) <= 0.1) for t in (wall, cpu)]
+    over = [sum(1 for r in mine if t(r) > 1.0) for t in (wall, cpu)]
+    share = [100 * w / len(mine) for w in within]
     return [
-        line(len(answered) == len(mine), f"{len(answered)}/{len(mine)} cases answered (target: all)"),
-        line(within >= 0.95 * len(mine), f"{100 * within / len(mine):.1f} % within 100 ms (target: >= 95 %)"),
-        line(not over, f"{len(over)} case(s) above 1 s (target: none)"),
+        line(
+            len(answered) == len(mine),
+            len(answered) == len(mine),
+            f"{len(answered)}/{len(mine)} cases answered (target: all)",
+            f"{len(answered)}/{len(mine)}",
+        ),
+        line(
+            share[0] >= 95.0,
+            share[1] >= 95.0,
+            f"{share[0]:.1f} % within 100 ms (target: >= 95 %)",
+            f"{share[1]:.1f} %",
+        ),
+        line(over[0] == 0, over[1] == 0, f"{over[0]} case(s) above 1 s (target: none)", f"{over[1]}"),
     ]
 
 

@@ -6,6 +6,7 @@ import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
+from flexrr.recon.backends.auto import AutoBackend
 from flexrr.recon.dmap import Dmap
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
@@ -75,6 +76,39 @@ def test_optimise_a_final_layer_expression() -> None:
         assert result.status is Answer.RECONFIGURED and result.optimal, backend
         assert result.objective_value == pytest.approx(7.0), backend  # fast, fast: 2 + 4 + 1
         assert result.plan is not None and task.value(predict(task, result.plan).final_state, "(time)") == 7
+
+
+NON_LINEAR = """
+(define (domain speed) (:requirements :fluents) (:functions (v) (pos))
+ (:action push :parameters () :precondition () :effect (and)
+  :modalities ((soft :effect (increase (v) 1)) (hard :effect (increase (v) 2))))
+ (:action coast :parameters () :precondition () :effect (increase (pos) (* (v) (v)))))
+"""
+
+
+def test_auto_falls_back_to_the_search_on_a_non_linear_dmap() -> None:
+    problem = "(define (problem p) (:domain speed) (:init (= (v) 0) (= (pos) 0)) (:goal (>= (pos) 10)))"
+    task = toy_task(problem, NON_LINEAR)
+    plan = toy_plan(task, "(push) @soft\n(coast)\n(push) @soft\n(coast)\n")
+    assert not Dmap(task, plan).at(0, task.init).linear
+    assert reconfigure(task, plan, 0, task.init, backend="milp").status is Answer.UNSUPPORTED
+    result = reconfigure(task, plan, 0, task.init, backend="auto")
+    assert result.status is Answer.RECONFIGURED and result.changed == 1 and result.optimal
+    assert result.detail.startswith("search")
+
+
+@pytest.mark.parametrize("seed,power", [(7, 0.9), (10, 1.0), (8, 1.0)])  # 3, 5 changes; infeasible
+def test_auto_hands_over_to_the_milp_when_the_search_gives_up(seed: int, power: float) -> None:
+    task, plan = chain_case(seed, 5)
+    state = state_before(task, plan, 0, {"(power)": power})
+    assert predict(task, plan, state, 0).status is Status.PARTIALLY_VALID
+    best = brute_force(task, plan, 0, state)
+    result = reconfigure(task, plan, 0, state, backend=AutoBackend(search_nodes=0))
+    assert result.detail.startswith("milp")
+    if best is None:
+        assert result.status is Answer.INFEASIBLE
+    else:
+        assert result.status is Answer.RECONFIGURED and result.changed == best and result.optimal
 
 
 def test_modality_independent_fluents_become_layer_constants() -> None:

@@ -71,7 +71,12 @@ def _cpu() -> float:
 
 
 def _portfolio(instance: DmapInstance, request: Request, names: tuple[str, ...]) -> tuple[BackendAnswer, str]:
-    """Run backends in parallel processes; the first definitive answer wins, the others are stopped."""
+    """Run backends in parallel processes; the first definitive answer wins, the others are stopped.
+
+    The solvers' modules are imported before forking, so that no worker pays
+    for importing z3 or HiGHS on its own.
+    """
+    _preload(names)
     ctx = mp.get_context("fork")
     queue: Any = ctx.Queue()
     procs = []
@@ -105,6 +110,14 @@ def _portfolio(instance: DmapInstance, request: Request, names: tuple[str, ...])
     if best is not None:
         return best
     return BackendAnswer(Answer.TIMEOUT, detail="no backend answered within the budget"), "portfolio"
+
+
+def _preload(names: tuple[str, ...]) -> None:
+    if "smt" in names:
+        import z3  # noqa: F401
+    if "milp" in names:
+        import highspy  # noqa: F401
+        import numpy  # noqa: F401
 
 
 def _worker(name: str, instance: DmapInstance, request: Request, queue: Any) -> None:

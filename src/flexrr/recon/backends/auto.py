@@ -30,8 +30,9 @@ from flexrr.recon.backends.search import SearchBackend
 from flexrr.recon.dmap import DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 
-#: The search's budget before the MILP takes over (about 10-20 ms of Python).
-SEARCH_NODES = 2000
+#: The search's budget before the MILP takes over: about 40 ms of CPU on the development machine; on the
+#: §7.3 suites it leaves 3 of 630 DMAPs (fewest-changes proofs of 8-9 changes) to the MILP.
+SEARCH_NODES = 8000
 
 
 def definitive(answer: BackendAnswer, request: Request) -> bool:
