@@ -255,12 +255,25 @@ def generated_cases(
 
 
 def _reference(domain_text: str, problem_text: str, plan: str, witness: str | None) -> str:
-    """Whether the problem is known solvable: the generator's plan or its witness is valid from the start."""
+    """Whether the problem is known solvable, and by what.
+
+    ``plan-valid`` / ``witness-valid``: the generator's plan or its witness is
+    valid from the start; ``recon-valid``: ReCon (exact) finds modalities for
+    the generator's plan from step 0 (the plan itself, for the rover, is
+    partially valid by construction); ``unknown``: none of these.
+    """
+    from flexrr.recon.reconfigure import reconfigure
+    from flexrr.recon.result import Answer
+
     domain = domain_from_text(domain_text)
     task = ground(domain, problem_from_text(problem_text, domain))
     for label, text in (("plan-valid", plan), ("witness-valid", witness)):
         if text is not None and predict(task, bind_plan(task, parse_plan_text(text)), task.init).valid:
             return label
+    steps = bind_plan(task, parse_plan_text(plan))
+    answer = reconfigure(task, steps, 0, task.init, backend="auto", timeout_s=30, minimal_change=False)
+    if answer.status is Answer.RECONFIGURED:
+        return "recon-valid"
     return "unknown"
 
 
@@ -505,7 +518,17 @@ def summarise(runs: Sequence[Run], cases: Sequence[Case], planners: Sequence[str
             )
             for p in planners
         }
-        known = [c for c in problems if c.meta.get("reference") in ("plan-valid", "witness-valid")]
+        row["median_time"] = {}
+        for p in planners:
+            times = [
+                t
+                for c in problems
+                if by[(domain, c.problem, p)].solved and (t := by[(domain, c.problem, p)].time_s) is not None
+            ]
+            row["median_time"][p] = statistics.median(times) if times else None
+        known = [
+            c for c in problems if c.meta.get("reference") in ("plan-valid", "witness-valid", "recon-valid")
+        ]
         if known:
             row["known_solvable"] = len(known)
             row["coverage_known_solvable"] = {
@@ -615,7 +638,8 @@ def targets(summary: dict[str, Any], planners: Sequence[str]) -> list[str]:
         if known:
             ksolved = sum(r.get("coverage_known_solvable", {}).get("builtin", 0) for r in gen)
             lines.append(
-                f"generated, known solvable (generator plan or witness valid): builtin {ksolved}/{known}"
+                f"generated, known solvable (generator plan or witness valid, or ReCon reconfigures the plan): "
+                f"builtin {ksolved}/{known}"
             )
     return lines
 
@@ -648,15 +672,20 @@ def print_report(
             line += f" | {r.outcome:>16s} {_fmt_time(r.time_s):>7s} {length:>4s}"
         print(line)
     print()
-    print("Per domain (times: wall seconds around solve(); medians and ratios over problems both solved;")
+    print(
+        "Per domain (times: wall seconds around solve(); 'median s': over the problems that planner solved;"
+    )
+    print("in the second table, medians and ratios over problems both solved;")
     print(
         "ratio = other / builtin, geometric mean; > 1 means the built-in planner is faster / its plans shorter)"
     )
-    cov_head = f"{'domain':24s} {'n':>3s}" + "".join(f" {p + ' cov':>13s}" for p in planners)
+    cov_head = f"{'domain':24s} {'n':>3s}" + "".join(f" {p + ' cov':>13s} {'median s':>8s}" for p in planners)
     print(cov_head)
     for row in summary["per_domain"]:
         line = f"{row['domain']:24s} {row['problems']:3d}"
-        line += "".join(f" {row['coverage'][p]:>13d}" for p in planners)
+        line += "".join(
+            f" {row['coverage'][p]:>13d} {_fmt_time(row['median_time'][p]):>8s}" for p in planners
+        )
         dec = row["decided"]
         if any(dec[p] != row["coverage"][p] for p in planners):
             line += "   (solved or unsolvable: " + ", ".join(f"{p} {dec[p]}" for p in planners) + ")"

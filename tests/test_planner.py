@@ -17,6 +17,7 @@ from flexrr import domains
 from flexrr.lang.load import domain_from_text, load_domain, load_problem, problem_from_text
 from flexrr.plan.external import CommandPlanner, EnhspPlanner, enhsp_available
 from flexrr.plan.heuristic import planning_goal
+from flexrr.plan import planner
 from flexrr.plan.planner import PlanStatus, plan, relaxed_task
 from flexrr.plan.search import applicable, is_goal, successor
 from flexrr.simulate.predict import Status, predict
@@ -216,3 +217,60 @@ def test_unsolvable_exactly_when_breadth_first_search_finds_no_plan(seed: int) -
             assert predict(task, result.plan).status is Status.VALID
         else:
             assert result.status is PlanStatus.UNSOLVABLE, (seed, search)
+
+
+BUDGET_DOMAIN = FUEL_DOMAIN.replace("(:functions (fuel) (cap) (cost ?a ?b - node))",
+                                    "(:functions (fuel) (cap) (cost ?a ?b - node) (time))").replace(
+    ":effect (decrease (fuel) (cost ?a ?b)))",
+    ":effect (and (decrease (fuel) (cost ?a ?b)) (increase (time) (* 2 (cost ?a ?b)))))").replace(
+    ":effect (decrease (fuel) (* 2 (cost ?a ?b)))))",
+    ":effect (and (decrease (fuel) (* 2 (cost ?a ?b))) (increase (time) (cost ?a ?b)))))").replace(
+    ":effect (assign (fuel) (cap))))", ":effect (and (assign (fuel) (cap)) (increase (time) 1))))")
+
+
+def _budget_problem(seed: int) -> str:
+    rng = random.Random(seed)
+    text = _fuel_problem(seed).replace("(:init ", "(:init (= (time) 0) ")
+    bound = rng.randint(0, 12)
+    return text.replace("(:goal (and ", f"(:goal (and (<= (time) {bound}) ")
+
+
+def _bfs_within(task: Task, fluent: str, bound: float) -> bool:
+    """Breadth-first search, pruning states past the bound (time only grows, so they cannot reach the goal)."""
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    f = task.fluent_ids[fluent]
+    seen = {task.init}
+    queue = deque([task.init])
+    while queue:
+        state = queue.popleft()
+        if is_goal(goal, state, task.tolerance):
+            return True
+        for op in applicable(relaxed, state):
+            child = successor(state, op)
+            if child.values[f] <= bound + 1e-9 and child not in seen:
+                seen.add(child)
+                queue.append(child)
+    return False
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10**7))
+def test_with_a_budget_unsolvable_exactly_when_breadth_first_search_finds_no_plan(seed: int) -> None:
+    # the goal's (<= (time) B) is a budget: plan-then-allocate runs, and the complete search decides the rest
+    domain = domain_from_text(BUDGET_DOMAIN, "budget.pddl")
+    text = _budget_problem(seed)
+    task = ground(domain, problem_from_text(text, domain, "budget-problem.pddl"))
+    bound = float(text.split("(<= (time) ")[1].split(")")[0])
+    solvable = _bfs_within(task, "(time)", bound)
+    for probe in (planner.PROBE_S, 0.0):  # 0: no first complete search, plan-then-allocate runs first
+        saved, planner.PROBE_S = planner.PROBE_S, probe
+        try:
+            result = plan(task, timeout_s=30)
+        finally:
+            planner.PROBE_S = saved
+        if solvable:
+            assert result.status is PlanStatus.SOLVED, (seed, probe)
+            assert predict(task, result.plan).status is Status.VALID
+        else:
+            assert result.status is PlanStatus.UNSOLVABLE, (seed, probe)

@@ -17,7 +17,13 @@ exactly and quickly. So:
    * ``gc`` — goal count: with cost tie-breaking, a uniform-cost search from
      one goal reached to the next (on routing tasks, nearest goal first);
    * ``ff2`` — h_FF with unit costs and with budget costs, alternating;
-   * ``ffc`` — h_FF with budget costs alone.
+   * ``wa2`` — lazy weighted A* (w = 2) on h_FF with budget costs: slower,
+     and its skeletons spend less.
+
+   Then the same again with each budget's weight in the costs perturbed
+   (by a factor in [1/2, 2] drawn from a generator seeded with the round
+   number, so runs repeat), until the time is up: which budget binds is
+   not known in advance, and another weighting gives another skeleton.
 
 2. **Elimination.** Steps the skeleton goal does not need are dropped
    (:func:`flexrr.plan.improve.eliminate`), which spends less of every budget.
@@ -30,6 +36,8 @@ falls back on the complete search for that.
 
 from __future__ import annotations
 
+import math
+import random
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -38,15 +46,17 @@ from flexrr.plan.costs import Budgets, operator_costs
 from flexrr.plan.heuristic import GoalCount, Heuristic, NumericRelaxation, PlanningGoal
 from flexrr.plan.improve import eliminate
 from flexrr.plan.relaxed import Operator, RelaxedTask, ge_forms
-from flexrr.plan.search import SearchResult, SearchStatus, best_first, greedy, relevant_fluents
+from flexrr.plan.search import SearchResult, SearchStatus, best_first, greedy, relevant_fluents, weighted
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import predict
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
-#: Skeleton configurations in the order tried, with the share of the remaining time each may use.
-CONFIGS: tuple[tuple[str, float], ...] = (("gc", 0.25), ("ff2", 0.45), ("ffc", 0.5))
+#: Skeleton configurations in the order tried in each round, with the share of the remaining time each may use.
+CONFIGS: tuple[tuple[str, float], ...] = (("gc", 0.25), ("ff2", 0.4), ("wa2", 0.5))
+#: Rounds of configurations (the first with unit weights, the others perturbed).
+ROUNDS = 6
 #: Time for one allocation, at most (ReCon answers most skeletons in milliseconds).
 ALLOCATION_S = 2.0
 
@@ -85,7 +95,7 @@ def _heuristics(
         return [GoalCount(relaxed, goal)]
     if name == "ff2":
         return [NumericRelaxation(relaxed, goal, "hff"), NumericRelaxation(relaxed, goal, "hff", costs=costs)]
-    if name == "ffc":
+    if name == "wa2":
         return [NumericRelaxation(relaxed, goal, "hff", costs=costs)]
     raise ValueError(f"unknown skeleton configuration {name!r}")
 
@@ -113,50 +123,62 @@ def plan_then_allocate(
     deadline: float,
     progress: Callable[[int, float], None] | None = None,
     configs: Sequence[tuple[str, float]] = CONFIGS,
+    rounds: int = ROUNDS,
     max_nodes: int | None = None,
 ) -> Outcome:
     """Try each skeleton configuration in turn until one allocates; see the module's docstring."""
     skeleton = skeleton_goal(relaxed, target, spend)
     key = skeleton_key(relaxed, skeleton, spend)
-    costs = operator_costs(relaxed, spend, start.values)
     tol = task.tolerance
     expanded = generated = evaluated = 0
     notes: list[str] = []
-    for name, share in configs:
-        left = deadline - time.perf_counter()
-        if left <= 0.05:
-            break
-        found = best_first(
-            relaxed,
-            start,
-            skeleton,
-            _heuristics(name, relaxed, skeleton, costs),
-            key=greedy,
-            lazy=True,
-            preferred=True,
-            timeout_s=left * share,
-            max_nodes=max_nodes,
-            progress=progress,
-            costs=costs,
-            key_fluents=key,
-        )
-        expanded += found.expanded
-        generated += found.generated
-        evaluated += found.evaluated
-        if found.status is not SearchStatus.SOLVED:
-            notes.append(f"{name}: no skeleton ({found.status.value})")
-            continue
-        for label, ops in _candidates(found, start, skeleton, tol):
+    for round_ in range(rounds):
+        weights = _weights(round_, len(spend.forms))
+        costs = operator_costs(relaxed, spend, start.values, weights=weights)
+        for name, share in configs:
             left = deadline - time.perf_counter()
             if left <= 0.05:
-                break
-            steps = tuple(Step(op.action, op.modality) for op in ops)
-            allocated = allocate(task, goal, start, steps, min(ALLOCATION_S, left))
-            if allocated is not None:
-                detail = f"skeleton ({name}, {label}, {len(ops)} steps) with modalities allocated by ReCon"
-                return Outcome(allocated, expanded, generated, evaluated, detail)
-        notes.append(f"{name}: skeleton of {len(found.operators)} steps, no allocation")
+                return Outcome(None, expanded, generated, evaluated, "; ".join(notes))
+            found = best_first(
+                relaxed,
+                start,
+                skeleton,
+                _heuristics(name, relaxed, skeleton, costs),
+                key=weighted(2.0) if name == "wa2" else greedy,
+                lazy=True,
+                preferred=True,
+                timeout_s=left * share,
+                max_nodes=max_nodes,
+                progress=progress,
+                costs=costs,
+                key_fluents=key,
+            )
+            expanded += found.expanded
+            generated += found.generated
+            evaluated += found.evaluated
+            tag = f"{name}/{round_}"
+            if found.status is not SearchStatus.SOLVED:
+                notes.append(f"{tag}: no skeleton ({found.status.value})")
+                continue
+            for label, ops in _candidates(found, start, skeleton, tol):
+                left = deadline - time.perf_counter()
+                if left <= 0.05:
+                    break
+                steps = tuple(Step(op.action, op.modality) for op in ops)
+                allocated = allocate(task, goal, start, steps, min(ALLOCATION_S, left))
+                if allocated is not None:
+                    detail = f"skeleton ({tag}, {label}, {len(ops)} steps) with modalities allocated by ReCon"
+                    return Outcome(allocated, expanded, generated, evaluated, detail)
+            notes.append(f"{tag}: skeleton of {len(found.operators)} steps, no allocation")
     return Outcome(None, expanded, generated, evaluated, "; ".join(notes))
+
+
+def _weights(round_: int, count: int) -> list[float] | None:
+    """Unit weights in round 0; afterwards each weight a factor in [1/2, 2], seeded by the round."""
+    if round_ == 0:
+        return None
+    rng = random.Random(f"flexrr.plan.allocate/{round_}")
+    return [math.exp(rng.uniform(-math.log(2.0), math.log(2.0))) for _ in range(count)]
 
 
 def _candidates(

@@ -92,16 +92,23 @@ def budgets(relaxed: RelaxedTask, goal: PlanningGoal, values: Sequence[float]) -
 
 
 def operator_costs(
-    relaxed: RelaxedTask, spend: Budgets, values: Sequence[float], epsilon: float = EPSILON
+    relaxed: RelaxedTask,
+    spend: Budgets,
+    values: Sequence[float],
+    epsilon: float = EPSILON,
+    weights: Sequence[float] | None = None,
 ) -> list[float]:
     """Per operator: ``epsilon`` plus the fraction of each budget one application spends (from ``values``).
 
-    Operators with the same numeric effects get the same cost, as the
-    relaxation's achiever groups require.
+    ``weights`` (one per budget, default 1) scale the fractions. Operators
+    with the same numeric effects get the same cost, as the relaxation's
+    achiever groups require.
     """
     exprs = [relaxed.forms[f][0] for f in spend.forms]
     before = [e.evaluate(values) for e in exprs]
-    scale = [1.0 / max(s, 1e-9) for s in spend.slack]
+    if weights is None:
+        weights = [1.0] * len(exprs)
+    scale = [w / max(s, 1e-9) for w, s in zip(weights, spend.slack, strict=True)]
     by_group: dict[int, float] = {}
     costs: list[float] = []
     for op in relaxed.operators:
