@@ -15,9 +15,9 @@ from hypothesis import strategies as st
 from conftest import BENCHMARKS, run_cli, run_json
 from flexrr import domains
 from flexrr.lang.load import domain_from_text, load_domain, load_problem, problem_from_text
+from flexrr.plan import planner
 from flexrr.plan.external import CommandPlanner, EnhspPlanner, enhsp_available
 from flexrr.plan.heuristic import planning_goal
-from flexrr.plan import planner
 from flexrr.plan.planner import PlanStatus, plan, relaxed_task
 from flexrr.plan.search import applicable, is_goal, successor
 from flexrr.simulate.predict import Status, predict
@@ -31,7 +31,9 @@ def _shipped(name: str, problem: str) -> Task:
     return ground(domain, load_problem(domains.resolve_in(path, problem, "problem"), domain))
 
 
-@pytest.mark.parametrize("name,problem", [("rover", "fig6-2"), ("zenotravel", "fig6-7"), ("driverlog", "example")])
+@pytest.mark.parametrize(
+    "name,problem", [("rover", "fig6-2"), ("zenotravel", "fig6-7"), ("driverlog", "example")]
+)
 @pytest.mark.parametrize("search", ["gbfs", "wastar", "astar"])
 def test_shipped_problems_are_solved_with_valid_plans(name: str, problem: str, search: str) -> None:
     task = _shipped(name, problem)
@@ -41,8 +43,11 @@ def test_shipped_problems_are_solved_with_valid_plans(name: str, problem: str, s
 
 
 IPC_FOLDERS = ("zenotravel-numeric", "driverlog-numeric", "rovers-numeric", "driverlog-hard-numeric")
-IPC = [pytest.param(d, f"p{k:02d}", marks=[pytest.mark.slow] if k > 8 else [], id=f"{d}/p{k:02d}")
-       for d in IPC_FOLDERS for k in range(1, 21)]
+IPC = [
+    pytest.param(d, f"p{k:02d}", marks=[pytest.mark.slow] if k > 8 else [], id=f"{d}/p{k:02d}")
+    for d in IPC_FOLDERS
+    for k in range(1, 21)
+]
 # solved quickly by the default configuration: a regression set (coverage is measured by bench/planner.py)
 MUST_SOLVE = {f"{d}/p{k:02d}" for d in IPC_FOLDERS for k in range(1, 6)}
 
@@ -122,8 +127,11 @@ def test_command_planner_parses_flattened_plans(tmp_path: Path) -> None:
     planner = CommandPlanner(f"{sys.executable} {script} {{domain}} {{problem}}")
     result = planner.solve(task, task.init, task.goal, 10)
     assert result.status is PlanStatus.SOLVED
-    assert [s.text() for s in result.plan] == ["(board p1 f1 a1) @normal", "(board p2 f1 a1) @express",
-                                               "(fly f1 a1 a2) @zoom"]
+    assert [s.text() for s in result.plan] == [
+        "(board p1 f1 a1) @normal",
+        "(board p2 f1 a1) @express",
+        "(fly f1 a1 a2) @zoom",
+    ]
 
 
 def test_command_planner_is_killed_at_the_budget(tmp_path: Path) -> None:
@@ -131,7 +139,8 @@ def test_command_planner_is_killed_at_the_budget(tmp_path: Path) -> None:
     script.write_text(FAKE)
     task = _shipped("zenotravel", "fig6-7")
     result = CommandPlanner(f"{sys.executable} {script} --sleep {{domain}} {{problem}}").solve(
-        task, task.init, task.goal, 0.5)
+        task, task.init, task.goal, 0.5
+    )
     assert result.status is PlanStatus.TIMEOUT
 
 
@@ -183,8 +192,10 @@ def _fuel_problem(seed: int) -> str:
     goal = [f"(visited {nodes[-1]})"]
     if rng.random() < 0.5:
         goal.append(f"(>= (fuel) {rng.randint(0, 3)})")
-    return (f"(define (problem fg-{seed}) (:domain fuel-graph) (:objects {' '.join(nodes)} - node) "
-            f"(:init {' '.join(init)}) (:goal (and {' '.join(goal)})))")
+    return (
+        f"(define (problem fg-{seed}) (:domain fuel-graph) (:objects {' '.join(nodes)} - node) "
+        f"(:init {' '.join(init)}) (:goal (and {' '.join(goal)})))"
+    )
 
 
 def _bfs_solvable(task: Task) -> bool:
@@ -219,13 +230,21 @@ def test_unsolvable_exactly_when_breadth_first_search_finds_no_plan(seed: int) -
             assert result.status is PlanStatus.UNSOLVABLE, (seed, search)
 
 
-BUDGET_DOMAIN = FUEL_DOMAIN.replace("(:functions (fuel) (cap) (cost ?a ?b - node))",
-                                    "(:functions (fuel) (cap) (cost ?a ?b - node) (time))").replace(
-    ":effect (decrease (fuel) (cost ?a ?b)))",
-    ":effect (and (decrease (fuel) (cost ?a ?b)) (increase (time) (* 2 (cost ?a ?b)))))").replace(
-    ":effect (decrease (fuel) (* 2 (cost ?a ?b)))))",
-    ":effect (and (decrease (fuel) (* 2 (cost ?a ?b))) (increase (time) (cost ?a ?b)))))").replace(
-    ":effect (assign (fuel) (cap))))", ":effect (and (assign (fuel) (cap)) (increase (time) 1))))")
+BUDGET_DOMAIN = (
+    FUEL_DOMAIN.replace(
+        "(:functions (fuel) (cap) (cost ?a ?b - node))",
+        "(:functions (fuel) (cap) (cost ?a ?b - node) (time))",
+    )
+    .replace(
+        ":effect (decrease (fuel) (cost ?a ?b)))",
+        ":effect (and (decrease (fuel) (cost ?a ?b)) (increase (time) (* 2 (cost ?a ?b)))))",
+    )
+    .replace(
+        ":effect (decrease (fuel) (* 2 (cost ?a ?b)))))",
+        ":effect (and (decrease (fuel) (* 2 (cost ?a ?b))) (increase (time) (cost ?a ?b)))))",
+    )
+    .replace(":effect (assign (fuel) (cap))))", ":effect (and (assign (fuel) (cap)) (increase (time) 1))))")
+)
 
 
 def _budget_problem(seed: int) -> str:
