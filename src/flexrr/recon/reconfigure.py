@@ -76,15 +76,17 @@ def _portfolio(instance: DmapInstance, request: Request, names: tuple[str, ...])
     The solvers' modules are imported before forking, so that no worker pays
     for importing z3 or HiGHS on its own.
     """
+    deadline = time.monotonic() + request.timeout_s
     _preload(names)
     ctx = mp.get_context("fork")
     queue: Any = ctx.Queue()
     procs = []
+    # the workers stop a little early, so that their answers are in before the portfolio's budget ends
+    inner = replace(request, timeout_s=max(0.0, 0.95 * (deadline - time.monotonic()) - 0.02))
     for name in names:
-        proc = ctx.Process(target=_worker, args=(name, instance, request, queue), daemon=True)
+        proc = ctx.Process(target=_worker, args=(name, instance, inner, queue), daemon=True)
         proc.start()
         procs.append(proc)
-    deadline = time.monotonic() + request.timeout_s * 1.05 + 0.5
     best: tuple[BackendAnswer, str] | None = None
     pending = len(procs)
     wants_optimum = request.minimal_change or request.objective is not None
@@ -179,7 +181,9 @@ def reconfigure(
         return ReconResult(Answer.INVALID, None, backend_name, detail=detail)
     model = dmap if dmap is not None else Dmap(task, plan)
     instance = model.at(step, state)
-    request = Request(timeout_s=timeout_s, minimal_change=minimal_change)
+    # the budget covers the whole call: what the prediction and the model's update took is spent
+    left = max(0.0, timeout_s - (time.perf_counter() - wall0))
+    request = Request(timeout_s=left, minimal_change=minimal_change)
     if objective is not None:
         direction, expression, text = objective
         request = replace(request, objective=objective_over(instance, task, direction, expression, text))

@@ -71,6 +71,10 @@ def _comparison(z3: Any, c: Condition, layer: Sequence[Any], tol: float) -> Any:
     return e == 0
 
 
+class _OutOfTime(Exception):
+    pass
+
+
 class SmtBackend:
     name = "smt"
 
@@ -85,9 +89,12 @@ class SmtBackend:
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
             )
-        if request.objective is None:
-            return self._fewest(z3, instance, request)
-        return self._optimise(z3, instance, request)
+        try:
+            if request.objective is None:
+                return self._fewest(z3, instance, request)
+            return self._optimise(z3, instance, request)
+        except _OutOfTime:
+            return BackendAnswer(Answer.TIMEOUT, detail="the budget ran out while building the encoding")
 
     def _fewest(self, z3: Any, inst: DmapInstance, request: Request) -> BackendAnswer:
         """Any assignment, or the fewest changes by descending bounds on one incremental solver.
@@ -99,7 +106,7 @@ class SmtBackend:
         ctx = z3.main_ctx()
         deadline = time.perf_counter() + request.timeout_s
         solver = z3.Solver(ctx=ctx)
-        mods, _, _ = self._encode(z3, ctx, inst, solver, track=False)
+        mods, _, _ = self._encode(z3, ctx, inst, solver, track=False, deadline=deadline)
         changes = _changes(z3, ctx, mods, inst.current)
         best: tuple[int, ...] | None = None
         while True:
@@ -134,10 +141,11 @@ class SmtBackend:
         """The objective's optimum, then the fewest changes, with z3's ``Optimize`` (lexicographic)."""
         assert request.objective is not None
         ctx = z3.main_ctx()
-        timeout_ms = max(1, int(request.timeout_s * 1000))
+        deadline = time.perf_counter() + request.timeout_s
         solver = z3.Optimize(ctx=ctx)
+        mods, _, final = self._encode(z3, ctx, inst, solver, track=False, deadline=deadline)
+        timeout_ms = max(1, int((deadline - time.perf_counter()) * 1000))
         solver.set("timeout", timeout_ms)
-        mods, _, final = self._encode(z3, ctx, inst, solver, track=False)
         objective = _expr(z3, request.objective.expr, final)
         if request.objective.direction == "minimize":
             solver.minimize(objective)
@@ -154,12 +162,14 @@ class SmtBackend:
             value = float(v.as_fraction()) if z3.is_rational_value(v) else float(v.as_decimal(12).rstrip("?"))
             return BackendAnswer(Answer.RECONFIGURED, assignment, True, value)
         if result == z3.unsat:
-            return BackendAnswer(Answer.INFEASIBLE, conflict=self._core(z3, inst, timeout_ms), detail="unsat")
+            left_ms = max(1, int((deadline - time.perf_counter()) * 1000))
+            return BackendAnswer(Answer.INFEASIBLE, conflict=self._core(z3, inst, left_ms), detail="unsat")
         return BackendAnswer(Answer.TIMEOUT, detail=str(solver.reason_unknown()))
 
     def _encode(
-        self, z3: Any, ctx: Any, inst: DmapInstance, solver: Any, track: bool
+        self, z3: Any, ctx: Any, inst: DmapInstance, solver: Any, track: bool, deadline: float = math.inf
     ) -> tuple[list[Any], dict[str, str], list[Any]]:
+        """Assert the DMAP into ``solver``; raises _OutOfTime if building it outlasts ``deadline``."""
         tol = inst.tolerance
         layer: list[Any] = [_num(z3, v) for v in inst.initial]
         mods: list[Any] = []
@@ -174,6 +184,8 @@ class SmtBackend:
                 solver.add(constraint)
 
         for k, options in enumerate(inst.choices):
+            if time.perf_counter() > deadline:
+                raise _OutOfTime
             step = inst.start + k
             m = z3.Int(f"m{step}", ctx) if len(options) > 1 else None
             if m is not None:
@@ -203,12 +215,19 @@ class SmtBackend:
         return mods, tracked, layer
 
     def _core(self, z3: Any, inst: DmapInstance, timeout_ms: int) -> tuple[str, ...]:
-        """Re-solve with tracked constraints and name the ones in an (approximately minimal) unsat core."""
+        """Re-solve with tracked constraints and name the ones in an (approximately minimal) unsat core.
+
+        Within ``timeout_ms``; none are named if that is not enough.
+        """
         ctx = z3.main_ctx()
+        deadline = time.perf_counter() + timeout_ms / 1000
         solver = z3.Solver(ctx=ctx)
-        solver.set("timeout", timeout_ms)
         solver.set("core.minimize", True)
-        _, tracked, _ = self._encode(z3, ctx, inst, solver, track=True)
+        try:
+            _, tracked, _ = self._encode(z3, ctx, inst, solver, track=True, deadline=deadline)
+        except _OutOfTime:
+            return ()
+        solver.set("timeout", max(1, int((deadline - time.perf_counter()) * 1000)))
         if solver.check() != z3.unsat:
             return ()
         return tuple(sorted(tracked[str(b)] for b in solver.unsat_core()))
