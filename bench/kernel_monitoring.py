@@ -29,7 +29,9 @@ Usage::
     .venv/bin/python bench/kernel_monitoring.py --json     # machine-readable result on stdout
 
 Target: at 50 steps kernel monitoring at least 10× cheaper, and flat in the
-plan length (the run exits 1 when the 50-step ratio is below 10).
+plan length (here: the kernel's cost per step at the longest plan within 2×
+of that at the shortest). The run prints one PASS/FAIL line per target and
+exits 1 when the statuses disagree or the 50-step ratio is below 10.
 """
 
 from __future__ import annotations
@@ -56,6 +58,8 @@ from flexrr.task.plan import Plan, bind_plan
 from flexrr.task.task import State, Task
 
 TARGET_RATIO_AT_50 = 10.0
+# "flat": the kernel's cost per step at the longest plan at most this many times that at the shortest
+FLAT_FACTOR = 2.0
 
 CHAIN_DOMAIN = Path(__file__).resolve().parent / "data" / "chain-rover" / "domain.pddl"
 COST = {
@@ -211,6 +215,11 @@ def main(argv: list[str] | None = None) -> int:
                 f"{r.length:>5} {r.build_ms:>9.2f} {r.kernel_us:>15.2f} {r.predictor_us:>16.2f} {r.ratio:>6.1f}x"
                 f" {r.kernel_step0_us:>13.2f} {r.predictor_step0_us:>14.2f} {r.kernel_size_step0:>6} {r.agree}"
             )
+    verdicts = targets(rows)
+    if not args.json:
+        print("targets (PASS/FAIL in this run):")
+        for line, _ in verdicts:
+            print(f"  {line}")
     if not all(r.agree for r in rows):
         print("kernel and predictor disagree on some step", file=sys.stderr)
         return 1
@@ -222,6 +231,35 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 1
     return 0
+
+
+def targets(rows: list[Row]) -> list[tuple[str, bool]]:
+    """The PASS/FAIL lines: agreement, the 50-step ratio, flatness (per-step cost, longest vs shortest plan)."""
+
+    def line(text: str, ok: bool) -> tuple[str, bool]:
+        return f"{text}: {'PASS' if ok else 'FAIL'}", ok
+
+    out = [line("kernel status equals the predictor's on every step", all(r.agree for r in rows))]
+    at50 = [r for r in rows if r.length == 50]
+    if at50:
+        out.append(
+            line(
+                f"at 50 steps kernel monitoring at least {TARGET_RATIO_AT_50:g}x cheaper ({at50[0].ratio:.1f}x)",
+                at50[0].ratio >= TARGET_RATIO_AT_50,
+            )
+        )
+    if len(rows) > 1:
+        short, long_ = min(rows, key=lambda r: r.length), max(rows, key=lambda r: r.length)
+        growth = long_.kernel_us / short.kernel_us
+        out.append(
+            line(
+                f"flat in the plan length: kernel cost per step at {long_.length} steps within"
+                f" {FLAT_FACTOR:g}x of {short.length} steps ({growth:.2f}x; the predictor's"
+                f" {long_.predictor_us / short.predictor_us:.1f}x)",
+                growth <= FLAT_FACTOR,
+            )
+        )
+    return out
 
 
 if __name__ == "__main__":
