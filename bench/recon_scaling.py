@@ -258,12 +258,13 @@ def _verdicts(
     if optimise:
         upto50 = [r for r in mine if r.length <= 50]
         proven = [sum(1 for r in upto50 if r.answer in ANSWERED and t(r) <= 10.0) for t in (wall, cpu)]
+        overall = sum(1 for r in mine if r.answer in ANSWERED and r.seconds <= 10.0)
         return [
             line(
                 proven[0] == len(upto50),
                 proven[1] == len(upto50),
                 f"optimum (or infeasibility) proven within 10 s for {proven[0]}/{len(upto50)} cases "
-                f"of <= 50 actions (target: all)",
+                f"of <= 50 actions (target: all; all lengths: {overall}/{len(mine)})",
                 f"{proven[1]}/{len(upto50)}",
             )
         ]

@@ -10,7 +10,9 @@ the plan's own modality first (the cheapest change: none). Prunings:
   data-dependent ``comm``). The final f is then at most
   ``f(now) + Σ (the plan's modality's gain) + the d largest extra gains``
   of a change, with d the changes still allowed; a goal no completion can
-  reach cuts the branch.
+  reach cuts the branch. The same bound on the sum of two goal forms (each
+  scaled by the most a change can add to it) sees trade-offs that each
+  alone misses: a faster drive saves time and costs power.
 * **fewest changes by iterative deepening.** The search runs with at most
   0, 1, 2, … changes; the first solution found is minimal, and the bound
   above is as tight as the allowance from the first node on. An iteration in
