@@ -29,6 +29,9 @@ exactly and quickly. So:
    (:func:`flexrr.plan.improve.eliminate`), which spends less of every budget.
 3. **Allocation.** ReCon assigns the modalities against the full goal,
    budgets included; its answer is checked by the predictor.
+4. **Thinning.** When that fails, costly steps are dropped as long as some
+   modalities still reach the goal without its budgets (:func:`thin`), and
+   the allocation is tried again after each.
 
 None of this can prove a task unsolvable; :func:`flexrr.plan.planner.plan`
 falls back on the complete search for that.
@@ -50,6 +53,7 @@ from flexrr.plan.search import SearchResult, SearchStatus, best_first, greedy, r
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import predict
+from flexrr.task import expr as x
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
@@ -59,6 +63,8 @@ CONFIGS: tuple[tuple[str, float], ...] = (("gc", 0.25), ("ff2", 0.4), ("wa2", 0.
 ROUNDS = 6
 #: Time for one allocation, at most (ReCon answers most skeletons in milliseconds).
 ALLOCATION_S = 2.0
+#: Steps :func:`thin` tries to drop, at most.
+THIN_TRIES = 40
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,6 +92,49 @@ def skeleton_key(relaxed: RelaxedTask, goal: PlanningGoal, spend: Budgets) -> tu
     for f in spend.forms:
         budget_fluents |= relaxed.forms[f][0].fluents()
     return tuple(f for f in relevant_fluents(relaxed, goal) if f not in budget_fluents)
+
+
+def skeleton_dominance(
+    relaxed: RelaxedTask, goal: PlanningGoal, key: Sequence[int]
+) -> list[tuple[int, float]]:
+    """Key fluents with a direction in which more is better: every condition reading them agrees.
+
+    A fluent qualifies when each precondition and goal condition reads it
+    with the same sign, and no effect on a key fluent reads it. The
+    precondition of an operator that assigns the fluent itself is not
+    counted (``refuel`` needs a tank that is not full: it is the remedy for
+    too little, not a reason to prefer less).
+    """
+    keyed = set(key)
+    sign: dict[int, float] = {}
+    mixed: set[int] = set()
+
+    def note(expr: object, negate: bool = False) -> None:
+        if not isinstance(expr, x.Linear):
+            mixed.update(f for f in expr.fluents() if f in keyed)  # type: ignore[attr-defined]
+            return
+        for f, c in expr.terms:
+            if f not in keyed:
+                continue
+            d = 1.0 if (c > 0) != negate else -1.0
+            if sign.setdefault(f, d) != d:
+                mixed.add(f)
+
+    for f in goal.forms:
+        note(relaxed.forms[f][0])
+    for op in relaxed.operators:
+        assigned = {e.target for e in op.modality.effects if e.op == "assign"}
+        for f in op.pre_conds:
+            expr = relaxed.forms[f][0]
+            if not (expr.fluents() & assigned):
+                note(expr)
+        for e in op.modality.effects:
+            if e.target in keyed:
+                read = e.expr.fluents() - {e.target} if e.op in ("increase", "decrease") else e.expr.fluents()
+                mixed.update(read & keyed)
+                if e.op not in ("increase", "decrease", "assign"):
+                    mixed.add(e.target)
+    return [(f, d) for f, d in sorted(sign.items()) if f not in mixed]
 
 
 def _heuristics(
@@ -128,7 +177,9 @@ def plan_then_allocate(
 ) -> Outcome:
     """Try each skeleton configuration in turn until one allocates; see the module's docstring."""
     skeleton = skeleton_goal(relaxed, target, spend)
+    loose = Goal(frozenset(skeleton.atoms), frozenset(skeleton.neg_atoms), skeleton.conditions)
     key = skeleton_key(relaxed, skeleton, spend)
+    dominance = skeleton_dominance(relaxed, skeleton, key)
     tol = task.tolerance
     expanded = generated = evaluated = 0
     notes: list[str] = []
@@ -152,6 +203,7 @@ def plan_then_allocate(
                 progress=progress,
                 costs=costs,
                 key_fluents=key,
+                dominance=dominance,
             )
             expanded += found.expanded
             generated += found.generated
@@ -160,7 +212,8 @@ def plan_then_allocate(
             if found.status is not SearchStatus.SOLVED:
                 notes.append(f"{tag}: no skeleton ({found.status.value})")
                 continue
-            for label, ops in _candidates(found, start, skeleton, tol):
+            candidates = _candidates(found, start, skeleton, tol)
+            for label, ops in candidates:
                 left = deadline - time.perf_counter()
                 if left <= 0.05:
                     break
@@ -169,8 +222,75 @@ def plan_then_allocate(
                 if allocated is not None:
                     detail = f"skeleton ({tag}, {label}, {len(ops)} steps) with modalities allocated by ReCon"
                     return Outcome(allocated, expanded, generated, evaluated, detail)
+            thinned = thin(task, loose, goal, start, candidates[0][1], costs, deadline)
+            if thinned is not None:
+                detail = (
+                    f"skeleton ({tag}, thinned to {len(thinned)} steps) with modalities allocated by ReCon"
+                )
+                return Outcome(thinned, expanded, generated, evaluated, detail)
             notes.append(f"{tag}: skeleton of {len(found.operators)} steps, no allocation")
     return Outcome(None, expanded, generated, evaluated, "; ".join(notes))
+
+
+def thin(
+    task: Task,
+    loose: Goal,
+    goal: Goal,
+    start: State,
+    ops: Sequence[Operator],
+    costs: Sequence[float],
+    deadline: float,
+    tries: int = THIN_TRIES,
+) -> Plan | None:
+    """Drop costly steps while *some* modalities still reach ``loose``; return as soon as ``goal`` allocates.
+
+    Action elimination keeps a step that the skeleton's own modalities need
+    (a transmission, with high-resolution pictures filling the memory); with
+    other modalities (low resolution) it may be spare, and dropping it may
+    be what the budgets need. Each drop (of the step and the later steps
+    that are then inapplicable, the goal atoms still reached) is kept when
+    ReCon finds modalities reaching the goal without its budgets; the full
+    goal is tried after each drop kept. Costliest steps are tried first,
+    ``tries`` of them at most.
+    """
+    plan = list(ops)
+    ranked = sorted(range(len(plan)), key=lambda k: (-costs[plan[k].index], k))
+    order = list(dict.fromkeys(plan[k] for k in ranked))[:tries]
+    for victim in order:
+        if time.perf_counter() > deadline - 0.05:
+            return None
+        if victim not in plan:
+            continue
+        shorter = _drop(plan, plan.index(victim), start, loose)
+        if shorter is None:
+            continue
+        steps = tuple(Step(op.action, op.modality) for op in shorter)
+        left = deadline - time.perf_counter()
+        if allocate(task, loose, start, steps, min(ALLOCATION_S, left)) is None:
+            continue
+        plan = shorter
+        allocated = allocate(task, goal, start, steps, min(ALLOCATION_S, deadline - time.perf_counter()))
+        if allocated is not None:
+            return allocated
+    return None
+
+
+def _drop(plan: Sequence[Operator], i: int, start: State, goal: Goal) -> list[Operator] | None:
+    """``plan`` without step i and the later steps then propositionally inapplicable, if the goal atoms hold."""
+    atoms = set(start.atoms)
+    kept: list[Operator] = []
+    for k, op in enumerate(plan):
+        action = op.action
+        if k == i or not action.pre_pos <= atoms or not atoms.isdisjoint(action.pre_neg):
+            if k < i:
+                return None  # the plan was not propositionally valid: leave it
+            continue
+        atoms.difference_update(action.delete)
+        atoms.update(action.add)
+        kept.append(op)
+    if not goal.pos <= atoms or not atoms.isdisjoint(goal.neg):
+        return None
+    return kept
 
 
 def _weights(round_: int, count: int) -> list[float] | None:

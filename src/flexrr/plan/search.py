@@ -139,6 +139,7 @@ def best_first(
     progress: Callable[[int, float], None] | None = None,
     costs: Sequence[float] | None = None,
     key_fluents: Sequence[int] | None = None,
+    dominance: Sequence[tuple[int, float]] = (),
 ) -> SearchResult:
     """Search from ``start`` to ``goal``; ``key`` orders the open lists (greedy: h, weighted A*: g + w·h).
 
@@ -147,7 +148,11 @@ def best_first(
     share their parent's value, that is the tie-break). ``key_fluents``
     replaces the fluents that tell states apart (default: the relevant ones,
     which keeps the search complete); a coarser key merges states that a
-    complete search would keep apart.
+    complete search would keep apart. ``dominance`` lists key fluents with
+    the direction in which more is better (+1 or -1): a successor is
+    dropped when a state already reached by a path no dearer agrees with it
+    on everything else and is at least as good on each of them (not sound
+    in general: only for searches that need not be complete).
 
     With several heuristics there is one open list per heuristic (and one
     more per heuristic for helpful successors), used in turn, as Fast
@@ -173,6 +178,23 @@ def best_first(
 
     def evaluate(state: State) -> list[Evaluation]:
         return [h(state) for h in hs]
+
+    ranked = [f for f, _ in dominance]
+    plain = tuple(f for f in relevant if f not in set(ranked))
+    signs = [d for _, d in dominance]
+    reached: dict[object, list[tuple[tuple[float, ...], float]]] = {}
+
+    def dominated(state: State, g: float) -> bool:
+        """True when a state reached no dearer is at least as good on every ranked fluent (then recorded)."""
+        values = state.values
+        base = (state.atoms, tuple(values[f] for f in plain))
+        mine = tuple(values[f] * d for f, d in zip(ranked, signs, strict=True))
+        seen = reached.setdefault(base, [])
+        for other, cost in seen:
+            if cost <= g and all(a >= b for a, b in zip(other, mine, strict=True)):
+                return True
+        seen.append((mine, g))
+        return False
 
     parents: dict[object, tuple[State | None, Operator | None, float]] = {}
     closed: set[object] = set()
@@ -259,6 +281,8 @@ def best_first(
                 child_g = g + (1.0 if costs is None else costs[op.index])
                 known = parents.get(child_key)
                 if known is not None and known[2] <= child_g:
+                    continue
+                if ranked and known is None and dominated(child, child_g):
                     continue
                 parents[child_key] = (state, op, child_g)
                 generated += 1
