@@ -76,7 +76,8 @@ def test_zenotravel_fig_6_9_replans_with_a_refuel(tmp_path: Path) -> None:
     code, doc = run_json("run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-9", "--log", str(log))
     assert code == 0 and doc["replans"] == 1 and doc["reconfigurations"] == 0
     recon, replan = _repairs(_log(log))
-    assert recon["answer"] == "infeasible" and recon["conflict"] == []  # search backend gives no core
+    # when the search backend's root bound proves the fuel goal out of reach, it names it
+    assert recon["answer"] == "infeasible" and set(recon["conflict"]) <= {"goal: (> (fuel f1) 0)"}
     assert "(refuel f1 a2)" in replan["plan"]
 
 
