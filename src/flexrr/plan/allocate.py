@@ -18,7 +18,15 @@ exactly and quickly. So:
      one goal reached to the next (on routing tasks, nearest goal first);
    * ``ff2`` — h_FF with unit costs and with budget costs, alternating;
    * ``wa2`` — lazy weighted A* (w = 2) on h_FF with budget costs: slower,
-     and its skeletons spend less.
+     and its skeletons spend less;
+   * ``lac``, ``la`` — greedy search on h_FF with budget costs (``lac``) or
+     alternating with unit costs (``la``), each expanded state also
+     followed along its relaxed plan as far as it applies (YAHSP's
+     lookahead): few evaluations, so the large tasks get a skeleton, if a
+     less frugal one.
+
+   The configurations run one after the other in this order: ``gc``, ``lac``,
+   ``ff2``, ``wa2``, ``la``, each with a share of the time left.
 
    Then the same again with each budget's weight in the costs perturbed
    (by a factor in [1/2, 2] drawn from a generator seeded with the round
@@ -45,7 +53,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
-from flexrr.plan.costs import Budgets, operator_costs
+from flexrr.plan.costs import Budgets, operator_costs, spending
 from flexrr.plan.heuristic import GoalCount, Heuristic, NumericRelaxation, PlanningGoal
 from flexrr.plan.improve import eliminate
 from flexrr.plan.relaxed import Operator, RelaxedTask, ge_forms
@@ -58,7 +66,9 @@ from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
 #: Skeleton configurations in the order tried in each round, with the share of the remaining time each may use.
-CONFIGS: tuple[tuple[str, float], ...] = (("gc", 0.25), ("ff2", 0.4), ("wa2", 0.5))
+CONFIGS: tuple[tuple[str, float], ...] = (("gc", 0.2), ("lac", 0.2), ("ff2", 0.35), ("wa2", 0.4), ("la", 0.3))
+#: Configurations whose search looks ahead along the relaxed plan.
+LOOKAHEAD = frozenset({"la", "lac"})
 #: Rounds of configurations (the first with unit weights, the others perturbed).
 ROUNDS = 6
 #: Time for one allocation, at most (ReCon answers most skeletons in milliseconds).
@@ -144,6 +154,10 @@ def _heuristics(
         return [GoalCount(relaxed, goal)]
     if name == "ff2":
         return [NumericRelaxation(relaxed, goal, "hff"), NumericRelaxation(relaxed, goal, "hff", costs=costs)]
+    if name == "la":
+        return [NumericRelaxation(relaxed, goal, "hff"), NumericRelaxation(relaxed, goal, "hff", costs=costs)]
+    if name == "lac":
+        return [NumericRelaxation(relaxed, goal, "hff", costs=costs)]
     if name == "wa2":
         return [NumericRelaxation(relaxed, goal, "hff", costs=costs)]
     raise ValueError(f"unknown skeleton configuration {name!r}")
@@ -186,6 +200,7 @@ def plan_then_allocate(
     for round_ in range(rounds):
         weights = _weights(round_, len(spend.forms))
         costs = operator_costs(relaxed, spend, start.values, weights=weights)
+        spent = spending(relaxed, spend, weights=weights)
         for name, share in configs:
             left = deadline - time.perf_counter()
             if left <= 0.05:
@@ -204,6 +219,8 @@ def plan_then_allocate(
                 costs=costs,
                 key_fluents=key,
                 dominance=dominance,
+                lookahead=name in LOOKAHEAD,
+                step_cost=spent,
             )
             expanded += found.expanded
             generated += found.generated

@@ -18,12 +18,13 @@ heuristic estimate, never used to prune.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from flexrr.plan.heuristic import PlanningGoal
 from flexrr.plan.relaxed import RelaxedTask
 from flexrr.task.expr import apply_effects
+from flexrr.task.task import State
 
 #: The cost of an operator that spends no budget, relative to a whole budget.
 EPSILON = 1e-3
@@ -125,3 +126,32 @@ def operator_costs(
             by_group[group] = cost
         costs.append(cost)
     return costs
+
+
+def spending(
+    relaxed: RelaxedTask,
+    spend: Budgets,
+    epsilon: float = EPSILON,
+    weights: Sequence[float] | None = None,
+) -> Callable[[State, State, int], float]:
+    """``cost(before, after, steps)``: what ``steps`` steps from ``before`` to ``after`` really spent.
+
+    The same units as :func:`operator_costs` (``epsilon`` per step plus the
+    weighted fractions of each budget), but from the states themselves, so a
+    truck's fuel is costed at its load.
+    """
+    exprs = [relaxed.forms[f][0] for f in spend.forms]
+    if weights is None:
+        weights = [1.0] * len(exprs)
+    scale = [w / max(s, 1e-9) for w, s in zip(weights, spend.slack, strict=True)]
+    terms = list(zip(exprs, scale, strict=True))
+
+    def cost(before: State, after: State, steps: int) -> float:
+        total = steps * epsilon
+        for e, k in terms:
+            spent = e.evaluate(before.values) - e.evaluate(after.values)
+            if spent > 0:
+                total += spent * k
+        return total
+
+    return cost

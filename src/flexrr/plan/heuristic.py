@@ -34,10 +34,15 @@ UNKNOWN_REPETITIONS = 20
 
 @dataclass(frozen=True, slots=True)
 class Evaluation:
-    """A heuristic value (``inf`` for a dead end) and the preferred (helpful) operators."""
+    """A heuristic value (``inf`` for a dead end), the preferred (helpful) operators, and the relaxed plan.
+
+    ``plan`` (h_FF only) lists the relaxed plan's operators in the order of
+    their h_add costs, an order in which the relaxed plan can be applied.
+    """
 
     h: float
     preferred: tuple[Operator, ...] = ()
+    plan: tuple[Operator, ...] = ()
 
 
 class Heuristic(Protocol):
@@ -302,7 +307,10 @@ class NumericRelaxation:
         h = h_add if self.kind == "hadd" else float(sum(costs[o] * reps for o, reps in chosen.items()))
         if self.consumption and self.kind == "hff":
             h += self._consumption_repairs(chosen, values)
-        return Evaluation(h, preferred)
+        relaxed_plan = (
+            tuple(ops[o] for o in sorted(chosen, key=lambda o: (op_cost[o], o))) if self.kind == "hff" else ()
+        )
+        return Evaluation(h, preferred, relaxed_plan)
 
     def _consumption_repairs(self, chosen: dict[int, int], values: Sequence[float]) -> float:
         """Applications of producers needed to cover what the relaxed plan consumes.

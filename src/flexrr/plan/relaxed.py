@@ -114,6 +114,14 @@ class RelaxedTask:
                 self.increments_of.setdefault(f, []).append((op, k))
             for f in op.complex_targets:
                 self.complex_of.setdefault(f, []).append(op)
+        # every operator of a ground action (its modalities), by the action's identity
+        self.modalities_of: dict[int, list[Operator]] = {}
+        for op in self.operators:
+            self.modalities_of.setdefault(id(op.action), []).append(op)
+        # effects that cannot be undefined in a state without undefined values (no division)
+        self.total_effects = [
+            all(isinstance(e.expr, x.Linear) for e in op.modality.effects) for op in self.operators
+        ]
         self._contrib_cache: dict[int, list[tuple[int, float]]] = {}
         self._complex_cache: dict[int, list[tuple[int, Operator]]] = {}
 

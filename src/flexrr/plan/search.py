@@ -61,6 +61,8 @@ def applicable(relaxed: RelaxedTask, state: State) -> Iterator[Operator]:
     atoms = state.atoms
     values = state.values
     tol = relaxed.task.tolerance
+    defined = not any(v != v for v in values)  # v != v: nan
+    total = relaxed.total_effects
     candidates: list[Operator] = list(relaxed.no_atom_pre)
     for a in atoms:
         bucket = relaxed.by_atom.get(a)
@@ -76,6 +78,9 @@ def applicable(relaxed: RelaxedTask, state: State) -> Iterator[Operator]:
                 ok = False
                 break
         if not ok:
+            continue
+        if defined and total[op.index]:
+            yield op
             continue
         if op.modality.effects and any(math.isnan(e.expr.evaluate(values)) for e in op.modality.effects):
             continue
@@ -125,6 +130,77 @@ class _Budget(Exception):
     pass
 
 
+def _variant(relaxed: RelaxedTask, op: Operator, state: State, tol: float) -> Operator | None:
+    """``op`` if it is applicable in ``state``, else another applicable modality of its action, else None."""
+    action = op.action
+    if not action.pre_pos <= state.atoms or action.pre_neg & state.atoms:
+        return None
+    for candidate in (op, *relaxed.modalities_of[id(action)]):
+        if all(c.holds(state.values, tol) for c in candidate.modality.preconditions):
+            return candidate
+    return None
+
+
+def _lookahead(
+    relaxed: RelaxedTask,
+    state: State,
+    plan: Sequence[Operator],
+    costs: Sequence[float] | None,
+    tol: float,
+) -> tuple[list[Operator], State]:
+    """Apply the relaxed plan as far as it goes (YAHSP's lookahead, Vidal 2004).
+
+    Repeatedly the first operator of the relaxed plan that is applicable
+    (in some modality) is applied and struck off; when none is, an
+    applicable operator that adds a missing precondition of the first
+    blocked one is applied instead (the cheapest); the walk stops when
+    neither helps, or when it would revisit a set of atoms.
+    """
+    todo = list(plan)
+    current = state
+    steps: list[Operator] = []
+    seen = {state.atoms}
+    limit = 2 * len(todo) + 4
+    while todo and len(steps) < limit:
+        chosen: Operator | None = None
+        for k, op in enumerate(todo):
+            chosen = _variant(relaxed, op, current, tol)
+            if chosen is not None:
+                del todo[k]
+                break
+        if chosen is None:
+            chosen = _repair(relaxed, todo, current, costs)
+            if chosen is None:
+                break
+        nxt = successor(current, chosen)
+        if nxt.atoms in seen:
+            break
+        seen.add(nxt.atoms)
+        steps.append(chosen)
+        current = nxt
+    return steps, current
+
+
+def _repair(
+    relaxed: RelaxedTask, todo: Sequence[Operator], state: State, costs: Sequence[float] | None
+) -> Operator | None:
+    """The cheapest applicable operator adding a missing atom precondition of the first blocked operator."""
+    for op in todo:
+        missing = op.action.pre_pos - state.atoms
+        if not missing:
+            continue
+        best: Operator | None = None
+        for candidate in applicable(relaxed, state):
+            action = candidate.action
+            if not action.add & missing or action.delete & state.atoms & op.action.pre_pos:
+                continue  # adds none of them, or undoes a precondition already there
+            if best is None or (costs is not None and costs[candidate.index] < costs[best.index]):
+                best = candidate
+        if best is not None:
+            return best
+    return None
+
+
 def best_first(
     relaxed: RelaxedTask,
     start: State,
@@ -140,6 +216,8 @@ def best_first(
     costs: Sequence[float] | None = None,
     key_fluents: Sequence[int] | None = None,
     dominance: Sequence[tuple[int, float]] = (),
+    lookahead: bool = False,
+    step_cost: Callable[[State, State, int], float] | None = None,
 ) -> SearchResult:
     """Search from ``start`` to ``goal``; ``key`` orders the open lists (greedy: h, weighted A*: g + w·h).
 
@@ -152,7 +230,13 @@ def best_first(
     the direction in which more is better (+1 or -1): a successor is
     dropped when a state already reached by a path no dearer agrees with it
     on everything else and is at least as good on each of them (not sound
-    in general: only for searches that need not be complete).
+    in general: only for searches that need not be complete). With
+    ``lookahead`` every expanded state also gets the state its first
+    heuristic's relaxed plan leads to, applied as far as it goes
+    (:func:`lookahead`, YAHSP's idea), as one more successor, evaluated at
+    once and queued in every list. ``step_cost(before, after, steps)``, when
+    given, replaces ``costs`` in g with what the steps really spent (costs
+    then only order the successors).
 
     With several heuristics there is one open list per heuristic (and one
     more per heuristic for helpful successors), used in turn, as Fast
@@ -171,6 +255,14 @@ def best_first(
 
     relevant = relevant_fluents(relaxed, goal) if key_fluents is None else tuple(key_fluents)
     goal_atoms = frozenset(goal.atoms)
+    # with a coarser key, modalities that change no key fluent lead to one state: the first applicable
+    # (the cheapest, with costs) stands for them all
+    keyed = set(relevant)
+    keyless = (
+        [not any(e.target in keyed for e in op.modality.effects) for op in relaxed.operators]
+        if key_fluents is not None
+        else None
+    )
 
     def key_of(state: State) -> tuple[frozenset[int], tuple[float, ...]]:
         values = state.values
@@ -196,7 +288,7 @@ def best_first(
         seen.append((mine, g))
         return False
 
-    parents: dict[object, tuple[State | None, Operator | None, float]] = {}
+    parents: dict[object, tuple[State | None, tuple[Operator, ...], float]] = {}
     closed: set[object] = set()
     # lists 2k and 2k+1: regular and preferred list of heuristic k
     open_lists: list[list[tuple[float, float, int, float, State]]] = [[] for _ in range(2 * len(hs))]
@@ -205,7 +297,7 @@ def best_first(
     first = evaluate(start)
     evaluated += 1
     h_init = first[0].h
-    parents[key_of(start)] = (None, None, 0.0)
+    parents[key_of(start)] = (None, (), 0.0)
     if any(e.h == math.inf for e in first) or doomed(start):
         return SearchResult(SearchStatus.UNSOLVABLE, (), 0, 0, 1, time.perf_counter() - t0, h_init)
     for k, e in enumerate(first):
@@ -219,9 +311,8 @@ def best_first(
         ops: list[Operator] = []
         current: State | None = state
         while current is not None:
-            parent, op, _ = parents[key_of(current)]
-            if op is not None:
-                ops.append(op)
+            parent, steps, _ = parents[key_of(current)]
+            ops.extend(reversed(steps))
             current = parent
         return tuple(reversed(ops))
 
@@ -273,18 +364,26 @@ def best_first(
             successors = applicable(relaxed, state)
             if costs is not None:
                 successors = iter(sorted(successors, key=lambda o: costs[o.index]))
+            stood_for: set[int] = set()
             for op in successors:
+                if keyless is not None and keyless[op.index]:
+                    if id(op.action) in stood_for:
+                        continue
+                    stood_for.add(id(op.action))
                 child = successor(state, op)
                 child_key = key_of(child)
                 if child_key in closed or doomed(child):
                     continue
-                child_g = g + (1.0 if costs is None else costs[op.index])
+                if step_cost is not None:
+                    child_g = g + step_cost(state, child, 1)
+                else:
+                    child_g = g + (1.0 if costs is None else costs[op.index])
                 known = parents.get(child_key)
                 if known is not None and known[2] <= child_g:
                     continue
                 if ranked and known is None and dominated(child, child_g):
                     continue
-                parents[child_key] = (state, op, child_g)
+                parents[child_key] = (state, (op,), child_g)
                 generated += 1
                 counter += 1
                 if lazy:
@@ -308,6 +407,25 @@ def best_first(
                     heapq.heappush(open_lists[2 * k], entry)
                     if op.index in helpful:
                         heapq.heappush(open_lists[2 * k + 1], entry)
+            if lookahead and evaluations[0].plan:
+                steps, far = _lookahead(relaxed, state, evaluations[0].plan, costs, tol)
+                far_key = key_of(far)
+                if len(steps) > 1 and far_key not in closed and far_key not in parents and not doomed(far):
+                    if step_cost is not None:
+                        far_g = g + step_cost(state, far, len(steps))
+                    else:
+                        far_g = g + sum(1.0 if costs is None else costs[op.index] for op in steps)
+                    parents[far_key] = (state, tuple(steps), far_g)
+                    far_evals = evaluate(far)
+                    generated += 1
+                    evaluated += 1
+                    if all(e.h != math.inf for e in far_evals):
+                        cached[far] = far_evals
+                        counter += 1
+                        for k, e in enumerate(far_evals):
+                            entry = (key(far_g, e.h), -math.inf, counter, far_g, far)
+                            heapq.heappush(open_lists[2 * k], entry)
+                            heapq.heappush(open_lists[2 * k + 1], entry)
             for k, e in enumerate(evaluations):
                 if (
                     e.h < best[k]
