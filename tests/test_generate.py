@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import run_cli, run_json
 from flexrr import domains
 from flexrr.generate import (
     GENERATORS,
@@ -267,3 +268,30 @@ def test_recon_search_on_scaling_suite(domain: str) -> None:
     total = sum(mix.values())
     assert mix["reconfigured"] + mix["infeasible"] >= 0.97 * total
     assert 0 < mix["infeasible"] < 0.3 * total
+
+
+# ---------------------------------------------------------------- flexrr generate
+
+
+def test_generate_command_writes_the_generators_text_and_a_valid_witness(tmp_path: Path) -> None:
+
+    code, doc = run_json(
+        "generate", "zenotravel", "--size", "5", "--seed", "1", "-o", str(tmp_path), "--witness"
+    )
+    case = generate("zenotravel", 5, 1)
+    assert code == 0 and doc["name"] == case.name and doc["plan_length"] == case.plan_length
+    assert Path(doc["problem"]).read_text(encoding="utf-8") == case.problem_text
+    assert Path(doc["plan"]).read_text(encoding="utf-8") == case.plan_text
+    # the witness meets every goal from the initial state: validate exits 0 on it
+    code, out, _ = run_cli("validate", "zenotravel", doc["problem"], doc["witness"])
+    assert code == 0, out
+
+
+def test_generate_command_rejects_bad_usage(tmp_path: Path) -> None:
+
+    assert run_cli("generate", "rover", "--size", "0", "-o", str(tmp_path))[0] == 2
+    assert run_cli("generate", "nosuch", "--size", "3")[0] == 2
+    blocker = tmp_path / "file"
+    blocker.write_text("x", encoding="utf-8")
+    code, _, err = run_cli("generate", "rover", "--size", "3", "-o", str(blocker / "sub"))
+    assert code == 2 and "cannot write" in err and "Traceback" not in err
