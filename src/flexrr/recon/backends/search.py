@@ -116,10 +116,12 @@ class _Bound:
         inst: DmapInstance,
         layers: list[list[Interval]],
         tol: float | None = None,
+        goals: tuple[str, ...] = (),
     ) -> None:
         self.form = form
         self.strict = strict
         self.tol = inst.tolerance if tol is None else tol
+        self.goals = goals  # the goal conditions the form comes from
         n = inst.steps
         self.base = [0.0] * (n + 1)
         self.top: list[list[float]] = [[0.0] for _ in range(n + 1)]
@@ -177,7 +179,7 @@ def _combined(bounds: list[_Bound], inst: DmapInstance, layers: list[list[Interv
             form = bounds[i].form.scaled(1.0 / si).plus(bounds[j].form.scaled(1.0 / sj))
             if form.terms:
                 tol = (1.0 / si + 1.0 / sj) * inst.tolerance
-                out.append(_Bound(form, False, inst, layers, tol))
+                out.append(_Bound(form, False, inst, layers, tol, bounds[i].goals + bounds[j].goals))
     return out
 
 
@@ -223,7 +225,7 @@ class _Search:
         self.nodes = 0
         layers = _layers(inst)
         self.bounds = [
-            _Bound(c.expr.scaled(sign), strict, inst, layers)
+            _Bound(c.expr.scaled(sign), strict, inst, layers, goals=(f"goal: {c.text}",))
             for c in inst.goal
             if isinstance(c.expr, x.Linear)
             for sign, strict in _forms(c.op)
@@ -252,6 +254,7 @@ class _Search:
         self.best_value = INF  # sign-adjusted objective (always minimised)
         self.memo: dict[tuple[int, tuple[float, ...]], int] = {}
         self.path: list[int] = []
+        self.conflict: tuple[str, ...] = ()
         # order: the plan's modality first, then the others
         self.orders = [
             ([c] if c >= 0 else []) + [j for j in range(len(options)) if j != c]
@@ -272,7 +275,10 @@ class _Search:
         if self.best is None:
             status = Answer.INFEASIBLE if finished else Answer.TIMEOUT
             detail = "exhaustive search" if finished else f"gave up after {self.nodes} nodes"
-            return BackendAnswer(status, nodes=self.nodes, detail=detail)
+            if finished and self.conflict:
+                detail = "interval bounds"
+            conflict = self.conflict if finished else ()
+            return BackendAnswer(status, conflict=conflict, nodes=self.nodes, detail=detail)
         optimal: bool | None = None if self.mode == "any" else finished
         value = self.sign * self.best_value if self.objective is not None else None
         return BackendAnswer(Answer.RECONFIGURED, self.best, optimal, value, nodes=self.nodes)
@@ -292,6 +298,8 @@ class _Search:
         for bound in self.bounds:
             verdict = bound.fails(k, values, allowed)
             if verdict == 1:
+                if k == 0:  # before any choice: these goals cannot hold together, whatever the modalities
+                    self.conflict = bound.goals
                 return True
             budget_cut = budget_cut or verdict == 2
         if budget_cut:
