@@ -1,8 +1,8 @@
 """Campaigns (``flexrr bench``): smoke runs of every campaign, resume after kills, hard limits, Dask.
 
 The default suite runs each campaign's ``--smoke`` with ``--limit 1`` and
-smaller budgets; the full ``--smoke`` of every campaign, followed by
-``flexrr figures`` on its database, is marked slow.
+smaller budgets, and the full ``--smoke`` of every campaign followed by
+``flexrr figures`` on its database (about 1.5 minutes on two cores).
 """
 
 from __future__ import annotations
@@ -154,7 +154,6 @@ def test_status_lists_campaigns(
     assert all(d["smoke"] and d["rows"] > 0 and d["finished_at"] for d in doc)
 
 
-@pytest.mark.slow
 def test_full_smokes_and_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     db = tmp_path / "results.sqlite"
     for campaign in CAMPAIGNS:
