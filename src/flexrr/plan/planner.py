@@ -32,7 +32,15 @@ from flexrr.plan.allocate import plan_then_allocate
 from flexrr.plan.costs import Budgets, budgets
 from flexrr.plan.heuristic import NumericRelaxation, PlanningGoal, planning_goal
 from flexrr.plan.relaxed import RelaxedTask
-from flexrr.plan.search import SearchResult, SearchStatus, best_first, greedy, weighted
+from flexrr.plan.search import (
+    SearchResult,
+    SearchStatus,
+    best_first,
+    greedy,
+    relevant_fluents,
+    sound_dominance,
+    weighted,
+)
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
@@ -138,9 +146,10 @@ def _gbfs(
     max_nodes: int | None,
     progress: Callable[[int, float], None] | None,
 ) -> SearchResult:
-    """The complete greedy search: lazy GBFS on h_FF with helpful actions."""
+    """The complete greedy search: lazy GBFS on h_FF with helpful actions, and sound numeric dominance."""
     # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
     # solves fewer problems within 60 s than plain h_FF, so it is not the default
+    dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target))
     return best_first(
         relaxed,
         start,
@@ -152,6 +161,7 @@ def _gbfs(
         timeout_s=timeout_s,
         max_nodes=max_nodes,
         progress=progress,
+        dominance=dominance,
     )
 
 

@@ -21,6 +21,7 @@ from enum import Enum
 
 from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal, form_need
 from flexrr.plan.relaxed import Operator, RelaxedTask
+from flexrr.task import expr as x
 from flexrr.task.expr import apply_effects
 from flexrr.task.task import State
 
@@ -117,6 +118,41 @@ def relevant_fluents(relaxed: RelaxedTask, goal: PlanningGoal) -> tuple[int, ...
                         relevant |= new
                         changed = True
     return tuple(sorted(relevant))
+
+
+def sound_dominance(relaxed: RelaxedTask, goal: PlanningGoal, key: Sequence[int]) -> list[tuple[int, float]]:
+    """Key fluents of which more (+1) or less (-1) never hurts: dominance that keeps the search complete.
+
+    A fluent qualifies when every precondition and goal condition reads it
+    linearly with one sign, and no effect reads it (each effect on it is a
+    change by an amount the other state would add too, or an assignment):
+    then from a state that agrees on everything else and is at least as
+    good on each such fluent, every plan of the other state applies and
+    reaches the goal.
+    """
+    keyed = set(key)
+    sign: dict[int, float] = {}
+    mixed: set[int] = set()
+
+    def note(form: int) -> None:
+        expr = relaxed.forms[form][0]
+        if not isinstance(expr, x.Linear):
+            mixed.update(expr.fluents() & keyed)
+            return
+        for f, c in expr.terms:
+            if f in keyed and sign.setdefault(f, 1.0 if c > 0 else -1.0) != (1.0 if c > 0 else -1.0):
+                mixed.add(f)
+
+    for f in goal.forms:
+        note(f)
+    for op in relaxed.operators:
+        for f in op.pre_conds:
+            note(f)
+        for e in op.modality.effects:
+            mixed.update(e.expr.fluents() & keyed)
+            if e.op not in ("increase", "decrease", "assign"):
+                mixed.add(e.target)
+    return [(f, d) for f, d in sorted(sign.items()) if f not in mixed]
 
 
 def is_goal(goal: PlanningGoal, state: State, tol: float) -> bool:
@@ -228,9 +264,10 @@ def best_first(
     which keeps the search complete); a coarser key merges states that a
     complete search would keep apart. ``dominance`` lists key fluents with
     the direction in which more is better (+1 or -1): a successor is
-    dropped when a state already reached by a path no dearer agrees with it
-    on everything else and is at least as good on each of them (not sound
-    in general: only for searches that need not be complete). With
+    dropped when a state already reached (by a path no dearer, unless the
+    search is greedy) agrees with it on everything else and is at least as
+    good on each of them; :func:`sound_dominance` gives fluents for which
+    that keeps the search complete. With
     ``lookahead`` every expanded state also gets the state its first
     heuristic's relaxed plan leads to, applied as far as it goes
     (:func:`lookahead`, YAHSP's idea), as one more successor, evaluated at
@@ -275,6 +312,7 @@ def best_first(
     plain = tuple(f for f in relevant if f not in set(ranked))
     signs = [d for _, d in dominance]
     reached: dict[object, list[tuple[tuple[float, ...], float]]] = {}
+    blind = key is greedy  # greedy search does not care how dear a path was: dominance alone decides
 
     def dominated(state: State, g: float) -> bool:
         """True when a state reached no dearer is at least as good on every ranked fluent (then recorded)."""
@@ -283,7 +321,7 @@ def best_first(
         mine = tuple(values[f] * d for f, d in zip(ranked, signs, strict=True))
         seen = reached.setdefault(base, [])
         for other, cost in seen:
-            if cost <= g and all(a >= b for a, b in zip(other, mine, strict=True)):
+            if (cost <= g or blind) and all(a >= b for a, b in zip(other, mine, strict=True)):
                 return True
         seen.append((mine, g))
         return False
