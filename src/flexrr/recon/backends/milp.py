@@ -108,7 +108,7 @@ class _Model:
     choice_columns: list[list[int | None]] = field(default_factory=list)
     change_cost: dict[int, float] = field(default_factory=dict)
     fixed_changes: int = 0
-    objective: Form = (0.0, {})
+    objective: Form = field(default_factory=lambda: (0.0, {}))
     infeasible: str | None = None
     groups: list[list[int]] = field(default_factory=list)
     group_of: dict[int, int] = field(default_factory=dict)
@@ -375,7 +375,7 @@ class _Solver:
             clip(m.upper),
             clip(m.row_lower),
             clip(m.row_upper),
-            np.array(m.starts, dtype=np.int32),
+            np.array(m.starts[:-1], dtype=np.int32),  # where each row starts (HiGHS adds the end)
             np.array(m.index, dtype=np.int32),
             np.array(m.value, dtype=np.float64),
             integrality,
