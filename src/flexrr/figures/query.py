@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from flexrr.errors import UsageError
+from flexrr.experiment.store import RUN_COLUMNS
 
 #: The campaigns of issue #7, in the order of the thesis.
 CAMPAIGNS: tuple[str, ...] = ("competence", "scaling", "optimise", "kernel-replanning")
@@ -26,38 +27,7 @@ REQUIRED_COLUMNS: Mapping[str, frozenset[str]] = {
     "campaigns": frozenset(
         {"campaign", "command", "smoke", "budget_scale", "versions", "started_at", "finished_at", "wall_s"}
     ),
-    "runs": frozenset(
-        {
-            "campaign",
-            "smoke",
-            "case_id",
-            "config",
-            "domain",
-            "variant",
-            "size",
-            "seed",
-            "noise_seed",
-            "noise_level",
-            "plan_length",
-            "outcome",
-            "reason",
-            "cpu_s",
-            "wall_s",
-            "repairs",
-            "reconfigurations",
-            "replans",
-            "repair_cpu",
-            "stability",
-            "final_length",
-            "optimal",
-            "objective",
-            "variables",
-            "constraints",
-            "stats",
-            "seed_info",
-            "finished_at",
-        }
-    ),
+    "runs": frozenset(RUN_COLUMNS),
 }
 
 
