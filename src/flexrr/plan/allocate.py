@@ -8,11 +8,15 @@ the actions are fixed, choosing their modalities is a DMAP, and ReCon
 exactly and quickly. So:
 
 1. **Skeleton.** Greedy search for the goal with its budget conditions
-   dropped, each operator costed by the fraction of each budget it spends
-   (:mod:`flexrr.plan.costs`; ties go to the cheaper path), states told apart
-   without the budget fluents (so the modalities of one action lead to one
-   state: the cheapest is kept). Several configurations are tried in turn,
-   since which skeleton a heuristic yields matters more than how fast:
+   dropped, each step costed by the fractions of the budgets it spends
+   (:mod:`flexrr.plan.costs`; successors are generated cheapest first, and
+   ties go to the path that spent least), states told apart without the
+   budget fluents (so the modalities of one action that change nothing
+   else lead to one state: the cheapest is kept), and a state dropped when
+   one already reached differs only by being better on a fluent where more
+   is better (more fuel: :func:`skeleton_dominance`). Several
+   configurations are tried in turn, since which skeleton a heuristic
+   yields matters more than how fast:
 
    * ``gc`` — goal count: with cost tie-breaking, a uniform-cost search from
      one goal reached to the next (on routing tasks, nearest goal first);

@@ -13,7 +13,10 @@ tasks are solved or proved unsolvable at once); plan-then-allocate
 its modalities chosen by ReCon) until 3/4 of the budget; then the complete
 search again for the rest. Every plan returned reaches the goal (the search
 checks it, ReCon's answers are re-checked by the predictor); ``unsolvable``
-comes only from an exhausted complete search.
+comes only from an exhausted complete search. The complete search prunes
+with sound numeric dominance (:func:`flexrr.plan.search.sound_dominance`:
+with more power and less time, everything else equal, a state is at least
+as good) and with budgets already spent (a dead end).
 
 What is optimised: nothing is guaranteed. Without budgets plan length is the
 search cost; with budgets the skeleton search breaks ties by the budgets
