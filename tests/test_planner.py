@@ -293,3 +293,16 @@ def test_with_a_budget_unsolvable_exactly_when_breadth_first_search_finds_no_pla
             assert predict(task, result.plan).status is Status.VALID
         else:
             assert result.status is PlanStatus.UNSOLVABLE, (seed, probe)
+
+
+def test_the_node_budget_bounds_every_phase_together() -> None:
+    from flexrr.generate import generate
+
+    case = generate("zenotravel", 8, 0)  # budgets in the goal: the three phases run
+    domain = load_domain(domains.resolve_domain(case.domain))
+    task = ground(domain, problem_from_text(case.problem_text, domain, "gen.pddl"))
+    result = plan(task, timeout_s=60, max_nodes=150)
+    assert result.expanded <= 150
+    assert result.status is not PlanStatus.UNSOLVABLE
+    if result.status is PlanStatus.SOLVED:
+        assert predict(task, result.plan).status is Status.VALID

@@ -193,7 +193,10 @@ def plan_then_allocate(
     rounds: int = ROUNDS,
     max_nodes: int | None = None,
 ) -> Outcome:
-    """Try each skeleton configuration in turn until one allocates; see the module's docstring."""
+    """Try each skeleton configuration in turn until one allocates; see the module's docstring.
+
+    ``max_nodes`` bounds the expansions of all the searches together.
+    """
     skeleton = skeleton_goal(relaxed, target, spend)
     loose = Goal(frozenset(skeleton.atoms), frozenset(skeleton.neg_atoms), skeleton.conditions)
     key = skeleton_key(relaxed, skeleton, spend)
@@ -207,7 +210,7 @@ def plan_then_allocate(
         spent = spending(relaxed, spend, weights=weights)
         for name, share in configs:
             left = deadline - time.perf_counter()
-            if left <= 0.05:
+            if left <= 0.05 or (max_nodes is not None and expanded >= max_nodes):
                 return Outcome(None, expanded, generated, evaluated, "; ".join(notes))
             found = best_first(
                 relaxed,
@@ -218,7 +221,7 @@ def plan_then_allocate(
                 lazy=True,
                 preferred=True,
                 timeout_s=left * share,
-                max_nodes=max_nodes,
+                max_nodes=None if max_nodes is None else max(0, max_nodes - expanded),
                 progress=progress,
                 costs=costs,
                 key_fluents=key,

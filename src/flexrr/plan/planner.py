@@ -194,7 +194,7 @@ def _budgeted(
         spend,
         t0 + ALLOCATE_SHARE * timeout_s,
         progress,
-        max_nodes=max_nodes,
+        max_nodes=_left(max_nodes, probe.expanded),
     )
     work = (
         probe.expanded + outcome.expanded,
@@ -205,7 +205,8 @@ def _budgeted(
         return PlanResult(
             PlanStatus.SOLVED, outcome.plan, "builtin-gbfs", *work, time.perf_counter() - t0, outcome.detail
         )
-    rest = _gbfs(relaxed, start, target, max(0.0, deadline - time.perf_counter()), max_nodes, progress)
+    left = _left(max_nodes, probe.expanded + outcome.expanded)
+    rest = _gbfs(relaxed, start, target, max(0.0, deadline - time.perf_counter()), left, progress)
     result = _result(rest, "gbfs")
     return PlanResult(
         result.status,
@@ -217,6 +218,11 @@ def _budgeted(
         time.perf_counter() - t0,
         outcome.detail,
     )
+
+
+def _left(max_nodes: int | None, used: int) -> int | None:
+    """What is left of a node budget (``None``: no budget)."""
+    return None if max_nodes is None else max(0, max_nodes - used)
 
 
 def _result(result: SearchResult, search: str) -> PlanResult:
