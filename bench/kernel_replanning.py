@@ -65,7 +65,6 @@ import json
 import os
 import platform
 import random
-import re
 import statistics
 import sys
 import time
@@ -74,6 +73,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from flexrr.experiment.jobs import with_stations
 from flexrr.kernel.kernel import KernelSet
 from flexrr.kernel.monitor import classify
 from flexrr.kernel.regress import compute_kernels
@@ -93,15 +93,6 @@ DEFAULT_BENCHMARKS = HERE.parents[1] / "shared" / "benchmarks"
 HARD_DOMAIN = HERE / "data" / "zenotravel-hard" / "domain.pddl"
 PROBLEMS = tuple(range(14, 21))
 LEVELS = (0.10, 0.25, 0.50, 0.75, 1.00)
-
-
-def with_stations(text: str) -> str:
-    """The problem with ``(station c)`` for every even-numbered city and every aircraft's starting city."""
-    cities = sorted(set(re.findall(r"\b(city\d+)\s*-\s*city", text)), key=lambda c: int(c[4:]))
-    init = text.split("(:goal")[0]
-    starts = set(re.findall(r"\(at\s+plane\d+\s+(city\d+)\)", init))
-    stations = [c for c in cities if int(c[4:]) % 2 == 0 or c in starts]
-    return text.replace("(:init", "(:init " + " ".join(f"(station {c})" for c in stations), 1)
 
 
 def load_case(benchmarks: Path, variant: str, problem: int) -> Task:
