@@ -128,7 +128,7 @@ def test_scaling_and_kernel_rows_are_real(
     db, _ = smoke_db
     for campaign in ("scaling", "optimise"):
         for r in rows(db, campaign):
-            assert r["config"] in ("search", "smt", "milp")
+            assert r["config"] in ("auto", "search", "smt", "milp")
             assert r["outcome"] in ("reconfigured", "infeasible", "already-valid", "timeout"), r
             if r["outcome"] == "reconfigured":
                 assert r["variables"] > 0 and r["constraints"] > 0 and r["cpu_s"] >= 0
@@ -283,7 +283,7 @@ def test_dask_local_cluster_runs_a_campaign(tmp_path: Path) -> None:
     by_key = {(r["case_id"], r["config"]): r for r in stored}
     assert by_key[("stuck0", "sleep")]["outcome"] == "timeout"
     scaling = [r for r in stored if r["config"] != "sleep"]
-    assert {r["config"] for r in scaling} == {"search", "smt", "milp"}
+    assert {r["config"] for r in scaling} == {"auto", "search", "smt", "milp"}
     assert all(r["outcome"] in ("reconfigured", "infeasible", "already-valid", "timeout") for r in scaling)
 
 

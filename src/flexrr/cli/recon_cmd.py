@@ -12,7 +12,7 @@ from rich.table import Table
 
 from flexrr.errors import UsageError
 from flexrr.lang.expression import parse_expression
-from flexrr.recon.backends import BACKEND_NAMES
+from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer, ReconResult
 from flexrr.task.ground import compile_expression
@@ -38,7 +38,7 @@ def add_parser(sub: Any) -> None:
         "--step", type=int, default=0, metavar="I", help="index of the next step to execute (default 0)"
     )
     p.add_argument(
-        "--backend", choices=BACKEND_NAMES, default="search", help="constraint backend (default search)"
+        "--backend", choices=BACKEND_NAMES, default=DEFAULT_BACKEND, help=f"constraint backend (default {DEFAULT_BACKEND})"
     )
     p.add_argument(
         "--timeout", type=float, default=30.0, metavar="S", help="time budget in seconds (default 30)"

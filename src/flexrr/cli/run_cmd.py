@@ -17,7 +17,7 @@ from flexrr.errors import UsageError
 from flexrr.lang.planfile import read_plan_file
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import PLANNER_NAMES, make_planner
-from flexrr.recon.backends import BACKEND_NAMES
+from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND
 from flexrr.supervise.environment import SimulatedEnvironment
 from flexrr.supervise.events import read_events
 from flexrr.supervise.log import EventLog
@@ -46,7 +46,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="Replan budget (default 170 s, 200 s for flex-replan)",
     )
     p.add_argument(
-        "--backend", choices=BACKEND_NAMES, default="search", help="ReCon backend (default search)"
+        "--backend", choices=BACKEND_NAMES, default=DEFAULT_BACKEND, help=f"ReCon backend (default {DEFAULT_BACKEND})"
     )
     p.add_argument("--planner", choices=PLANNER_NAMES, default="builtin", help="replanner (default builtin)")
     p.add_argument("--planner-cmd", metavar="TEMPLATE", help="for --planner cmd")
@@ -260,7 +260,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         seed=args.seed,
         recon_budget=30.0,
         replan_budget=None,
-        backend="search",
+        backend=DEFAULT_BACKEND,
         planner="builtin",
         planner_cmd=None,
         kernel_monitoring=False,

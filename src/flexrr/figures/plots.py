@@ -35,7 +35,7 @@ from flexrr.figures.thesis import BUCKET_LABELS, GROUPS, TABLE_7_1, TABLE_7_1_RO
 DPI = 110
 SHAPE_ONLY = "thesis: shape only, values not stated in text"
 #: The ReCon backends in the order the panels show them (others follow in the order of the rows).
-BACKEND_ORDER = ("search", "smt", "milp", "portfolio")
+BACKEND_ORDER = ("auto", "search", "smt", "milp", "portfolio")
 
 COLOURS = {
     "flex-rr": "#c0392b",

@@ -19,6 +19,7 @@ from typing import Any
 from flexrr.errors import FlexrrError, UsageError
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
+from flexrr.recon.backends import DEFAULT_BACKEND
 from flexrr.recon.dmap import Dmap
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
@@ -41,7 +42,7 @@ class Config:
     mode: str = "flex-rr"
     recon_budget_s: float = 30.0
     replan_budget_s: float | None = None
-    backend: str = "search"
+    backend: str = DEFAULT_BACKEND
     planner: str = "builtin"
     planner_cmd: str | None = None
     minimal_change: bool = True
