@@ -15,7 +15,9 @@ def _problems() -> list[tuple[Path, Path]]:
     if not BENCHMARKS.is_dir():
         return []
     pairs = []
-    for domain in sorted(BENCHMARKS.glob("*/domain.pddl")) + sorted(BENCHMARKS.glob("trajectories/*/domain.pddl")):
+    for domain in sorted(BENCHMARKS.glob("*/domain.pddl")) + sorted(
+        BENCHMARKS.glob("trajectories/*/domain.pddl")
+    ):
         for problem in sorted(domain.parent.glob("p*.pddl")):
             pairs.append((domain, problem))
     return pairs

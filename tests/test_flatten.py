@@ -72,8 +72,9 @@ def _plan_on(domain_model, problem_path: Path, lines: list[PlanLine]) -> Status:
 ZENO = BENCHMARKS / "trajectories" / "zenotravel"
 
 
-@pytest.mark.parametrize("problem", sorted(ZENO.glob("pfile*.pddl"))[:6] if ZENO.is_dir() else [],
-                         ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "problem", sorted(ZENO.glob("pfile*.pddl"))[:6] if ZENO.is_dir() else [], ids=lambda p: p.stem
+)
 def test_a_valid_plan_stays_valid_on_the_compacted_and_flattened_forms(problem: Path) -> None:
     domain = load_domain(ZENO / "domain.pddl")
     lines = read_plan_file(problem.with_suffix(".solution"))
@@ -86,9 +87,13 @@ def test_a_valid_plan_stays_valid_on_the_compacted_and_flattened_forms(problem: 
     assert _plan_on(flat, problem, as_flat) is Status.VALID
 
 
-@pytest.mark.parametrize("name,problem,plan", [("rover", "fig6-2", "fig6-2"), ("zenotravel", "fig6-7", "fig6-7"),
-                                                ("driverlog", "example", "example")])
-def test_a_shipped_plan_stays_valid_on_the_flattened_domain(name: str, problem: str, plan: str, tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    "name,problem,plan",
+    [("rover", "fig6-2", "fig6-2"), ("zenotravel", "fig6-7", "fig6-7"), ("driverlog", "example", "example")],
+)
+def test_a_shipped_plan_stays_valid_on_the_flattened_domain(
+    name: str, problem: str, plan: str, tmp_path: Path
+) -> None:
     domain_path = domains.resolve_domain(name)
     flat_path = tmp_path / "flat.pddl"
     code, _, err = run_cli("flatten", name, "-o", str(flat_path))
@@ -102,13 +107,17 @@ def test_a_shipped_plan_stays_valid_on_the_flattened_domain(name: str, problem: 
     for ln in lines:
         action = mma.action(ln.name)
         assert action is not None
-        as_flat.append(replace(ln, name=flat_name(action, ln.modality or action.modalities[0].name), modality=None))
+        as_flat.append(
+            replace(ln, name=flat_name(action, ln.modality or action.modalities[0].name), modality=None)
+        )
     assert _plan_on(flat, problem_path, as_flat) is Status.VALID
 
 
 def test_cli_compact_and_flatten_write_files(tmp_path: Path) -> None:
     out = tmp_path / "zeno-mma.pddl"
-    code, _, err = run_cli("compact", str(benchmarks() / "zenotravel-numeric" / "domain.pddl"), "-o", str(out))
+    code, _, err = run_cli(
+        "compact", str(benchmarks() / "zenotravel-numeric" / "domain.pddl"), "-o", str(out)
+    )
     assert code == 0, err
     assert ":modalities" in out.read_text()
     mapping = tmp_path / "map.json"

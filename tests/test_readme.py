@@ -31,7 +31,9 @@ def test_quick_start_demo_runs(tmp_path: Path) -> None:
     assert "Demo summary" in out
 
 
-LINES = [line.strip() for block in BLOCKS for line in block.splitlines() if line.strip().startswith("flexrr ")]
+LINES = [
+    line.strip() for block in BLOCKS for line in block.splitlines() if line.strip().startswith("flexrr ")
+]
 
 
 def test_the_readme_has_examples() -> None:

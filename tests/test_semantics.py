@@ -89,8 +89,17 @@ def test_negative_precondition() -> None:
 
 @pytest.mark.parametrize(
     "op,value,holds",
-    [(">=", -1e-12, True), (">=", -1e-6, False), (">", 1e-12, False), (">", 1e-6, True),
-     ("<=", 1e-12, True), ("<", -1e-12, False), ("<", -1e-6, True), ("=", 5e-10, True), ("=", 2e-9, False)],
+    [
+        (">=", -1e-12, True),
+        (">=", -1e-6, False),
+        (">", 1e-12, False),
+        (">", 1e-6, True),
+        ("<=", 1e-12, True),
+        ("<", -1e-12, False),
+        ("<", -1e-6, True),
+        ("=", 5e-10, True),
+        ("=", 2e-9, False),
+    ],
 )
 def test_tolerance(op: str, value: float, holds: bool) -> None:
     cond = NumCondition(Linear(value), op, "test")
@@ -101,7 +110,9 @@ def test_negation_of_a_comparison_is_its_complement_under_tolerance() -> None:
     pairs = [("<", ">="), ("<=", ">"), (">", "<="), (">=", "<")]
     for value in (-1.0, -1e-9, -5e-10, 0.0, 5e-10, 1e-9, 1.0):
         for a, b in pairs:
-            assert NumCondition(Linear(value), a, "").holds((), 1e-9) != NumCondition(Linear(value), b, "").holds((), 1e-9)
+            assert NumCondition(Linear(value), a, "").holds((), 1e-9) != NumCondition(
+                Linear(value), b, ""
+            ).holds((), 1e-9)
 
 
 PLAN = "(drive r1 a b) @slow\n(drive r1 b c) @fast\n(look r1 c)\n"

@@ -115,12 +115,28 @@ def test_events_errors_are_located(tmp_path: Path) -> None:
 
 # ------------------------------------------------------------------ stability (§4.5.1)
 
-ORIGINAL = [("debark p2", "normal"), ("board p3", "normal"), ("fly a2 a3", "zoom"), ("debark p1", "normal"),
-            ("debark p3", "normal")]
-RECONFIGURED = [("debark p2", "normal"), ("board p3", "normal"), ("fly a2 a3", "cruise"), ("debark p1", "express"),
-                ("debark p3", "express")]
-REPLANNED = [("debark p2", "express"), ("board p3", "express"), ("refuel", "default"), ("fly a2 a3", "zoom"),
-             ("debark p1", "express"), ("debark p3", "express")]
+ORIGINAL = [
+    ("debark p2", "normal"),
+    ("board p3", "normal"),
+    ("fly a2 a3", "zoom"),
+    ("debark p1", "normal"),
+    ("debark p3", "normal"),
+]
+RECONFIGURED = [
+    ("debark p2", "normal"),
+    ("board p3", "normal"),
+    ("fly a2 a3", "cruise"),
+    ("debark p1", "express"),
+    ("debark p3", "express"),
+]
+REPLANNED = [
+    ("debark p2", "express"),
+    ("board p3", "express"),
+    ("refuel", "default"),
+    ("fly a2 a3", "zoom"),
+    ("debark p1", "express"),
+    ("debark p3", "express"),
+]
 
 
 def test_stability_examples_of_figures_4_5_and_4_6() -> None:
@@ -143,8 +159,14 @@ plans = st.lists(st.tuples(st.sampled_from("abcd"), st.sampled_from(["x", "y"]))
 
 
 @settings(max_examples=300, deadline=None)
-@given(a=plans, b=plans, c=plans, alpha=st.floats(1, 10), ratio=st.floats(1, 2),
-       gamma=st.one_of(st.just(0.0), st.floats(0.01, 3)))  # a γ of 1e-300 would round stability to 1
+@given(
+    a=plans,
+    b=plans,
+    c=plans,
+    alpha=st.floats(1, 10),
+    ratio=st.floats(1, 2),
+    gamma=st.one_of(st.just(0.0), st.floats(0.01, 3)),
+)  # a γ of 1e-300 would round stability to 1
 def test_distance_is_a_metric_and_stability_is_in_0_1(a, b, c, alpha, ratio, gamma) -> None:  # type: ignore[no-untyped-def]
     costs = Costs(alpha, gamma, alpha * ratio)  # α ≤ θ ≤ 2α
     assert distance(a, b, costs) == pytest.approx(distance(b, a, costs))
@@ -161,13 +183,37 @@ def test_same_seed_same_log(tmp_path: Path) -> None:
     logs = []
     for k in range(2):
         path = tmp_path / f"run{k}.jsonl"
-        run_cli("run", "rover", "fig6-2", "fig6-2", "--events", "demo", "--noise", "power:gauss:0.02,time:uniform:0.05",
-                "--seed", "7", "--log", str(path), "--json")
+        run_cli(
+            "run",
+            "rover",
+            "fig6-2",
+            "fig6-2",
+            "--events",
+            "demo",
+            "--noise",
+            "power:gauss:0.02,time:uniform:0.05",
+            "--seed",
+            "7",
+            "--log",
+            str(path),
+            "--json",
+        )
         logs.append([without_timings(e) for e in _log(path)])
     assert logs[0] == logs[1]
     other = tmp_path / "other.jsonl"
-    run_cli("run", "rover", "fig6-2", "fig6-2", "--noise", "power:gauss:0.02", "--seed", "8", "--log", str(other),
-            "--json")
+    run_cli(
+        "run",
+        "rover",
+        "fig6-2",
+        "fig6-2",
+        "--noise",
+        "power:gauss:0.02",
+        "--seed",
+        "8",
+        "--log",
+        str(other),
+        "--json",
+    )
     assert [without_timings(e) for e in _log(other)] != logs[0]
 
 
@@ -204,16 +250,26 @@ class _Watched(SimulatedEnvironment):
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(domain=st.sampled_from(["rover", "zenotravel", "driverlog"]), size=st.integers(4, 7),
-       seed=st.integers(0, 10**6), level=st.floats(0.02, 0.3), mode=st.sampled_from(["flex-rr", "flex-r", "flex-replan"]))
-def test_never_executes_an_invalid_plan_and_succeeds_only_at_the_goal(domain: str, size: int, seed: int, level: float,
-                                                                       mode: str) -> None:
+@given(
+    domain=st.sampled_from(["rover", "zenotravel", "driverlog"]),
+    size=st.integers(4, 7),
+    seed=st.integers(0, 10**6),
+    level=st.floats(0.02, 0.3),
+    mode=st.sampled_from(["flex-rr", "flex-r", "flex-replan"]),
+)
+def test_never_executes_an_invalid_plan_and_succeeds_only_at_the_goal(
+    domain: str, size: int, seed: int, level: float, mode: str
+) -> None:
     generated = generate(domain, size, seed, tightness=0.0)  # nominally valid, noise makes it deviate
     dom = load_domain(domains.resolve_domain(domain))
     task = ground(dom, problem_from_text(generated.problem_text, dom, "generated.pddl"))
     plan = bind_plan(task, parse_plan_text(generated.plan_text))
-    noise = parse_noise(",".join(f"{f}:gauss+:{level:.3f}" for f in ("power", "time", "fuel", "fuel-used",
-                                                                       "time-spent", "total-fuel-used")))
+    noise = parse_noise(
+        ",".join(
+            f"{f}:gauss+:{level:.3f}"
+            for f in ("power", "time", "fuel", "fuel-used", "time-spent", "total-fuel-used")
+        )
+    )
     env = _Watched(task, noise, seed=seed)
     sup = Supervisor(task, plan, env, Config(mode=mode, recon_budget_s=5, replan_budget_s=10), EventLog())
     env.supervisor = sup
@@ -226,8 +282,10 @@ def test_never_executes_an_invalid_plan_and_succeeds_only_at_the_goal(domain: st
 def test_observation_changing_a_static_fact_is_followed(tmp_path: Path) -> None:
     # a road disappears (a static atom): the model is re-grounded and the planner finds a way around
     events = tmp_path / "road.events.json"
-    events.write_text('[{"after_step": 1, "delete": ["(road b c)"], "add": ["(road b d)", "(road d c)"],'
-                      ' "set": {"(distance b d) ": 10, "(distance d c)": 10}}]')
+    events.write_text(
+        '[{"after_step": 1, "delete": ["(road b c)"], "add": ["(road b d)", "(road d c)"],'
+        ' "set": {"(distance b d) ": 10, "(distance d c)": 10}}]'
+    )
     code, doc = run_json("run", "rover", "fig6-2", "fig6-2", "--events", str(events))
     assert doc["replans"] >= 1, doc
     assert code == 0 and doc["outcome"] == "success"

@@ -38,7 +38,10 @@ def add_parser(sub: Any) -> None:
         "--step", type=int, default=0, metavar="I", help="index of the next step to execute (default 0)"
     )
     p.add_argument(
-        "--backend", choices=BACKEND_NAMES, default=DEFAULT_BACKEND, help=f"constraint backend (default {DEFAULT_BACKEND})"
+        "--backend",
+        choices=BACKEND_NAMES,
+        default=DEFAULT_BACKEND,
+        help=f"constraint backend (default {DEFAULT_BACKEND})",
     )
     p.add_argument(
         "--timeout", type=float, default=30.0, metavar="S", help="time budget in seconds (default 30)"

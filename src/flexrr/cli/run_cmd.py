@@ -46,7 +46,10 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="Replan budget (default 170 s, 200 s for flex-replan)",
     )
     p.add_argument(
-        "--backend", choices=BACKEND_NAMES, default=DEFAULT_BACKEND, help=f"ReCon backend (default {DEFAULT_BACKEND})"
+        "--backend",
+        choices=BACKEND_NAMES,
+        default=DEFAULT_BACKEND,
+        help=f"ReCon backend (default {DEFAULT_BACKEND})",
     )
     p.add_argument("--planner", choices=PLANNER_NAMES, default="builtin", help="replanner (default builtin)")
     p.add_argument("--planner-cmd", metavar="TEMPLATE", help="for --planner cmd")
