@@ -367,16 +367,18 @@ def test_undefined_value_read_only_by_an_effect_fails() -> None:
 
 
 def test_division_by_zero() -> None:
-    # a12 divides w by the constant 0: w is undefined whatever the state, a goal on w is impossible
-    task, kernels, _ = _lab("(and (not (r)) (> (w) 1) (< (x) 8))", ["a12"])
-    assert kernels.kernels[0].num.impossible is not None
-    # ... but if nothing reads w afterwards, the step is harmless
-    task, kernels, _ = _lab("(and (q) (>= (x) 0))", ["a12"])
-    assert kernels.kernels[0].num.impossible is None
-    # a4 divides y by z: the kernel requires y / z to be defined when a later step needs y
-    task, kernels, state = _lab("(and (p) (= (y) 4))", ["a4"], y=4.0, z=0.0)
-    assert kernels.kernels[0].num.defined_exprs
-    assert classify(kernels, state, 0) is Status.PARTIALLY_VALID is predict(task, kernels.plan, state).status
+    # a12 scales w down by the constant 0: the step can never run (SPEC §3), whatever reads w later
+    for goal in ("(and (not (r)) (> (w) 1) (< (x) 8))", "(and (q) (>= (x) 0))"):
+        task, kernels, _ = _lab(goal, ["a12"])
+        assert kernels.kernels[0].num.impossible is not None
+        assert "divides by zero" in kernels.kernels[0].num.impossible
+    # a4 scales y down by z: the kernel requires z ≠ 0 (1 / z defined), whether or not a later step needs y
+    for goal in ("(and (p) (= (y) 4))", "(and)"):
+        task, kernels, state = _lab(goal, ["a4"], y=4.0, z=0.0)
+        assert kernels.kernels[0].num.defined_exprs
+        assert (
+            classify(kernels, state, 0) is Status.PARTIALLY_VALID is predict(task, kernels.plan, state).status
+        )
 
 
 # ---------------------------------------------------------------- delete effects (Alg. 6 done right)

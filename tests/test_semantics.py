@@ -185,3 +185,53 @@ PROBLEM_TEMPLATE = """
         (= (x) 1) (= (y) 2) (= (k) 0))
  (:goal (and (seen c) {goal})))
 """
+
+
+_SCALE_DOMAIN = """(define (domain shrink) (:requirements :typing :fluents)
+ (:predicates (done))
+ (:functions (a) (b) (k))
+ (:action halve :parameters () :precondition (and) :effect (and (done) (scale-down (a) (b))))
+ (:action never :parameters () :precondition (and) :effect (and (done) (scale-down (a) (k)))))"""
+
+
+def _shrink(b: float) -> object:
+    from flexrr.lang.load import domain_from_text, problem_from_text
+    from flexrr.task.ground import ground
+
+    domain = domain_from_text(_SCALE_DOMAIN)
+    problem = problem_from_text(
+        f"(define (problem p) (:domain shrink) (:init (= (a) 8) (= (b) {b}) (= (k) 0)) (:goal (done)))",
+        domain,
+    )
+    return ground(domain, problem)
+
+
+def test_scaling_down_by_zero_makes_the_action_inapplicable_everywhere() -> None:
+    """SPEC §3: division by zero makes the action inapplicable, for ``(scale-down f e)`` as for ``/``.
+
+    The simulator, the planner's successor generator and the kernels agree: with (b) = 0 the step cannot
+    run; with (b) = 2 it halves (a). A constant zero divisor (static (k) = 0) never runs.
+    """
+    from flexrr.kernel.monitor import classify
+    from flexrr.kernel.regress import compute_kernels
+    from flexrr.lang.planfile import parse_plan_text
+    from flexrr.plan.planner import relaxed_task
+    from flexrr.plan.search import applicable
+    from flexrr.task.plan import bind_plan
+
+    for b, runs in ((0.0, False), (2.0, True)):
+        task = _shrink(b)
+        plan = bind_plan(task, parse_plan_text("(halve)"))  # type: ignore[arg-type]
+        step = plan[0]
+        assert is_applicable(task, task.init, step.action, step.modality) is runs  # type: ignore[arg-type]
+        prediction = predict(task, plan, task.init)  # type: ignore[arg-type]
+        assert prediction.valid is runs
+        if not runs:
+            assert prediction.failure is not None and "divides by zero" in prediction.failure.describe()
+        else:
+            assert task.value(prediction.final_state, "(a)") == 4  # type: ignore[attr-defined]
+        names = {op.action.name for op in applicable(relaxed_task(task), task.init)}  # type: ignore[arg-type]
+        assert ("(halve)" in names) is runs
+        assert "(never)" not in names
+        kernels = compute_kernels(task, plan)  # type: ignore[arg-type]
+        assert classify(kernels, task.init, 0) is prediction.status

@@ -118,9 +118,14 @@ class RelaxedTask:
         self.modalities_of: dict[int, list[Operator]] = {}
         for op in self.operators:
             self.modalities_of.setdefault(id(op.action), []).append(op)
-        # effects that cannot be undefined in a state without undefined values (no division)
+        # effects that cannot be undefined in a state without undefined values (no division, no scaling
+        # down by a value that may be zero)
         self.total_effects = [
-            all(isinstance(e.expr, x.Linear) for e in op.modality.effects) for op in self.operators
+            all(
+                isinstance(e.expr, x.Linear) and (e.op != "scale-down" or e.expr.is_constant)
+                for e in op.modality.effects
+            )
+            for op in self.operators
         ]
         self._contrib_cache: dict[int, list[tuple[int, float]]] = {}
         self._complex_cache: dict[int, list[tuple[int, Operator]]] = {}

@@ -83,7 +83,7 @@ def applicable(relaxed: RelaxedTask, state: State) -> Iterator[Operator]:
         if defined and total[op.index]:
             yield op
             continue
-        if op.modality.effects and any(math.isnan(e.expr.evaluate(values)) for e in op.modality.effects):
+        if op.modality.effects and any(x.effect_undefined(e, values) for e in op.modality.effects):
             continue
         yield op
 

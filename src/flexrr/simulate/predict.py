@@ -104,7 +104,8 @@ def predict(
                 Status.INVALID, failure, current, tuple(states) if states is not None else None, start
             )
         # Numeric part: ``ok`` is the inline form of ``numeric_violation(...) is None`` (a
-        # precondition fails, or an effect reads an undefined value); the slow path says why.
+        # precondition fails, an effect reads an undefined value or scales down by zero); the
+        # slow path says why.
         # Every right-hand side is read before any effect is applied.
         ok = True
         if check:
@@ -119,15 +120,15 @@ def predict(
         if len(effects) == 1:  # the common case, without a list of right-hand sides
             effect = effects[0]
             r = effect.expr.evaluate(values)
-            if check and (not ok or r != r):  # r != r: nan
+            if check and (not ok or r != r or (r == 0.0 and effect.op == "scale-down")):  # r != r: nan
                 numeric_failure = _numeric_failure(task, atoms, values, index, step)
                 check = numeric_failure is None
             _apply_effect(values, effect.op, effect.target, r)
         else:
             rhs = [e.expr.evaluate(values) for e in effects]
             if check and ok:
-                for r in rhs:
-                    if r != r:  # nan
+                for e, r in zip(effects, rhs, strict=True):
+                    if r != r or (r == 0.0 and e.op == "scale-down"):  # nan, or scaling down by zero
                         ok = False
                         break
             if check and not ok:

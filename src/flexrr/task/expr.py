@@ -151,6 +151,14 @@ class NumEffect:
     text: str
 
 
+def effect_undefined(effect: NumEffect, values: Sequence[float]) -> bool:
+    """True when ``effect`` cannot be applied in ``values``: its right-hand side is undefined (``nan``: an
+    undefined fluent read, a division by zero), or it scales down by zero (PDDL 2.1: the action is then
+    inapplicable)."""
+    value = effect.expr.evaluate(values)
+    return math.isnan(value) or (effect.op == "scale-down" and value == 0.0)
+
+
 def apply_effects(values: Sequence[float], effects: Sequence[NumEffect]) -> list[float]:
     """Apply numeric effects with PDDL 2.1 semantics: every right-hand side reads ``values``."""
     rhs = [e.expr.evaluate(values) for e in effects]

@@ -106,7 +106,10 @@ class _Context:
         fid = self.fluent_id(target)
         if fid is None:
             raise _Undefined(target)
-        return x.NumEffect(e.op, fid, self.compile(e.expr, binding), effect_text(e, binding))
+        expr = self.compile(e.expr, binding)
+        if e.op == "scale-down" and isinstance(expr, x.Linear) and expr.is_constant and expr.const == 0:
+            raise ZeroDivisionError(effect_text(e, binding))
+        return x.NumEffect(e.op, fid, expr, effect_text(e, binding))
 
     # ---------------------------------------------------------------- actions
     def modality(
