@@ -306,3 +306,15 @@ def test_the_node_budget_bounds_every_phase_together() -> None:
     assert result.status is not PlanStatus.UNSOLVABLE
     if result.status is PlanStatus.SOLVED:
         assert predict(task, result.plan).status is Status.VALID
+
+
+def test_skeleton_weights_move_toward_the_overspent_budget() -> None:
+    from flexrr.plan.allocate import _reweighted
+
+    # a skeleton spent 1.4 of the time budget and 0.6 of the fuel budget: time gets dearer, fuel cheaper
+    time_w, fuel_w = _reweighted(None, [1.4, 0.6])
+    assert time_w > 1.0 > fuel_w
+    assert time_w == pytest.approx(1.4) and fuel_w == pytest.approx(0.6)
+    # the factors stay within [1/2, 2] and compose with the weights already in use
+    assert _reweighted([1.5, 1.0], [10.0, 0.01]) == pytest.approx([3.0, 0.5])
+    assert _reweighted([1.0, 1.0], [0.0, 0.0]) == [1.0, 1.0]

@@ -27,15 +27,21 @@ exactly and quickly. So:
      alternating with unit costs (``la``), each expanded state also
      followed along its relaxed plan as far as it applies (YAHSP's
      lookahead): few evaluations, so the large tasks get a skeleton, if a
-     less frugal one.
+     less frugal one;
+   * ``wa5`` — lazy weighted A* with w = 5 on h_FF with budget costs: the
+     cheapest skeletons where it finishes (a ZenoTravel skeleton at 1.84
+     budget units where the greedy ones spend 3.0–3.9).
 
    The configurations run one after the other in this order: ``gc``, ``lac``,
-   ``ff2``, ``wa2``, ``la``, each with a share of the time left.
+   ``ff2``, ``wa2``, ``la``, ``wa5``, each with a share of the time left.
 
-   Then the same again with each budget's weight in the costs perturbed
-   (by a factor in [1/2, 2] drawn from a generator seeded with the round
-   number, so runs repeat), until the time is up: which budget binds is
-   not known in advance, and another weighting gives another skeleton.
+   Then the same again with each budget's weight in the costs changed,
+   until the time is up: which budget binds is not known in advance, and
+   another weighting gives another skeleton. Odd rounds draw each weight's
+   factor in [1/2, 2] from a generator seeded with the round number (so runs
+   repeat); even rounds move the weights toward the budgets the last
+   skeleton that did not allocate overspent (each scaled by its share of
+   that skeleton's spending over the mean share, within [1/2, 2]).
 
 2. **Elimination.** Steps the skeleton goal does not need are dropped
    (:func:`flexrr.plan.improve.eliminate`), which spends less of every budget.
@@ -61,7 +67,15 @@ from flexrr.plan.costs import Budgets, operator_costs, spending
 from flexrr.plan.heuristic import GoalCount, Heuristic, NumericRelaxation, PlanningGoal
 from flexrr.plan.improve import eliminate
 from flexrr.plan.relaxed import Operator, RelaxedTask, ge_forms
-from flexrr.plan.search import SearchResult, SearchStatus, best_first, greedy, relevant_fluents, weighted
+from flexrr.plan.search import (
+    SearchResult,
+    SearchStatus,
+    best_first,
+    greedy,
+    relevant_fluents,
+    successor,
+    weighted,
+)
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import predict
@@ -70,7 +84,16 @@ from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
 #: Skeleton configurations in the order tried in each round, with the share of the remaining time each may use.
-CONFIGS: tuple[tuple[str, float], ...] = (("gc", 0.2), ("lac", 0.2), ("ff2", 0.35), ("wa2", 0.4), ("la", 0.3))
+CONFIGS: tuple[tuple[str, float], ...] = (
+    ("gc", 0.2),
+    ("lac", 0.2),
+    ("ff2", 0.35),
+    ("wa2", 0.4),
+    ("la", 0.3),
+    ("wa5", 0.3),
+)
+#: The weight of h in each weighted configuration (lazy weighted A*).
+WEIGHTS = {"wa5": 5.0, "wa2": 2.0}
 #: Configurations whose search looks ahead along the relaxed plan.
 LOOKAHEAD = frozenset({"la", "lac"})
 #: Rounds of configurations (the first with unit weights, the others perturbed).
@@ -162,7 +185,7 @@ def _heuristics(
         return [NumericRelaxation(relaxed, goal, "hff"), NumericRelaxation(relaxed, goal, "hff", costs=costs)]
     if name == "lac":
         return [NumericRelaxation(relaxed, goal, "hff", costs=costs)]
-    if name == "wa2":
+    if name in WEIGHTS:
         return [NumericRelaxation(relaxed, goal, "hff", costs=costs)]
     raise ValueError(f"unknown skeleton configuration {name!r}")
 
@@ -204,8 +227,13 @@ def plan_then_allocate(
     tol = task.tolerance
     expanded = generated = evaluated = 0
     notes: list[str] = []
+    usage: list[float] | None = None  # what the last skeleton that did not allocate spent of each budget
+    weights: list[float] | None = None
     for round_ in range(rounds):
-        weights = _weights(round_, len(spend.forms))
+        # odd rounds: seeded random weights; even rounds: moved toward what the last skeleton overspent
+        adaptive = usage is not None and round_ % 2 == 0 and round_ > 0
+        weights = _reweighted(weights, usage) if adaptive and usage else _weights(round_, len(spend.forms))
+        usage = None
         costs = operator_costs(relaxed, spend, start.values, weights=weights)
         spent = spending(relaxed, spend, weights=weights)
         for name, share in configs:
@@ -217,7 +245,7 @@ def plan_then_allocate(
                 start,
                 skeleton,
                 _heuristics(name, relaxed, skeleton, costs),
-                key=weighted(2.0) if name == "wa2" else greedy,
+                key=weighted(WEIGHTS[name]) if name in WEIGHTS else greedy,
                 lazy=True,
                 preferred=True,
                 timeout_s=left * share,
@@ -252,6 +280,7 @@ def plan_then_allocate(
                     f"skeleton ({tag}, thinned to {len(thinned)} steps) with modalities allocated by ReCon"
                 )
                 return Outcome(thinned, expanded, generated, evaluated, detail)
+            usage = _usage(relaxed, spend, start, candidates[0][1])
             notes.append(f"{tag}: skeleton of {len(found.operators)} steps, no allocation")
     return Outcome(None, expanded, generated, evaluated, "; ".join(notes))
 
@@ -315,6 +344,28 @@ def _drop(plan: Sequence[Operator], i: int, start: State, goal: Goal) -> list[Op
     if not goal.pos <= atoms or not atoms.isdisjoint(goal.neg):
         return None
     return kept
+
+
+def _usage(relaxed: RelaxedTask, spend: Budgets, start: State, ops: Sequence[Operator]) -> list[float]:
+    """The fraction of each budget ``ops`` spend from ``start`` in their own modalities."""
+    state = start
+    for op in ops:
+        state = successor(state, op)
+    out = []
+    for f, slack in zip(spend.forms, spend.slack, strict=True):
+        expr = relaxed.forms[f][0]
+        spent = expr.evaluate(start.values) - expr.evaluate(state.values)
+        out.append(spent / slack if slack > 1e-9 and spent == spent else 1.0)
+    return out
+
+
+def _reweighted(weights: Sequence[float] | None, usage: Sequence[float]) -> list[float]:
+    """Weights moved toward the budgets a skeleton overspent: each scaled by its usage over the mean, in [1/2, 2]."""
+    base = [1.0] * len(usage) if weights is None else list(weights)
+    mean = sum(usage) / len(usage) if usage else 1.0
+    if mean <= 0:
+        return base
+    return [w * max(0.5, min(2.0, u / mean)) for w, u in zip(base, usage, strict=True)]
 
 
 def _weights(round_: int, count: int) -> list[float] | None:
