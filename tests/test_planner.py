@@ -316,5 +316,5 @@ def test_skeleton_weights_move_toward_the_overspent_budget() -> None:
     assert time_w > 1.0 > fuel_w
     assert time_w == pytest.approx(1.4) and fuel_w == pytest.approx(0.6)
     # the factors stay within [1/2, 2] and compose with the weights already in use
-    assert _reweighted([1.5, 1.0], [10.0, 0.01]) == pytest.approx([3.0, 0.5])
+    assert _reweighted([1.5, 1.0], [10.0, 0.0]) == pytest.approx([3.0, 0.5])
     assert _reweighted([1.0, 1.0], [0.0, 0.0]) == [1.0, 1.0]
