@@ -222,33 +222,7 @@ class Dmap:
 
         def subst(e: x.NumExpr, values: Sequence[float]) -> x.NumExpr:
             """``e`` over the variables, every other fluent replaced by its value in the layer."""
-            if isinstance(e, x.Linear):
-                const = e.const
-                terms: list[tuple[int, float]] = []
-                for f, c in e.terms:
-                    k = index.get(f)
-                    if k is None:
-                        const += c * values[f]
-                    else:
-                        terms.append((k, c))
-                return x.Linear(const, tuple(terms))
-            args = tuple(subst(a, values) for a in e.args)
-            if all(isinstance(a, x.Linear) and a.is_constant for a in args):
-                return x.Linear(x.NonLinear(e.op, args).evaluate(()))
-            if e.op == "+":
-                result: x.NumExpr = args[0]
-                for a in args[1:]:
-                    result = x.add(result, a)
-                return result
-            if e.op == "*":
-                result = args[0]
-                for a in args[1:]:
-                    result = x.multiply(result, a)
-                return result
-            den = args[1]
-            if isinstance(den, x.Linear) and den.is_constant and den.const != 0:
-                return x.scale(args[0], 1.0 / den.const)
-            return x.NonLinear("/", args)
+            return x.project(e, index, values)
 
         pruned = decided = 0
         infeasible: str | None = None

@@ -36,33 +36,7 @@ def objective_over(
     cannot change its final value) is replaced by that value.
     """
     fluent_to_var = {f: k for k, f in enumerate(instance.variable_ids)}
-
-    def subst(e: x.NumExpr) -> x.NumExpr:
-        if isinstance(e, x.Linear):
-            const = e.const
-            terms = []
-            for f, c in e.terms:
-                if f in fluent_to_var:
-                    terms.append((fluent_to_var[f], c))
-                else:
-                    const += c * instance.fixed_final[f]
-            return x.Linear(const, tuple(sorted(terms)))
-        args = tuple(subst(a) for a in e.args)
-        if all(isinstance(a, x.Linear) and a.is_constant for a in args):
-            return x.Linear(x.NonLinear(e.op, args).evaluate(()))
-        if e.op == "+":
-            out: x.NumExpr = args[0]
-            for a in args[1:]:
-                out = x.add(out, a)
-            return out
-        if e.op == "*":
-            out = args[0]
-            for a in args[1:]:
-                out = x.multiply(out, a)
-            return out
-        return x.NonLinear(e.op, args)
-
-    return Objective(direction, subst(expression), text)
+    return Objective(direction, x.project(expression, fluent_to_var, instance.fixed_final), text)
 
 
 def _cpu() -> float:

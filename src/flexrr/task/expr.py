@@ -13,7 +13,7 @@ gives ``nan`` as well.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Union
 
@@ -109,6 +109,39 @@ def divide(a: NumExpr, b: NumExpr) -> NumExpr:
             raise ZeroDivisionError
         return scale(a, 1.0 / b.const)
     return NonLinear("/", (a, b))
+
+
+def project(e: NumExpr, index: Mapping[int, int], values: Sequence[float]) -> NumExpr:
+    """``e`` over new variables: each fluent ``f`` in ``index`` becomes variable ``index[f]``, every other
+    fluent its value ``values[f]``; constant parts are folded (a division by a non-zero constant becomes a
+    scaling, a sub-expression over constants its value)."""
+    if isinstance(e, Linear):
+        const = e.const
+        terms: list[tuple[int, float]] = []
+        for f, c in e.terms:
+            k = index.get(f)
+            if k is None:
+                const += c * values[f]
+            else:
+                terms.append((k, c))
+        return Linear(const, tuple(sorted(terms)))
+    args = tuple(project(a, index, values) for a in e.args)
+    if all(isinstance(a, Linear) and a.is_constant for a in args):
+        return Linear(NonLinear(e.op, args).evaluate(()))
+    if e.op == "+":
+        out: NumExpr = args[0]
+        for a in args[1:]:
+            out = add(out, a)
+        return out
+    if e.op == "*":
+        out = args[0]
+        for a in args[1:]:
+            out = multiply(out, a)
+        return out
+    den = args[1]
+    if isinstance(den, Linear) and den.is_constant and den.const != 0:
+        return scale(args[0], 1.0 / den.const)
+    return NonLinear("/", args)
 
 
 def compare(e: float, op: str, tol: float) -> bool:
