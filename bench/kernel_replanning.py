@@ -64,7 +64,6 @@ import argparse
 import json
 import os
 import platform
-import random
 import statistics
 import sys
 import time
@@ -73,16 +72,14 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from flexrr.experiment.jobs import with_stations
+from flexrr.experiment.jobs import execute_with_fuel_noise, with_stations
 from flexrr.kernel.kernel import KernelSet
-from flexrr.kernel.monitor import classify
 from flexrr.kernel.regress import compute_kernels
 from flexrr.kernel.replan import RepairStatus, ReplanResult, kernel_replan, replan_from_scratch
 from flexrr.kernel.shortcut import shortcut
 from flexrr.lang.load import load_domain, problem_from_text
 from flexrr.lang.model import Domain
 from flexrr.plan.planner import PlanStatus, plan
-from flexrr.simulate.apply import apply
 from flexrr.simulate.predict import Status, predict
 from flexrr.task.ground import ground
 from flexrr.task.plan import Plan
@@ -105,36 +102,6 @@ def load_case(benchmarks: Path, variant: str, problem: int) -> Task:
     else:
         domain = load_domain(folder / "domain.pddl")
     return ground(domain, problem_from_text(text, domain, f"{variant}-p{problem:02d}.pddl"))
-
-
-def execute_with_noise(
-    task: Task, plan_: Plan, kernels: KernelSet, level: float, seed: str
-) -> tuple[int, State, Status] | None:
-    """Run the plan with extra fuel burnt by every flight until the kernels say it is not valid.
-
-    Returns the step, the observed state before it and the status there, or
-    ``None`` when the plan stayed valid to the end.
-    """
-    rng = random.Random(seed)
-    used = task.fluent_ids["(total-fuel-used)"]
-    state = task.init
-    for i, step in enumerate(plan_):
-        status = classify(kernels, state, i)
-        if status is not Status.VALID:
-            return i, state, status
-        after = apply(state, step.action, step.modality)
-        if step.action.schema in ("fly", "zoom"):
-            values = list(after.values)
-            for e in step.modality.effects:
-                if e.op == "decrease" and task.fluents[e.target].startswith("(fuel "):
-                    extra = (state.values[e.target] - after.values[e.target]) * level * rng.uniform(0.5, 1.5)
-                    extra = min(extra, max(0.0, after.values[e.target]))  # a tank cannot go below empty
-                    values[e.target] -= extra
-                    values[used] += extra
-            after = State(after.atoms, tuple(values))
-        state = after
-    status = classify(kernels, state, len(plan_))
-    return None if status is Status.VALID else (len(plan_), state, status)
 
 
 @dataclass
@@ -200,11 +167,11 @@ def run_case(
     plan_s: float,
     args: argparse.Namespace,
 ) -> Row:
-    found = execute_with_noise(task, plan_, kernels, level, f"{variant}-{problem}-{level}")
+    found = execute_with_fuel_noise(task, plan_, kernels, level, f"{variant}-{problem}-{level}")
     row = Row(variant, problem, level, len(plan_), plan_s, None, None, None, None)
     if found is None:
         return row
-    step, state, _ = found
+    step, state = found
     row.failed_at = step
     row.kernel = _repair(
         kernel_replan(
