@@ -52,15 +52,8 @@ def likely_directions(relaxed: RelaxedTask, values: Sequence[float]) -> tuple[li
     either way.
     """
     sound_up, sound_down = relaxed.directions(values)
-    n = len(values)
-    up = [False] * n
-    down = [False] * n
+    up, down = relaxed.increment_directions()
     for op in relaxed.operators:
-        for f, k in op.increments:
-            if k > 0:
-                up[f] = True
-            elif k < 0:
-                down[f] = True
         for e in op.modality.effects:
             if e.target not in op.complex_targets:
                 continue

@@ -244,14 +244,8 @@ class RelaxedTask:
                     if not ok:
                         nonneg.discard(f)
                         changed = True
-        up = [False] * len(values)
-        down = [False] * len(values)
+        up, down = self.increment_directions()
         for op in self.operators:
-            for f, k in op.increments:
-                if k > 0:
-                    up[f] = True
-                elif k < 0:
-                    down[f] = True
             for e in op.modality.effects:
                 if e.target not in op.complex_targets:
                     continue
@@ -261,6 +255,18 @@ class RelaxedTask:
                     down[e.target] = True
                 else:
                     up[e.target] = down[e.target] = True
+        return up, down
+
+    def increment_directions(self) -> tuple[list[bool], list[bool]]:
+        """Which fluents some operator raises, and which some operator lowers, by a constant increment."""
+        up = [False] * len(self.task.fluents)
+        down = [False] * len(self.task.fluents)
+        for op in self.operators:
+            for f, k in op.increments:
+                if k > 0:
+                    up[f] = True
+                elif k < 0:
+                    down[f] = True
         return up, down
 
     def has_consumption(self) -> bool:
