@@ -281,30 +281,19 @@ def replan_from_scratch(
     """Plan from ``state`` to the task's goal, checked by the predictor: the baseline of §8.5."""
     clock = _Clock()
     result = planner.plan(task, state, task.goal, search=search, timeout_s=timeout_s)
-    if result.status is not PlanStatus.SOLVED:
-        attempt = Attempt(None, math.nan, result.status.value, 0, clock.cpu(), clock.wall())
+
+    def failed(answer: str, length: int, detail: str) -> ReplanResult:
+        attempt = Attempt(None, math.nan, answer, length, clock.cpu(), clock.wall())
         return ReplanResult(
-            RepairStatus.FAILED,
-            (),
-            (),
-            None,
-            (attempt,),
-            clock.cpu(),
-            clock.wall(),
-            None,
-            f"replanning from scratch: {result.status.value}",
+            RepairStatus.FAILED, (), (), None, (attempt,), clock.cpu(), clock.wall(), None, detail
         )
+
+    if result.status is not PlanStatus.SOLVED:
+        return failed(result.status.value, 0, f"replanning from scratch: {result.status.value}")
     if predict(task, result.plan, state).status is not Status.VALID:
-        attempt = Attempt(None, math.nan, "rejected", len(result.plan), clock.cpu(), clock.wall())
-        return ReplanResult(
-            RepairStatus.FAILED,
-            (),
-            (),
-            None,
-            (attempt,),
-            clock.cpu(),
-            clock.wall(),
-            None,
+        return failed(
+            "rejected",
+            len(result.plan),
             "replanning from scratch: the plan found fails the predictor's check",
         )
     attempt = Attempt(None, math.nan, "solved", len(result.plan), clock.cpu(), clock.wall())
