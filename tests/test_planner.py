@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import random
 import sys
 import textwrap
@@ -198,9 +199,12 @@ def _fuel_problem(seed: int) -> str:
     )
 
 
-def _bfs_solvable(task: Task) -> bool:
+def _bfs_solvable(task: Task, fluent: str | None = None, bound: float = math.inf) -> bool:
+    """Breadth-first search; with ``fluent``, states past ``bound`` on it are pruned (time only grows, so
+    they cannot reach the goal)."""
     relaxed = relaxed_task(task)
     goal = planning_goal(relaxed, task.goal)
+    f = None if fluent is None else task.fluent_ids[fluent]
     seen = {task.init}
     queue = deque([task.init])
     while queue:
@@ -209,7 +213,7 @@ def _bfs_solvable(task: Task) -> bool:
             return True
         for op in applicable(relaxed, state):
             child = successor(state, op)
-            if child not in seen:
+            if (f is None or child.values[f] <= bound + 1e-9) and child not in seen:
                 seen.add(child)
                 queue.append(child)
     return False
@@ -254,25 +258,6 @@ def _budget_problem(seed: int) -> str:
     return text.replace("(:goal (and ", f"(:goal (and (<= (time) {bound}) ")
 
 
-def _bfs_within(task: Task, fluent: str, bound: float) -> bool:
-    """Breadth-first search, pruning states past the bound (time only grows, so they cannot reach the goal)."""
-    relaxed = relaxed_task(task)
-    goal = planning_goal(relaxed, task.goal)
-    f = task.fluent_ids[fluent]
-    seen = {task.init}
-    queue = deque([task.init])
-    while queue:
-        state = queue.popleft()
-        if is_goal(goal, state, task.tolerance):
-            return True
-        for op in applicable(relaxed, state):
-            child = successor(state, op)
-            if child.values[f] <= bound + 1e-9 and child not in seen:
-                seen.add(child)
-                queue.append(child)
-    return False
-
-
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10**7))
 def test_with_a_budget_unsolvable_exactly_when_breadth_first_search_finds_no_plan(seed: int) -> None:
@@ -281,7 +266,7 @@ def test_with_a_budget_unsolvable_exactly_when_breadth_first_search_finds_no_pla
     text = _budget_problem(seed)
     task = ground(domain, problem_from_text(text, domain, "budget-problem.pddl"))
     bound = float(text.split("(<= (time) ")[1].split(")")[0])
-    solvable = _bfs_within(task, "(time)", bound)
+    solvable = _bfs_solvable(task, "(time)", bound)
     for probe in (planner.PROBE_S, 0.0):  # 0: no first complete search, plan-then-allocate runs first
         saved, planner.PROBE_S = planner.PROBE_S, probe
         try:

@@ -72,6 +72,7 @@ from flexrr.plan.search import (
     SearchStatus,
     best_first,
     greedy,
+    nodes_left,
     relevant_fluents,
     successor,
     weighted,
@@ -179,13 +180,9 @@ def _heuristics(
 ) -> list[Heuristic]:
     if name == "gc":
         return [GoalCount(relaxed, goal)]
-    if name == "ff2":
+    if name in ("ff2", "la"):  # unit costs and budget costs, alternating
         return [NumericRelaxation(relaxed, goal, "hff"), NumericRelaxation(relaxed, goal, "hff", costs=costs)]
-    if name == "la":
-        return [NumericRelaxation(relaxed, goal, "hff"), NumericRelaxation(relaxed, goal, "hff", costs=costs)]
-    if name == "lac":
-        return [NumericRelaxation(relaxed, goal, "hff", costs=costs)]
-    if name in WEIGHTS:
+    if name == "lac" or name in WEIGHTS:
         return [NumericRelaxation(relaxed, goal, "hff", costs=costs)]
     raise ValueError(f"unknown skeleton configuration {name!r}")
 
@@ -231,8 +228,9 @@ def plan_then_allocate(
     weights: list[float] | None = None
     for round_ in range(rounds):
         # odd rounds: seeded random weights; even rounds: moved toward what the last skeleton overspent
-        adaptive = usage is not None and round_ % 2 == 0 and round_ > 0
-        weights = _reweighted(weights, usage) if adaptive and usage else _weights(round_, len(spend.forms))
+        weights = (
+            _reweighted(weights, usage) if usage and round_ % 2 == 0 else _weights(round_, len(spend.forms))
+        )
         usage = None
         costs = operator_costs(relaxed, spend, start.values, weights=weights)
         spent = spending(relaxed, spend, weights=weights)
@@ -249,7 +247,7 @@ def plan_then_allocate(
                 lazy=True,
                 preferred=True,
                 timeout_s=left * share,
-                max_nodes=None if max_nodes is None else max(0, max_nodes - expanded),
+                max_nodes=nodes_left(max_nodes, expanded),
                 progress=progress,
                 costs=costs,
                 key_fluents=key,

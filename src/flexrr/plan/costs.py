@@ -85,6 +85,13 @@ def budgets(relaxed: RelaxedTask, goal: PlanningGoal, values: Sequence[float]) -
     return Budgets(tuple(forms), tuple(slack))
 
 
+def _scales(spend: Budgets, weights: Sequence[float] | None) -> list[float]:
+    """Per budget: its weight (default 1) over its slack, the cost of spending one unit of it."""
+    if weights is None:
+        weights = [1.0] * len(spend.forms)
+    return [w / max(s, 1e-9) for w, s in zip(weights, spend.slack, strict=True)]
+
+
 def operator_costs(
     relaxed: RelaxedTask,
     spend: Budgets,
@@ -100,9 +107,7 @@ def operator_costs(
     """
     exprs = [relaxed.forms[f][0] for f in spend.forms]
     before = [e.evaluate(values) for e in exprs]
-    if weights is None:
-        weights = [1.0] * len(exprs)
-    scale = [w / max(s, 1e-9) for w, s in zip(weights, spend.slack, strict=True)]
+    scale = _scales(spend, weights)
     by_group: dict[int, float] = {}
     costs: list[float] = []
     for op in relaxed.operators:
@@ -134,10 +139,7 @@ def spending(
     truck's fuel is costed at its load.
     """
     exprs = [relaxed.forms[f][0] for f in spend.forms]
-    if weights is None:
-        weights = [1.0] * len(exprs)
-    scale = [w / max(s, 1e-9) for w, s in zip(weights, spend.slack, strict=True)]
-    terms = list(zip(exprs, scale, strict=True))
+    terms = list(zip(exprs, _scales(spend, weights), strict=True))
 
     def cost(before: State, after: State, steps: int) -> float:
         total = steps * epsilon

@@ -40,6 +40,7 @@ from flexrr.plan.search import (
     SearchStatus,
     best_first,
     greedy,
+    nodes_left,
     relevant_fluents,
     sound_dominance,
     weighted,
@@ -194,7 +195,7 @@ def _budgeted(
         spend,
         t0 + ALLOCATE_SHARE * timeout_s,
         progress,
-        max_nodes=_left(max_nodes, probe.expanded),
+        max_nodes=nodes_left(max_nodes, probe.expanded),
     )
     work = (
         probe.expanded + outcome.expanded,
@@ -205,7 +206,7 @@ def _budgeted(
         return PlanResult(
             PlanStatus.SOLVED, outcome.plan, "builtin-gbfs", *work, time.perf_counter() - t0, outcome.detail
         )
-    left = _left(max_nodes, probe.expanded + outcome.expanded)
+    left = nodes_left(max_nodes, probe.expanded + outcome.expanded)
     rest = _gbfs(relaxed, start, target, max(0.0, deadline - time.perf_counter()), left, progress)
     result = _result(rest, "gbfs")
     return PlanResult(
@@ -218,11 +219,6 @@ def _budgeted(
         time.perf_counter() - t0,
         outcome.detail,
     )
-
-
-def _left(max_nodes: int | None, used: int) -> int | None:
-    """What is left of a node budget (``None``: no budget)."""
-    return None if max_nodes is None else max(0, max_nodes - used)
 
 
 def _result(result: SearchResult, search: str) -> PlanResult:

@@ -162,6 +162,11 @@ def is_goal(goal: PlanningGoal, state: State, tol: float) -> bool:
     return all(c.holds(state.values, tol) for c in goal.conditions)
 
 
+def nodes_left(max_nodes: int | None, used: int) -> int | None:
+    """What is left of a node budget after ``used`` expansions (``None``: no budget)."""
+    return None if max_nodes is None else max(0, max_nodes - used)
+
+
 class _Budget(Exception):
     pass
 
@@ -270,7 +275,7 @@ def best_first(
     that keeps the search complete. With
     ``lookahead`` every expanded state also gets the state its first
     heuristic's relaxed plan leads to, applied as far as it goes
-    (:func:`lookahead`, YAHSP's idea), as one more successor, evaluated at
+    (:func:`_lookahead`, YAHSP's idea), as one more successor, evaluated at
     once and queued in every list. ``step_cost(before, after, steps)``, when
     given, replaces ``costs`` in g with what the steps really spent (costs
     then only order the successors).
@@ -307,6 +312,12 @@ def best_first(
 
     def evaluate(state: State) -> list[Evaluation]:
         return [h(state) for h in hs]
+
+    def path_g(g: float, before: State, after: State, steps: Sequence[Operator]) -> float:
+        """g after ``steps`` from ``before`` to ``after``: what they spent, else their costs (1 each)."""
+        if step_cost is not None:
+            return g + step_cost(before, after, len(steps))
+        return g + sum(1.0 if costs is None else costs[op.index] for op in steps)
 
     ranked = [f for f, _ in dominance]
     plain = tuple(f for f in relevant if f not in set(ranked))
@@ -412,10 +423,7 @@ def best_first(
                 child_key = key_of(child)
                 if child_key in closed or doomed(child):
                     continue
-                if step_cost is not None:
-                    child_g = g + step_cost(state, child, 1)
-                else:
-                    child_g = g + (1.0 if costs is None else costs[op.index])
+                child_g = path_g(g, state, child, (op,))
                 known = parents.get(child_key)
                 if known is not None and known[2] <= child_g:
                     continue
@@ -449,10 +457,7 @@ def best_first(
                 steps, far = _lookahead(relaxed, state, evaluations[0].plan, costs, tol)
                 far_key = key_of(far)
                 if len(steps) > 1 and far_key not in closed and far_key not in parents and not doomed(far):
-                    if step_cost is not None:
-                        far_g = g + step_cost(state, far, len(steps))
-                    else:
-                        far_g = g + sum(1.0 if costs is None else costs[op.index] for op in steps)
+                    far_g = path_g(g, state, far, steps)
                     parents[far_key] = (state, tuple(steps), far_g)
                     far_evals = evaluate(far)
                     generated += 1

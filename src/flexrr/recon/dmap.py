@@ -220,10 +220,6 @@ class Dmap:
         tol = task.tolerance
         invariant = len(task.fluents) - len(changed)
 
-        def subst(e: x.NumExpr, values: Sequence[float]) -> x.NumExpr:
-            """``e`` over the variables, every other fluent replaced by its value in the layer."""
-            return x.project(e, index, values)
-
         pruned = decided = 0
         infeasible: str | None = None
         choices: list[tuple[Choice, ...]] = []
@@ -243,7 +239,7 @@ class Dmap:
                 conds: list[Condition] = []
                 possible = True
                 for c in mod.conditions:
-                    e = subst(c.expr, values)
+                    e = x.project(c.expr, index, values)  # over the variables, the rest by the layer's values
                     if isinstance(e, x.Linear) and e.is_constant:
                         decided += 1
                         if x.NumCondition(e, c.op, c.text).holds((), tol):
@@ -254,7 +250,9 @@ class Dmap:
                 if not possible:
                     pruned += 1
                     continue
-                effects = tuple((index[f], subst(e, values)) for f, e in mod.transitions if f in index)
+                effects = tuple(
+                    (index[f], x.project(e, index, values)) for f, e in mod.transitions if f in index
+                )
                 touched.update(k for k, _ in effects)
                 if mod.name == step.modality.name:
                     cur = len(kept)
@@ -269,7 +267,7 @@ class Dmap:
         goal: list[Condition] = []
         final = layers[-1]
         for c in task.goal.numeric:
-            e = subst(c.expr, final)
+            e = x.project(c.expr, index, final)
             if isinstance(e, x.Linear) and e.is_constant:
                 decided += 1
                 if not x.NumCondition(e, c.op, c.text).holds((), tol) and infeasible is None:

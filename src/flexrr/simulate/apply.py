@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from flexrr.task.expr import NumCondition, apply_effects, effect_undefined
+from flexrr.task.expr import NumCondition, apply_effects
 from flexrr.task.task import GroundAction, GroundModality, State, Task
 
 
@@ -52,11 +52,11 @@ def numeric_violation(task: Task, state: State, modality: GroundModality) -> Vio
         if not cond.holds(values, tol):
             return _condition_violation(task, state, cond)
     for eff in modality.effects:
-        if effect_undefined(eff, values):
-            undefined = _undefined_read(task, state, eff.expr.fluents())
-            if not undefined and eff.op == "scale-down" and eff.expr.evaluate(values) == 0.0:
-                return Violation("numeric", f"{eff.text} divides by zero")
-            return Violation("undefined", eff.text, undefined)
+        value = eff.expr.evaluate(values)
+        if math.isnan(value):
+            return Violation("undefined", eff.text, _undefined_read(task, state, eff.expr.fluents()))
+        if value == 0.0 and eff.op == "scale-down":
+            return Violation("numeric", f"{eff.text} divides by zero")
     return None
 
 

@@ -75,6 +75,11 @@ class _OutOfTime(Exception):
     pass
 
 
+def _ms_left(deadline: float) -> int:
+    """Milliseconds until ``deadline``, at least 1 (z3's timeouts are in ms; 0 would mean none)."""
+    return max(1, int((deadline - time.perf_counter()) * 1000))
+
+
 class SmtBackend:
     name = "smt"
 
@@ -129,7 +134,7 @@ class SmtBackend:
             if result == z3.unsat:
                 if best is not None:
                     return BackendAnswer(Answer.RECONFIGURED, best, True, detail="fewest changes proven")
-                timeout_ms = max(1, int((deadline - time.perf_counter()) * 1000))
+                timeout_ms = _ms_left(deadline)
                 return BackendAnswer(
                     Answer.INFEASIBLE, conflict=self._core(z3, inst, timeout_ms), detail="unsat"
                 )
@@ -144,7 +149,7 @@ class SmtBackend:
         deadline = time.perf_counter() + request.timeout_s
         solver = z3.Optimize(ctx=ctx)
         mods, _, final = self._encode(z3, ctx, inst, solver, track=False, deadline=deadline)
-        timeout_ms = max(1, int((deadline - time.perf_counter()) * 1000))
+        timeout_ms = _ms_left(deadline)
         solver.set("timeout", timeout_ms)
         objective = _expr(z3, request.objective.expr, final)
         if request.objective.direction == "minimize":
@@ -162,7 +167,7 @@ class SmtBackend:
             value = float(v.as_fraction()) if z3.is_rational_value(v) else float(v.as_decimal(12).rstrip("?"))
             return BackendAnswer(Answer.RECONFIGURED, assignment, True, value)
         if result == z3.unsat:
-            left_ms = max(1, int((deadline - time.perf_counter()) * 1000))
+            left_ms = _ms_left(deadline)
             return BackendAnswer(Answer.INFEASIBLE, conflict=self._core(z3, inst, left_ms), detail="unsat")
         return BackendAnswer(Answer.TIMEOUT, detail=str(solver.reason_unknown()))
 
@@ -227,7 +232,7 @@ class SmtBackend:
             _, tracked, _ = self._encode(z3, ctx, inst, solver, track=True, deadline=deadline)
         except _OutOfTime:
             return ()
-        solver.set("timeout", max(1, int((deadline - time.perf_counter()) * 1000)))
+        solver.set("timeout", _ms_left(deadline))
         if solver.check() != z3.unsat:
             return ()
         return tuple(sorted(tracked[str(b)] for b in solver.unsat_core()))
