@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from flexrr.generate import Generated, competence_suite, generate, scaling_suite
+from flexrr.generate import Generated, generate, scaling_suite
 
 log = logging.getLogger(__name__)
 
@@ -194,10 +194,11 @@ def jobs_for(campaign: str, selection: Selection) -> list[Job]:
 class CompetenceCase:
     """A §7.2 case: a generated problem and plan, and the noise seed its execution is perturbed with."""
 
-    generated: Generated
+    generated: Generated  # with its §7.2 bounds applied
     variant: str
     noise_seed: int
     first_partial: int  # the first step at which the noisy execution finds the plan partially valid
+    bounds: dict[int, float] = field(default_factory=dict)  # goal index -> its §7.2 bound
 
     @property
     def case_id(self) -> str:
@@ -211,83 +212,118 @@ def noise_spec(domain: str, level: float) -> str:
 
 
 def competence_cases(domain: str, *, smoke: bool = False, limit: int | None = None) -> list[CompetenceCase]:
-    """The §7.2 test set of ``domain`` with a noise seed per case (cached; see below).
+    """The §7.2 test set of ``domain``: generated cases with §7.2 slack and a noise seed each (cached).
 
-    The problems and plans are ``flexrr.generate.competence_suite``'s, with
-    the generators' own strictness: each numeric goal is drawn a fraction of
-    the way between what the plan reaches and what a known reconfiguration
-    (the *witness*) reaches, so most plans are **partially valid at step 0**
-    and a few — the goals drawn past the witness — have no reconfiguration.
-    This is how §7.2 describes its cases ("vary … for the strictness of the
-    constraints involving numeric fluents", FLEX-R repairing 99 % of
-    ZenoTravel but not all DriverLog cases, where "ReCon has been always able
-    to prove that the assigned DMAP had actually no solution") and how App.
-    B.1 says the thesis' own DMAPs arose: some "directly at the beginning of
-    the execution", the rest from discrepancies injected while the plan runs.
-    A valid base plan (``tightness <= 0``) was tried and rejected: its goals
-    are 1 % slack, so the noise breaks them only near the end of the plan,
-    where no repair — reconfiguration or replan — can win back time already
-    spent; those cases test nothing but luck.
+    The problems and plans are ``flexrr.generate``'s (App. B), taken per size
+    as :data:`flexrr.generate.COMPETENCE_GROUPS` says, with the bounds of the
+    goals on noised fluents re-drawn by :func:`flexrr.experiment.slack.with_slack`:
+    a known reconfiguration (the *witness*) meets every goal with
+    :data:`~flexrr.experiment.slack.SLACK_SIGMAS` standard deviations of the
+    run-time noise to spare, and the plan misses at least one — it is
+    **partially valid at step 0**, as App. B.1 says part of the thesis' cases
+    were. (Session 2's suite kept the generators' bounds, drawn between the
+    plan and a barely better witness: once the noise had eaten that gap no
+    repair of any kind existed, half of FLEX-RR's failures in a full run.)
 
     During execution the simulator perturbs every change to the time and
     resource fluents by two-sided Gaussian noise (:data:`NOISE`,
     :data:`NOISE_LEVEL`). The noise seed of a case is the first in
     0 … :data:`NOISE_SEEDS`-1 under which the noisy execution of the plan as
     it is (no repair), predicted from the observed state before every step,
-    is partially valid at least once and never invalid — §7.2's condition.
-    A case for which no seed qualifies is left out (and logged).
+    is partially valid at least once and never invalid — §7.2's condition. A
+    candidate that cannot get slack bounds or a noise seed is passed over for
+    the next seed of its size.
+
+    ``smoke`` (or ``limit``) keeps a few cases per group, from sizes spread
+    over the group's.
     """
-    suite = competence_suite(domain)
-    if domain == "rover":
-        groups = [("medium", [g for g in suite if not g.hard]), ("hard", [g for g in suite if g.hard])]
-    else:
-        groups = [("", suite)]
+    from flexrr.generate import COMPETENCE_GROUPS
+
     count = SMOKE_CASES["competence"] if smoke else None
     if limit is not None:
         count = limit if count is None else min(count, limit)
-    chosen = [(variant, g) for variant, gs in groups for g in spread(gs, count)]
-    seeds = _noise_seeds(domain, chosen)
-    out = []
-    for variant, g in chosen:
-        found = seeds.get(g.name)
-        if found is None:
-            log.warning(
-                "%s: no noise seed in 0..%d makes it partially valid and never invalid", g.name, NOISE_SEEDS
-            )
-            continue
-        out.append(CompetenceCase(g, variant, found[0], found[1]))
+    cache = _Cache(_cache_file(domain))
+    out: list[CompetenceCase] = []
+    for group in COMPETENCE_GROUPS[domain]:
+        sizes = spread(group.sizes, count)
+        per_size = group.per_size if count is None else min(group.per_size, -(-count // len(sizes)))
+
+        def accept(g: Generated, variant: str = group.variant) -> Generated | None:
+            case = cache.case(g, variant)
+            if case is not None:
+                out.append(case)
+            return None if case is None else case.generated
+
+        taken = len(out)
+        for size in sizes:
+            group.cases(domain, size, per_size, accept)
+        if count is not None:
+            del out[taken + count :]
+    cache.save()
     return out
 
 
-def _noise_seeds(domain: str, chosen: list[tuple[str, Generated]]) -> dict[str, tuple[int, int] | None]:
-    """Case name → (noise seed, first partially valid step), from the cache or by simulating."""
-    cache = _cache_file(domain)
-    known: dict[str, Any] = {}
-    if cache is not None and cache.is_file():
+class _Cache:
+    """Case name → its §7.2 bounds and noise seed (or ``None``: passed over), in a JSON file."""
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+        self.known: dict[str, Any] = {}
+        self.changed = False
+        if path is not None and path.is_file():
+            try:
+                self.known = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                self.known = {}
+
+    def case(self, g: Generated, variant: str) -> CompetenceCase | None:
+        from flexrr.experiment.slack import apply_bounds
+
+        if g.name not in self.known:
+            self.known[g.name] = _prepare(g)
+            self.changed = True
+        entry = self.known[g.name]
+        if entry is None:
+            return None
+        bounds = {int(i): float(b) for i, b in entry["bounds"].items()}
+        return CompetenceCase(
+            apply_bounds(g, bounds), variant, int(entry["noise_seed"]), int(entry["first_partial"]), bounds
+        )
+
+    def save(self) -> None:
+        if not self.changed or self.path is None:
+            return
         try:
-            known = json.loads(cache.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            known = {}
-    out: dict[str, tuple[int, int] | None] = {}
-    changed = False
-    for _, g in chosen:
-        if g.name in known:
-            value = known[g.name]
-            out[g.name] = None if value is None else (int(value[0]), int(value[1]))
-            continue
-        found = choose_noise_seed(g, noise_spec(domain, NOISE_LEVEL))
-        out[g.name] = found
-        known[g.name] = None if found is None else list(found)
-        changed = True
-    if changed and cache is not None:
-        try:
-            cache.parent.mkdir(parents=True, exist_ok=True)
-            tmp = cache.with_suffix(f".tmp{os.getpid()}")
-            tmp.write_text(json.dumps(known, sort_keys=True), encoding="utf-8")
-            tmp.replace(cache)
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = self.path.with_suffix(f".tmp{os.getpid()}")
+            tmp.write_text(json.dumps(self.known, sort_keys=True), encoding="utf-8")
+            tmp.replace(self.path)
         except OSError as exc:  # a cache that cannot be written only costs time
-            log.info("cannot write %s: %s", cache, exc)
-    return out
+            log.info("cannot write %s: %s", self.path, exc)
+
+
+def _prepare(g: Generated) -> dict[str, Any] | None:
+    """A candidate's §7.2 bounds and noise seed, or ``None`` when it gets no slack bounds or no seed."""
+    from flexrr.experiment.slack import with_slack
+
+    slack = with_slack(g, noised_fluents(g.domain), NOISE_LEVEL)
+    if slack is None:
+        log.info("%s: no witness with slack, or the plan is valid with it", g.name)
+        return None
+    found = choose_noise_seed(slack.generated, noise_spec(g.domain, NOISE_LEVEL))
+    if found is None:
+        log.info("%s: no noise seed in 0..%d makes it partially valid and never invalid", g.name, NOISE_SEEDS)
+        return None
+    return {
+        "bounds": {str(i): b for i, b in sorted(slack.bounds.items())},
+        "noise_seed": found[0],
+        "first_partial": found[1],
+    }
+
+
+def noised_fluents(domain: str) -> list[str]:
+    """The fluents the §7.2 noise of ``domain`` perturbs (function names)."""
+    return [part.split(":", 1)[0] for part in NOISE[domain].split(",")]
 
 
 def cache_dir() -> Path | None:
@@ -305,7 +341,16 @@ def _cache_file(domain: str) -> Path | None:
     if folder is None:
         return None
     key = _source_hash(
-        ["generate", "supervise/noise.py", "supervise/environment.py", "simulate", "task", "lang"],
+        [
+            "generate",
+            "experiment/slack.py",
+            "recon",
+            "supervise/noise.py",
+            "supervise/environment.py",
+            "simulate",
+            "task",
+            "lang",
+        ],
         extra=f"{domain}|{noise_spec(domain, NOISE_LEVEL)}|{NOISE_SEEDS}",
     )
     return folder / f"competence-{domain}-{key}.json"
@@ -394,6 +439,7 @@ def competence_jobs(selection: Selection) -> list[Job]:
                     "recon_budget_s": recon,
                     "replan_budget_s": replan,
                     "first_partial": case.first_partial,
+                    "bounds": {str(i): b for i, b in sorted(case.bounds.items())},
                 }
                 jobs.append(
                     Job(

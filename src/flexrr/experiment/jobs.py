@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from flexrr.experiment.cases import Job, cache_dir, load_generated, scaling_generated
+from flexrr.experiment.slack import apply_bounds
 from flexrr.generate import generate
 from flexrr.supervise.loop import Supervisor
 from flexrr.task.plan import Plan
@@ -77,7 +78,7 @@ def competence_job(job: Job) -> dict[str, Any]:
     assert job.size is not None and job.seed is not None
     params = job.params
     generated = generate(job.domain, job.size, job.seed, hard=bool(params.get("hard", False)))
-    task, plan = load_generated(generated)
+    task, plan = load_generated(apply_bounds(generated, params.get("bounds", {})))
     impasses: list[list[dict[str, Any]]] = []
 
     def listen(event: dict[str, Any]) -> None:

@@ -34,14 +34,17 @@ medium case and adds or tightens numeric goals. Suites:
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 from flexrr.generate import driverlog, rover, zenotravel
 from flexrr.generate._base import Generated
 
 __all__ = [
+    "COMPETENCE_GROUPS",
     "GENERATORS",
     "Generated",
+    "SuiteGroup",
     "competence_suite",
     "extended_suite",
     "generate",
@@ -143,41 +146,76 @@ def scaling_suite(domain: str, *, smoke: bool = False) -> list[Generated]:
     return _smoke(cases) if smoke else cases
 
 
-def competence_suite(domain: str, *, smoke: bool = False) -> list[Generated]:
+@dataclass(frozen=True, slots=True)
+class SuiteGroup:
+    """Part of a §7.2 test set: ``per_size`` cases for each size, plans of ``min_length``–``max_length`` steps."""
+
+    variant: str  # "" or the thesis' subset name ("medium", "hard")
+    hard: bool
+    sizes: tuple[int, ...]
+    per_size: int
+    min_length: int = 1
+    max_length: int | None = None
+
+    def cases(
+        self,
+        domain: str,
+        size: int,
+        count: int,
+        accept: Callable[[Generated], Generated | None] | None = None,
+    ) -> list[Generated]:
+        """The first ``count`` seeds 0, 1, 2, ... of ``size`` whose plan fits and that ``accept`` keeps (and maps)."""
+        out: list[Generated] = []
+        seed = 0
+        while len(out) < count:
+            if seed > 100 * count:
+                raise ValueError(f"{domain} size {size}: too few cases within {seed} seeds")
+            case = generate(domain, size, seed, hard=self.hard)
+            seed += 1
+            if case.plan_length < self.min_length or (
+                self.max_length is not None and case.plan_length > self.max_length
+            ):
+                continue
+            kept = case if accept is None else accept(case)
+            if kept is not None:
+                out.append(kept)
+        return out
+
+
+#: The §7.2 test sets: ZenoTravel 81, DriverLog 60 (plans of at most 64 steps), Rover 45 medium + 36 hard
+#: (plans of 15–20 steps).
+COMPETENCE_GROUPS: dict[str, tuple[SuiteGroup, ...]] = {
+    "zenotravel": (SuiteGroup("", False, zenotravel.COMPETENCE_SIZES, 9),),
+    "driverlog": (SuiteGroup("", False, tuple(range(5, 15)), 6, max_length=64),),
+    "rover": (
+        SuiteGroup("medium", False, tuple(range(14, 19)), 9, 15, 20),
+        SuiteGroup("hard", True, tuple(range(15, 19)), 9, 15, 20),
+    ),
+}
+
+
+def competence_suite(
+    domain: str, *, smoke: bool = False, accept: Callable[[Generated], Generated | None] | None = None
+) -> list[Generated]:
     """The §7.2 test sets (FLEX-RR vs FLEX-REPLAN), with the thesis' counts and plan lengths.
 
     * ``zenotravel``: 81 cases, 4–12 passengers × 9 seeds (plans of ~12–40 steps);
     * ``driverlog``: 60 cases, 5–14 locations × 6 seeds (plans of 14–60 steps, at most 64);
     * ``rover``: 45 medium cases (sizes 14–18 × 9) and 36 hard ones (15–18 × 9),
-      plans of 15–20 steps (the first seeds whose plan has 15–20 steps).
+      plans of 15–20 steps.
+
+    For each size the first seeds whose plan fits are taken — of those that
+    ``accept`` keeps, when given (it returns the case to use, or ``None``).
     """
-    if domain == "zenotravel":
-        cases = _cases("zenotravel", zenotravel.COMPETENCE_SIZES, 9)
-    elif domain == "driverlog":
-        cases = _cases("driverlog", range(5, 15), 6, max_length=64)
-    elif domain == "rover":
-        cases = [
-            case
-            for hard, sizes in ((False, range(14, 19)), (True, range(15, 19)))
-            for size in sizes
-            for case in _rover_between(size, 15, 20, 9, hard)
-        ]
-    else:
+    if domain not in COMPETENCE_GROUPS:
         raise ValueError(f"§7.2 has no test set for '{domain}' (zenotravel, driverlog, rover)")
+    cases = [
+        case
+        for group in COMPETENCE_GROUPS[domain]
+        for size in group.sizes
+        for case in group.cases(domain, size, group.per_size, accept)
+    ]
     return _smoke(cases) if smoke else cases
-
-
-def _rover_between(size: int, low: int, high: int, count: int, hard: bool) -> list[Generated]:
-    out: list[Generated] = []
-    seed = 0
-    while len(out) < count:
-        case = generate("rover", size, seed, hard=hard)
-        if low <= case.plan_length <= high:
-            out.append(case)
-        seed += 1
-        if seed > 100 * count:
-            raise ValueError(f"rover size {size}: too few plans of {low}-{high} steps")
-    return out
 
 
 def extended_suite(domain: str, *, per_size: int = 3) -> list[Generated]:
