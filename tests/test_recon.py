@@ -213,3 +213,47 @@ def _check_against_brute_force(task: Task, plan: Plan, start: int, state: State)
             assert result.plan[:start] == plan[:start]
             assert [s.action for s in result.plan] == [s.action for s in plan]  # same causal structure
             assert result.changed == best, backend
+
+
+@pytest.mark.parametrize(
+    ("domain", "size", "seed"),
+    [("rover", 12, 0), ("rover", 16, 2), ("driverlog", 6, 1), ("driverlog", 9, 0), ("zenotravel", 6, 0)],
+)
+def test_most_slack_keeps_the_fewest_changes_and_leaves_at_least_as_much_room(
+    domain: str, size: int, seed: int
+) -> None:
+    from flexrr.recon.reconfigure import slack_objective
+
+    task, plan = generated_case(domain, size, seed)
+    plain = reconfigure(task, plan, 0, task.init, backend="milp")
+    roomy = reconfigure(task, plan, 0, task.init, backend="milp", most_slack=True)
+    assert plain.status is roomy.status
+    if plain.status is not Answer.RECONFIGURED:
+        return
+    assert plain.plan is not None and roomy.plan is not None
+    assert roomy.changed == plain.changed and roomy.optimal
+    assert predict(task, roomy.plan).valid
+    expression = slack_objective(task, predict(task, plain.plan).final_state, task.init)
+    assert expression is not None
+    room = [-expression.evaluate(predict(task, p).final_state.values) for p in (plain.plan, roomy.plan)]
+    assert room[1] >= room[0] - 1e-6
+
+
+def test_slack_objective_counts_each_goal_relative_to_what_the_plan_spends() -> None:
+    from flexrr.recon.reconfigure import slack_objective
+
+    task, plan = generated_case("rover", 12, 0)
+    final = predict(task, plan).final_state
+    expression = slack_objective(task, final, task.init)
+    assert expression is not None
+    inequalities = [c for c in task.goal.numeric if c.op != "="]
+    assert inequalities
+    # the objective is each moved goal's expression over how far the plan moves it, summed
+    total = 0.0
+    for c in inequalities:
+        e = c.expr
+        assert isinstance(e, x.Linear)
+        scale = abs(e.evaluate(final.values) - e.evaluate(task.init.values))
+        if scale > 1e-9:
+            total += (1.0 if c.op in ("<", "<=") else -1.0) * e.evaluate(final.values) / scale
+    assert expression.evaluate(final.values) == pytest.approx(total)

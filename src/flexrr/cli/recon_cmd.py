@@ -56,6 +56,11 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--any", action="store_true", help="take the first reconfiguration found (the thesis' behaviour)"
     )
+    p.add_argument(
+        "--most-slack",
+        action="store_true",
+        help="of the fewest-change reconfigurations, take the one leaving the goals the most room (MILP)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_reconfigure)
 
@@ -88,6 +93,7 @@ def cmd_reconfigure(args: argparse.Namespace) -> int:
             timeout_s=args.timeout,
             minimal_change=not args.any,
             objective=objective,
+            most_slack=args.most_slack,
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None

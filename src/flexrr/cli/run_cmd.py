@@ -60,6 +60,12 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--any", action="store_true", help="ReCon takes the first reconfiguration (thesis behaviour)"
     )
+    p.add_argument(
+        "--most-slack",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="of the fewest-change reconfigurations, take the one leaving the goals the most room (default: on)",
+    )
     p.add_argument("--log", metavar="FILE", help="write the event log (JSON lines) here")
 
 
@@ -218,6 +224,7 @@ def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
         planner=args.planner,
         planner_cmd=args.planner_cmd,
         minimal_change=not args.any,
+        most_slack=args.most_slack,
         kernel_monitoring=args.kernel_monitoring,
         kernel_replanning=args.kernel_replanning,
     )
@@ -269,6 +276,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         kernel_monitoring=False,
         kernel_replanning=False,
         any=False,
+        most_slack=True,
     )
     task, plan, config, env = _setup(demo)
     console = Console(highlight=False, soft_wrap=True)

@@ -127,6 +127,64 @@ def apply_assignment(plan: Plan, instance: DmapInstance, assignment: tuple[int, 
     return tuple(steps)
 
 
+def slack_objective(task: Task, final: State, now: State) -> x.Linear | None:
+    """Σ over the numeric goals ``e < 0`` / ``e > 0`` of ``±e / scale``, to minimise: their room, summed.
+
+    ``scale`` is how much the plan moves ``e`` from ``now`` to ``final`` (its
+    predicted end), so that each goal's room counts relative to what the
+    rest of the plan spends of it; equalities, non-linear goals and goals
+    the plan does not move are left out. ``None`` when no goal is left.
+    """
+    total = x.Linear(0.0)
+    for condition in task.goal.numeric:
+        e = condition.expr
+        if condition.op == "=" or not isinstance(e, x.Linear):
+            continue
+        scale = abs(e.evaluate(final.values) - e.evaluate(now.values))
+        if not scale > 1e-9:
+            continue
+        sign = 1.0 if condition.op in ("<", "<=") else -1.0
+        total = total.plus(e.scaled(sign / scale))
+    return total if total.terms else None
+
+
+def _most_slack(
+    task: Task,
+    plan: Plan,
+    instance: DmapInstance,
+    final: State,
+    state: State,
+    answer: BackendAnswer,
+    changed: int,
+    deadline: float,
+) -> tuple[Plan, BackendAnswer] | None:
+    """The reconfiguration with at most ``changed`` changes that leaves the goals the most room, if found in time."""
+    expression = slack_objective(task, final, state)
+    left = deadline - time.perf_counter()
+    if expression is None or left <= 0 or answer.assignment is None:
+        return None
+    request = Request(
+        timeout_s=left,
+        minimal_change=False,
+        objective=objective_over(instance, task, "minimize", expression, "slack"),
+        start=answer.assignment,
+        max_changes=changed,
+    )
+    roomier, _ = solve_instance(instance, request, "milp")
+    if roomier.status is not Answer.RECONFIGURED or roomier.assignment is None:
+        return None
+    new_plan = apply_assignment(plan, instance, roomier.assignment)
+    if not predict(task, new_plan, state, instance.start).valid:
+        return None
+    return new_plan, replace(answer, assignment=roomier.assignment)
+
+
+def _changes(plan: Plan, new_plan: Plan, step: int) -> int:
+    return sum(
+        1 for a, b in zip(plan[step:], new_plan[step:], strict=True) if a.modality.name != b.modality.name
+    )
+
+
 def reconfigure(
     task: Task,
     plan: Plan,
@@ -138,12 +196,18 @@ def reconfigure(
     minimal_change: bool = True,
     objective: tuple[str, x.NumExpr, str] | None = None,
     dmap: Dmap | None = None,
+    most_slack: bool = False,
 ) -> ReconResult:
     """Solve the DMAP ⟨plan, step, state, G_num⟩ (Def. 11).
 
     ``objective`` is (direction, expression over the task's fluents, text);
     ``minimal_change`` asks for the fewest changed modalities (the default);
     pass an existing ``dmap`` to reuse the model built for this plan (Alg. 3).
+    ``most_slack`` breaks the tie among the fewest-change reconfigurations:
+    of those, the one that leaves the numeric goals the most room
+    (:func:`slack_objective`), found by the MILP within what is left of the
+    budget — the same number of changes, so the same stability, and more
+    noise absorbed before the next repair.
     """
     wall0, cpu0 = time.perf_counter(), _cpu()
     backend_name = backend if isinstance(backend, str) else backend.name
@@ -180,9 +244,15 @@ def reconfigure(
     if check.status is not Status.VALID:
         detail = f"backend {used} answered a plan the simulator rejects: {check.failure.describe() if check.failure else ''}"
         return ReconResult(Answer.UNSUPPORTED, None, used, detail=detail, stats=stats)
-    changed = sum(
-        1 for a, b in zip(plan[step:], new_plan[step:], strict=True) if a.modality.name != b.modality.name
-    )
+    changed = _changes(plan, new_plan, step)
+    if most_slack and minimal_change and objective is None and answer.optimal:
+        roomier = _most_slack(
+            task, plan, instance, check.final_state, state, answer, changed, wall0 + timeout_s
+        )
+        if roomier is not None:
+            new_plan, answer = roomier
+            used = f"{used}+milp"
+            changed = _changes(plan, new_plan, step)
     return ReconResult(
         Answer.RECONFIGURED,
         new_plan,

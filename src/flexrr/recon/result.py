@@ -37,12 +37,15 @@ class Request:
 
     ``start`` is an assignment known to be valid (choice indices per remaining
     step), which a backend may start from (a MILP start, a first incumbent).
+    ``max_changes`` bounds the number of changed modalities (only the MILP
+    backend reads it: the slack tie-break of :func:`~flexrr.recon.reconfigure.reconfigure`).
     """
 
     timeout_s: float = 30.0
     minimal_change: bool = True
     objective: Objective | None = None
     start: tuple[int, ...] | None = None
+    max_changes: int | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -46,6 +46,7 @@ class Config:
     planner: str = "builtin"
     planner_cmd: str | None = None
     minimal_change: bool = True
+    most_slack: bool = True
     kernel_monitoring: bool = False
     kernel_replanning: bool = False
     max_repairs: int = 100
@@ -191,6 +192,7 @@ class Supervisor:
             timeout_s=self.config.recon_budget_s,
             minimal_change=self.config.minimal_change,
             dmap=self.dmap,
+            most_slack=self.config.most_slack,
         )
         wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
         new = result.plan if result.status is Answer.RECONFIGURED else None

@@ -392,6 +392,8 @@ class _Solver:
     def run(self) -> BackendAnswer:
         request, model = self.request, self.model
         self.warm_start(request.start)
+        if request.max_changes is not None:
+            self.add_row(model.change_cost, -INF, request.max_changes + 0.5)
         if request.objective is None:
             self.set_costs(model.change_cost if request.minimal_change else {})
             answer = self.optimise()
