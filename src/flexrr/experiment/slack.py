@@ -1,37 +1,40 @@
-"""§7.2 bounds with slack: loosen a generated case's numeric goals so that a known repair survives the noise.
+"""§7.2 bounds with slack: re-draw a generated case's noised goals so that a known repair survives the noise.
 
 The generators (App. B) place every numeric goal between what the plan
-reaches and what a better *witness* reaches — ``flexrr.generate``'s rule,
-made for the §7.3 scaling suites, where ReCon solves one DMAP from step 0
-and no noise follows. Under the §7.2 run-time noise those bounds leave the
-witness (and any reconfiguration near it) a margin the noise eats: a
-fraction of a percent on the resources the witness trades away (zoom is
-faster and burns more), so that half of the failures of a §7.2 run were the
+reaches and what a barely better *witness* reaches — made for the §7.3
+scaling suites, where ReCon solves one DMAP from step 0 and no noise
+follows. Under the §7.2 run-time noise those bounds leave the witness (and
+any reconfiguration near it) a margin the noise eats: a fraction of a
+percent on the resource the witness trades away (zoom is faster and burns
+more), so half of FLEX-RR's failures in a full run of such a suite were the
 goal becoming *unreachable* from the observed state — no repair of any kind
-existed, which §7.2 excludes ("we have not taken into account situations
-where the plan became invalid").
+existed, the situation §7.2 leaves out ("we have not taken into account
+situations where the plan became invalid").
 
-:func:`with_slack` gives the §7.2 suites the thesis' kind of bounds
-(App. B: time and resources "estimated" from the action model, so loose):
+:func:`with_slack` gives a case the thesis' kind of bounds (App. B: time and
+resources "estimated" from the action model, with room to spare):
 
-1. the **witness** is the generator's, when it meets every goal from the
-   initial state; otherwise (the rover generator has none, and a goal drawn
-   past the witness makes it fail) the reconfiguration ReCon finds at step 0
-   (MILP backend, fewest changes); a case with neither is left out;
+1. the **witness** is the reconfiguration at step 0 that leaves the noised
+   goals the most room, each counted in standard deviations of the noise
+   (ReCon's MILP minimising :func:`flexrr.recon.reconfigure.room_objective`
+   under the generator's goals); a case without one (a goal drawn past
+   every reconfiguration) is passed over;
 2. every numeric goal ``(< f B)`` / ``(> f B)`` on a fluent the noise
-   perturbs is moved, if need be, to give the witness a margin of
-   :data:`SLACK` times its own change of ``f`` (``f`` at its end minus ``f``
-   initially): ``B' = max(B, w + SLACK·|w − f₀|)`` (``min`` and ``−`` for a
-   lower bound). Bounds are only ever loosened, and goals on fluents the
-   noise does not touch (the rover's communication cost and information
-   loss, the aircraft's fuel left) keep theirs;
-3. the case is kept only when the plan still misses a bound, i.e. it is
+   perturbs is re-drawn: its *edge* is the witness' end value of ``f`` plus
+   :data:`SLACK_SIGMAS` standard deviations of what the noise adds to ``f``
+   along the witness (``level · sqrt(Σ δ²)`` over the witness' changes δ of
+   ``f``), and the bound lies a fraction ``v`` (drawn in
+   :data:`STRICTNESS`, seeded by the case) of the way from that edge to the
+   plan's value — at the edge when the plan is within it. Goals on fluents
+   the noise does not touch (the rover's communication cost and
+   information loss, the aircraft's fuel left) keep the generator's bounds;
+3. the case is kept only when the plan misses a new bound — it is
    **partially valid at step 0** (App. B.1's "directly at the beginning of
-   the execution"), and the witness meets the new ones.
+   the execution") — and the witness meets them all.
 
-The new bounds travel in the job as ``{goal index: bound}`` (:func:`bounds`)
-and are applied again in the worker by :func:`apply_bounds`, so a job stays
-a small JSON document.
+The new bounds travel in the job as ``{goal index: bound}`` and are applied
+again in the worker by :func:`apply_bounds`, so a job stays a small JSON
+document.
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ from flexrr.generate._base import rng_for
 from flexrr.lang import model as m
 from flexrr.lang.planfile import parse_plan_text
 from flexrr.lang.write import fluent_text, write_problem
-from flexrr.recon.reconfigure import reconfigure
+from flexrr.recon.reconfigure import reconfigure, room_objective
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import Status, predict
 from flexrr.task import expr as x
@@ -90,8 +93,7 @@ def with_slack(
     if not goals:
         return None
     plan_trace = _trace(task, plan)
-    spreads = {i: _spread(task, plan_trace, _name(g)) for i, g in goals}
-    witness = _witness(task, plan, goals, spreads)
+    witness = _witness(task, plan, plan_trace, noised)
     if witness is None:
         return None
     witness_trace = _trace(task, witness)
@@ -169,20 +171,22 @@ def _spread(task: Task, trace: Sequence[State], name: str) -> float:
     )
 
 
-def _witness(
-    task: Task, plan: Plan, goals: Sequence[tuple[int, m.Comparison]], spreads: Mapping[int, float]
-) -> Plan | None:
-    """The reconfiguration at step 0 that leaves most room on the noised goals (in σ, summed), by MILP."""
-    terms: dict[int, float] = {}
-    for i, g in goals:
-        fid = task.fluent_ids.get(_name(g))
-        if fid is None or spreads[i] <= 0:
-            continue
-        sign = (
-            1.0 if g.op in UPPER else -1.0
-        )  # minimise an upper-bounded fluent, maximise a lower-bounded one
-        terms[fid] = terms.get(fid, 0.0) + sign / spreads[i]
-    objective = ("minimize", x.Linear(0.0, tuple(sorted(terms.items()))), "slack")
+def _witness(task: Task, plan: Plan, trace: Sequence[State], noised: Collection[str]) -> Plan | None:
+    """The reconfiguration at step 0 that leaves the noised goals the most room, in σ of the noise (by MILP).
+
+    σ of a goal is taken along ``trace``, the plan's predicted states.
+    """
+
+    def sigma(condition: x.NumCondition) -> float | None:
+        e = condition.expr
+        if not isinstance(e, x.Linear) or len(e.terms) != 1:
+            return None
+        name = task.fluents[e.terms[0][0]]
+        return _spread(task, trace, name) if name[1:-1].split()[0] in noised else None
+
+    expression = room_objective(task, sigma)
+    if expression is None:
+        return None
     result = reconfigure(
         task,
         plan,
@@ -191,7 +195,7 @@ def _witness(
         backend="milp",
         timeout_s=WITNESS_BUDGET_S,
         minimal_change=False,
-        objective=objective,
+        objective=("minimize", expression, "slack"),
     )
     if result.status is Answer.RECONFIGURED and result.plan is not None:
         return result.plan

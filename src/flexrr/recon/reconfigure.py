@@ -12,6 +12,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from queue import Empty
 from typing import Any
@@ -127,25 +128,28 @@ def apply_assignment(plan: Plan, instance: DmapInstance, assignment: tuple[int, 
     return tuple(steps)
 
 
-def slack_objective(task: Task, final: State, now: State) -> x.Linear | None:
-    """Σ over the numeric goals ``e < 0`` / ``e > 0`` of ``±e / scale``, to minimise: their room, summed.
+def room_objective(task: Task, scale: Callable[[x.NumCondition], float | None]) -> x.Linear | None:
+    """Σ over the numeric goals ``e < 0`` / ``e > 0`` of ``±e / scale(goal)``, to minimise: their room, summed.
 
-    ``scale`` is how much the plan moves ``e`` from ``now`` to ``final`` (its
-    predicted end), so that each goal's room counts relative to what the
-    rest of the plan spends of it; equalities, non-linear goals and goals
-    the plan does not move are left out. ``None`` when no goal is left.
+    Equalities, non-linear goals and goals whose scale is ``None`` or zero
+    are left out; ``None`` when no goal is left.
     """
     total = x.Linear(0.0)
     for condition in task.goal.numeric:
         e = condition.expr
         if condition.op == "=" or not isinstance(e, x.Linear):
             continue
-        scale = abs(e.evaluate(final.values) - e.evaluate(now.values))
-        if not scale > 1e-9:
+        s = scale(condition)
+        if s is None or not s > 1e-9:
             continue
         sign = 1.0 if condition.op in ("<", "<=") else -1.0
-        total = total.plus(e.scaled(sign / scale))
+        total = total.plus(e.scaled(sign / s))
     return total if total.terms else None
+
+
+def slack_objective(task: Task, final: State, now: State) -> x.Linear | None:
+    """:func:`room_objective` with each goal's room relative to how much the plan moves it from ``now`` to ``final``."""
+    return room_objective(task, lambda c: abs(c.expr.evaluate(final.values) - c.expr.evaluate(now.values)))
 
 
 def _most_slack(

@@ -37,7 +37,14 @@ MODES = ("flex-rr", "flex-r", "flex-replan")
 
 @dataclass(frozen=True, slots=True)
 class Config:
-    """How to supervise. Budgets default to the thesis' (§7.1): ReCon 30 s, Replan 170 s (200 s for FLEX-REPLAN)."""
+    """How to supervise. Budgets default to the thesis' (§7.1): ReCon 30 s, Replan 170 s (200 s for FLEX-REPLAN).
+
+    ``minimal_change`` asks ReCon for the fewest changed modalities (the
+    thesis took the first reconfiguration Choco found); ``most_slack``
+    breaks their tie toward the one that leaves the numeric goals the most
+    room (``recon.reconfigure.slack_objective``), so the same stability and
+    more of the noise absorbed before the next impasse.
+    """
 
     mode: str = "flex-rr"
     recon_budget_s: float = 30.0
