@@ -35,11 +35,16 @@ def _repairs(events: list[dict]) -> list[dict]:  # type: ignore[type-arg]
 
 
 # ------------------------------------------------------------------ §6.7 worked examples
+# The thesis' FLEX-RR is purely reactive: ``--reserve 0`` (the default keeps a reserve, tested below).
+
+THESIS = ("--reserve", "0")
 
 
 def test_rover_scenario_1_reconfigures(tmp_path: Path) -> None:
     log = tmp_path / "run.jsonl"
-    code, doc = run_json("run", "rover", "fig6-2", "fig6-2", "--events", "scenario1", "--log", str(log))
+    code, doc = run_json(
+        "run", "rover", "fig6-2", "fig6-2", "--events", "scenario1", *THESIS, "--log", str(log)
+    )
     assert code == 0 and doc["outcome"] == "success"
     assert doc["reconfigurations"] == 1 and doc["replans"] == 0
     (repair,) = _repairs(_log(log))
@@ -50,7 +55,9 @@ def test_rover_scenario_1_reconfigures(tmp_path: Path) -> None:
 
 def test_rover_scenario_2_replans_with_a_communication(tmp_path: Path) -> None:
     log = tmp_path / "run.jsonl"
-    code, doc = run_json("run", "rover", "fig6-2", "fig6-2", "--events", "scenario2", "--log", str(log))
+    code, doc = run_json(
+        "run", "rover", "fig6-2", "fig6-2", "--events", "scenario2", *THESIS, "--log", str(log)
+    )
     assert code == 0 and doc["outcome"] == "success"
     assert doc["replans"] == 1
     recon, replan = _repairs(_log(log))
@@ -62,7 +69,9 @@ def test_rover_scenario_2_replans_with_a_communication(tmp_path: Path) -> None:
 
 def test_zenotravel_fig_6_8_reconfigures_like_the_thesis(tmp_path: Path) -> None:
     log = tmp_path / "run.jsonl"
-    code, doc = run_json("run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-8", "--log", str(log))
+    code, doc = run_json(
+        "run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-8", *THESIS, "--log", str(log)
+    )
     assert code == 0 and doc["reconfigurations"] == 1 and doc["replans"] == 0
     (repair,) = _repairs(_log(log))
     plan = repair["plan"].splitlines()
@@ -71,9 +80,30 @@ def test_zenotravel_fig_6_8_reconfigures_like_the_thesis(tmp_path: Path) -> None
     assert sum("@express" in s for s in plan[3:]) == 2
 
 
+def test_the_default_reserve_keeps_more_room_on_scenario_1(tmp_path: Path) -> None:
+    reactive, default = tmp_path / "reactive.jsonl", tmp_path / "default.jsonl"
+    _, thesis = run_json(
+        "run", "rover", "fig6-2", "fig6-2", "--events", "scenario1", *THESIS, "--log", str(reactive)
+    )
+    code, doc = run_json("run", "rover", "fig6-2", "fig6-2", "--events", "scenario1", "--log", str(default))
+    assert code == 0 and doc["outcome"] == "success"
+    events = _log(default)
+    proactive = [e["reserve"] for e in events if e["event"] == "step" and "reserve" in e]
+    assert proactive and all(r["proactive"] for r in proactive)
+    adopted = [r for r in proactive if r["answer"] == "reconfigured"]
+    assert adopted and doc["reconfigurations"] == 1 + len(adopted)  # the impasse's, then the reserve's
+    room = {
+        name: d["final_state"]["fluents"]["(power r1)"] - 300
+        for name, d in (("thesis", thesis), ("default", doc))
+    }
+    assert room["default"] > room["thesis"] > 0
+
+
 def test_zenotravel_fig_6_9_replans_with_a_refuel(tmp_path: Path) -> None:
     log = tmp_path / "run.jsonl"
-    code, doc = run_json("run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-9", "--log", str(log))
+    code, doc = run_json(
+        "run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-9", *THESIS, "--log", str(log)
+    )
     assert code == 0 and doc["replans"] == 1 and doc["reconfigurations"] == 0
     recon, replan = _repairs(_log(log))
     # when the search backend's root bound proves the fuel goal out of reach, it names it

@@ -61,6 +61,14 @@ def add_parser(sub: Any) -> None:
         action="store_true",
         help="of the fewest-change reconfigurations, take the one leaving the goals the most room (MILP)",
     )
+    p.add_argument(
+        "--reserve",
+        type=float,
+        default=0.0,
+        metavar="F",
+        help="first try to leave every numeric goal a reserve of F × the root-sum-square of the changes the "
+        "rest of the plan makes to it (default 0)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_reconfigure)
 
@@ -74,6 +82,8 @@ def cmd_reconfigure(args: argparse.Namespace) -> int:
         raise UsageError(f"--step {args.step} is outside the plan (0..{len(plan)})")
     if args.timeout <= 0:
         raise UsageError("--timeout must be positive")
+    if not 0 <= args.reserve <= 10:
+        raise UsageError("--reserve must be between 0 and 10")
     objective = None
     text = args.minimize or args.maximize
     if text is not None:
@@ -94,6 +104,7 @@ def cmd_reconfigure(args: argparse.Namespace) -> int:
             minimal_change=not args.any,
             objective=objective,
             most_slack=args.most_slack,
+            reserve=args.reserve,
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None

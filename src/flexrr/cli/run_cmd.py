@@ -21,7 +21,7 @@ from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND
 from flexrr.supervise.environment import SimulatedEnvironment
 from flexrr.supervise.events import read_events
 from flexrr.supervise.log import EventLog
-from flexrr.supervise.loop import MODES, Config, RunSummary, supervise
+from flexrr.supervise.loop import MODES, RESERVE, Config, RunSummary, supervise
 from flexrr.supervise.noise import parse_noise
 from flexrr.supervise.stability import Costs, distance, stability, trivial_cost
 from flexrr.task.plan import Plan
@@ -65,6 +65,15 @@ def _common(p: argparse.ArgumentParser) -> None:
         action=argparse.BooleanOptionalAction,
         default=True,
         help="of the fewest-change reconfigurations, take the one leaving the goals the most room (default: on)",
+    )
+    p.add_argument(
+        "--reserve",
+        type=float,
+        default=RESERVE,
+        metavar="K",
+        help="keep K standard deviations of the model error observed so far in reserve on every numeric "
+        "goal: ReCon tries for it first at an impasse, and restores it before a step when it is short "
+        f"(default {RESERVE:g}; 0: the thesis' purely reactive FLEX-RR)",
     )
     p.add_argument("--log", metavar="FILE", help="write the event log (JSON lines) here")
 
@@ -225,6 +234,7 @@ def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
         planner_cmd=args.planner_cmd,
         minimal_change=not args.any,
         most_slack=args.most_slack,
+        reserve=args.reserve,
         kernel_monitoring=args.kernel_monitoring,
         kernel_replanning=args.kernel_replanning,
     )
@@ -237,6 +247,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         value = getattr(args, name)
         if value is not None and value <= 0:
             raise UsageError(f"--{name.replace('_', '-')} must be positive")
+    if not 0 <= args.reserve <= 10:
+        raise UsageError("--reserve must be between 0 and 10")
     task, plan, config, env = _setup(args)
     console = Console(highlight=False, soft_wrap=True)
     log = EventLog(args.log, listener=None if args.json else Narrator(console, task))
@@ -277,6 +289,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         kernel_replanning=False,
         any=False,
         most_slack=True,
+        reserve=RESERVE,
     )
     task, plan, config, env = _setup(demo)
     console = Console(highlight=False, soft_wrap=True)

@@ -9,10 +9,12 @@ a plan with the new modalities and simulated again before it is returned
 
 from __future__ import annotations
 
+import itertools
+import math
 import multiprocessing as mp
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from queue import Empty
 from typing import Any
@@ -152,6 +154,113 @@ def slack_objective(task: Task, final: State, now: State) -> x.Linear | None:
     return room_objective(task, lambda c: abs(c.expr.evaluate(final.values) - c.expr.evaluate(now.values)))
 
 
+def reserve_task(task: Task, trace: Sequence[State], factors: Sequence[float]) -> Task | None:
+    """``task`` with its linear numeric inequality goals tightened by a reserve for the noise of the steps left.
+
+    ``trace`` is the plan's predicted states from now to its end, ``factors``
+    one number per goal of ``task.goal.numeric``. Goal ``k``, ``e < 0``,
+    becomes ``e + factors[k]·sqrt(Σ δ²) < 0`` (``e > 0`` likewise), the δ
+    being the changes of ``e`` along ``trace``: if each change comes out
+    with an independent relative error of standard deviation σ, the reserve
+    is ``factors[k] / σ`` standard deviations of what the errors add up to,
+    and it shrinks as the steps run out. ``None`` when no goal is tightened.
+    """
+    numeric = []
+    tightened = False
+    for condition, factor in zip(task.goal.numeric, factors, strict=True):
+        e = condition.expr
+        if factor > 0 and condition.op != "=" and isinstance(e, x.Linear):
+            values = [e.evaluate(s.values) for s in trace]
+            room = factor * math.sqrt(sum((b - a) ** 2 for a, b in itertools.pairwise(values)))
+            if room > 0:
+                sign = 1.0 if condition.op in ("<", "<=") else -1.0
+                condition = replace(condition, expr=e.plus(x.Linear(sign * room)))
+                tightened = True
+        numeric.append(condition)
+    if not tightened:
+        return None
+    return replace(task, goal=replace(task.goal, numeric=tuple(numeric)))
+
+
+#: The reserve is tried in full, then at half and a quarter of it, before none.
+RESERVE_LEVELS = (1.0, 0.5, 0.25)
+
+
+def reserve_level(
+    task: Task,
+    plan: Plan,
+    state: State,
+    step: int,
+    trace: Sequence[State] | None,
+    factors: Sequence[float],
+) -> float | None:
+    """The largest of :data:`RESERVE_LEVELS` of the reserve ``factors`` that ``plan`` keeps from ``step``.
+
+    ``None`` when it keeps the full reserve (or there is none to keep), 0.0
+    when it keeps less than the smallest level. ``trace``: the plan's
+    predicted states from ``step`` (computed when ``None``).
+    """
+    if trace is None:
+        trace = predict(task, plan, state, step, trace=True).trace
+        assert trace is not None
+    for level in RESERVE_LEVELS:
+        tight = reserve_task(task, trace, [f * level for f in factors])
+        if tight is None or predict(tight, plan, state, step).valid:
+            return None if level == RESERVE_LEVELS[0] else level
+    return 0.0
+
+
+def _with_reserve(
+    task: Task,
+    plan: Plan,
+    step: int,
+    state: State,
+    factors: Sequence[float],
+    *,
+    deadline: float,
+    backend: str | Backend,
+    minimal_change: bool,
+    objective: tuple[str, x.NumExpr, str] | None,
+    most_slack: bool,
+) -> ReconResult | None:
+    """The reconfiguration with the largest reserve level the plan does not already keep, or ``None``.
+
+    For each level of :data:`RESERVE_LEVELS` in turn: if the plan keeps
+    that much reserve already, there is nothing to gain (``None``);
+    otherwise ReCon is asked for a plan that keeps it, which the simulator
+    then checks against the real goals.
+    """
+    trace = predict(task, plan, state, step, trace=True).trace
+    assert trace is not None
+    for level in RESERVE_LEVELS:
+        tight = reserve_task(task, trace, [f * level for f in factors])
+        if tight is None or predict(tight, plan, state, step).valid:
+            return None
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            return None
+        spared = reconfigure(
+            tight,
+            plan,
+            step,
+            state,
+            backend=backend,
+            timeout_s=left,
+            minimal_change=minimal_change,
+            objective=objective,
+            most_slack=most_slack,
+        )
+        # the tighter goals imply the real ones; the simulator checks them again all the same
+        if (
+            spared.status is Answer.RECONFIGURED
+            and spared.plan is not None
+            and predict(task, spared.plan, state, step).valid
+        ):
+            detail = f"with {level:g} of the reserve; {spared.detail}".rstrip("; ")
+            return replace(spared, detail=detail)
+    return None
+
+
 def _most_slack(
     task: Task,
     plan: Plan,
@@ -201,6 +310,7 @@ def reconfigure(
     objective: tuple[str, x.NumExpr, str] | None = None,
     dmap: Dmap | None = None,
     most_slack: bool = False,
+    reserve: float | Sequence[float] = 0.0,
 ) -> ReconResult:
     """Solve the DMAP ⟨plan, step, state, G_num⟩ (Def. 11).
 
@@ -211,11 +321,36 @@ def reconfigure(
     of those, the one that leaves the numeric goals the most room
     (:func:`slack_objective`), found by the MILP within what is left of the
     budget — the same number of changes, so the same stability, and more
-    noise absorbed before the next repair.
+    noise absorbed before the next repair. ``reserve`` (one factor for
+    every numeric goal, or one per goal of ``task.goal.numeric``) asks first
+    for a reconfiguration that leaves each goal that factor times the
+    root-sum-square of the changes the rest of the plan makes to it
+    (:func:`reserve_task`), then half and a quarter of that; only when there
+    is none, one that meets the goals as they are. With a reserve, a *valid*
+    plan that keeps less of it than it could is reconfigured too
+    (``RECONFIGURED``); ``ALREADY_VALID`` when no reconfiguration keeps
+    more.
     """
     wall0, cpu0 = time.perf_counter(), _cpu()
     backend_name = backend if isinstance(backend, str) else backend.name
     prediction = predict(task, plan, state, step)
+    factors = [reserve] * len(task.goal.numeric) if isinstance(reserve, (int, float)) else list(reserve)
+    spare = any(f > 0 for f in factors) and prediction.status is not Status.INVALID
+    if spare:
+        spared = _with_reserve(
+            task,
+            plan,
+            step,
+            state,
+            factors,
+            deadline=wall0 + timeout_s,
+            backend=backend,
+            minimal_change=minimal_change,
+            objective=objective,
+            most_slack=most_slack,
+        )
+        if spared is not None:
+            return spared
     if prediction.status is Status.VALID:
         return ReconResult(Answer.ALREADY_VALID, plan, backend_name, changed=0)
     if prediction.status is Status.INVALID:

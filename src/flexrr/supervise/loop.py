@@ -21,10 +21,11 @@ from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
 from flexrr.recon.backends import DEFAULT_BACKEND
 from flexrr.recon.dmap import Dmap
-from flexrr.recon.reconfigure import reconfigure
-from flexrr.recon.result import Answer
+from flexrr.recon.reconfigure import reconfigure, reserve_level
+from flexrr.recon.result import Answer, ReconResult
 from flexrr.simulate.apply import goal_violation
 from flexrr.simulate.predict import Prediction, Status, predict
+from flexrr.supervise.deviation import Deviation
 from flexrr.supervise.environment import Environment, ExecutionError, bind_observation, rebind_action
 from flexrr.supervise.log import EventLog
 from flexrr.supervise.stability import Costs, items, stability
@@ -35,6 +36,10 @@ from flexrr.task.task import State, Task
 MODES = ("flex-rr", "flex-r", "flex-replan")
 
 
+#: The default reserve, in standard deviations of the model error observed so far (``supervise.deviation``).
+RESERVE = 3.0
+
+
 @dataclass(frozen=True, slots=True)
 class Config:
     """How to supervise. Budgets default to the thesis' (§7.1): ReCon 30 s, Replan 170 s (200 s for FLEX-REPLAN).
@@ -43,7 +48,16 @@ class Config:
     thesis took the first reconfiguration Choco found); ``most_slack``
     breaks their tie toward the one that leaves the numeric goals the most
     room (``recon.reconfigure.slack_objective``), so the same stability and
-    more of the noise absorbed before the next impasse.
+    more of the noise absorbed before the next impasse. ``reserve``: at an
+    impasse ReCon first looks for a reconfiguration that leaves every
+    numeric goal ``reserve`` standard deviations of what the model's error,
+    as observed so far (``supervise.deviation``), may add up to over the
+    steps left (``recon.reconfigure.reserve_task``), and only if there is
+    none for one that just meets the goals; and
+    before each step of a valid plan whose room on some goal has fallen
+    below the reserve, a reconfiguration that restores it is adopted if one
+    exists (a *proactive* reconfiguration; the plan runs on as it is
+    otherwise). 0 turns both off: the thesis' purely reactive FLEX-RR.
     """
 
     mode: str = "flex-rr"
@@ -54,6 +68,7 @@ class Config:
     planner_cmd: str | None = None
     minimal_change: bool = True
     most_slack: bool = True
+    reserve: float = RESERVE
     kernel_monitoring: bool = False
     kernel_replanning: bool = False
     max_repairs: int = 100
@@ -85,6 +100,8 @@ class Config:
             "backend": self.backend,
             "planner": self.planner,
             "minimal_change": self.minimal_change,
+            "most_slack": self.most_slack,
+            "reserve": self.reserve,
             "kernel_monitoring": self.kernel_monitoring,
             "kernel_replanning": self.kernel_replanning,
         }
@@ -161,6 +178,8 @@ class Supervisor:
         self.repair_cpu = 0.0
         self.repair_wall = 0.0
         self.repairs: list[dict[str, Any]] = []
+        self.deviation = Deviation(task)
+        self.pending: tuple[State, State] | None = None  # (state before the last step, its prediction after)
         self.kernels: Any = None
         if config.kernel_monitoring or config.kernel_replanning:
             self.kernels = _kernel_support()
@@ -186,13 +205,42 @@ class Supervisor:
         self.repairs.append(record)
         return record
 
+    def base(self, i: int) -> Plan:
+        """The plan ReCon changes as little as it can: the original while the rest has its actions, else the plan.
+
+        Counting changes against the original's modalities (not the last
+        repair's) lets a repair undo an earlier change rather than add one,
+        and final stability is measured against the original.
+        """
+        rest, original = self.plan[i:], self.original[i:]
+        if len(rest) == len(original) and all(
+            a.action.name == b.action.name for a, b in zip(rest, original, strict=True)
+        ):
+            return self.original
+        return self.plan
+
+    def adopted(self, result: ReconResult, base: Plan, i: int) -> Plan | None:
+        """The executed steps as they were, then the rest as ReCon answered it (``None``: no new plan).
+
+        The original's own modalities count as an answer when ReCon finds
+        them valid again from here (``ALREADY_VALID`` on a base that is not
+        the current plan).
+        """
+        if result.plan is None or not (
+            result.status is Answer.RECONFIGURED
+            or (result.status is Answer.ALREADY_VALID and base is not self.plan)
+        ):
+            return None
+        return self.plan[:i] + result.plan[i:]
+
     def reconfigure(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
-        if self.dmap is None or self.dmap.plan is not self.plan:
-            self.dmap = Dmap(self.task, self.plan)
+        base = self.base(i)
+        if self.dmap is None or self.dmap.plan is not base:
+            self.dmap = Dmap(self.task, base)
         wall0, cpu0 = time.perf_counter(), _cpu()
         result = reconfigure(
             self.task,
-            self.plan,
+            base,
             i,
             state,
             backend=self.config.backend,
@@ -200,9 +248,10 @@ class Supervisor:
             minimal_change=self.config.minimal_change,
             dmap=self.dmap,
             most_slack=self.config.most_slack,
+            reserve=self.deviation.factors(self.config.reserve),
         )
         wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
-        new = result.plan if result.status is Answer.RECONFIGURED else None
+        new = self.adopted(result, base, i)
         extra = {
             "changed": result.changed,
             "optimal": result.optimal,
@@ -210,7 +259,53 @@ class Supervisor:
             "variables": result.stats.get("numeric_variables"),
             "constraints": result.stats.get("constraints"),
         }
-        return new, self._record("reconfigure", result.status.value, new, wall, cpu, extra)
+        answer = Answer.RECONFIGURED.value if new is not None else result.status.value
+        return new, self._record("reconfigure", answer, new, wall, cpu, extra)
+
+    def keep_reserve(self, state: State, i: int, trace: tuple[State, ...]) -> dict[str, Any] | None:
+        """Before a step of a valid plan: if a goal's room fell below the reserve, reconfigure to restore it.
+
+        ``trace`` is the plan's predicted states from ``i`` on. A
+        reconfiguration is adopted only if it keeps a larger share of the
+        reserve (``recon.reconfigure.RESERVE_LEVELS``) than the plan does.
+        Returns the attempt's record (``proactive``; the plan runs on as it
+        is when nothing keeps more), or ``None`` when the reserve holds.
+        """
+        factors = self.deviation.factors(self.config.reserve)
+        kept = reserve_level(self.task, self.plan, state, i, trace, factors)
+        if kept is None:
+            return None
+        wall0, cpu0 = time.perf_counter(), _cpu()
+        base = self.base(i)
+        result = reconfigure(
+            self.task,
+            base,
+            i,
+            state,
+            backend=self.config.backend,
+            timeout_s=self.config.recon_budget_s,
+            minimal_change=self.config.minimal_change,
+            most_slack=self.config.most_slack,
+            reserve=factors,
+        )
+        new = self.adopted(result, base, i)
+        if new is not None:
+            level = reserve_level(self.task, new, state, i, None, factors)
+            if level is not None and level <= kept:
+                new = None
+        wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
+        extra = {
+            "changed": result.changed,
+            "optimal": result.optimal,
+            "proactive": True,
+            "detail": result.detail,
+        }
+        record = self._record(
+            "reconfigure", "reconfigured" if new is not None else "reserve-short", new, wall, cpu, extra
+        )
+        if new is not None:
+            self.plan = new
+        return record
 
     def replan(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
         wall0, cpu0 = time.perf_counter(), _cpu()
@@ -261,6 +356,11 @@ class Supervisor:
                 self.plan = rebind_plan(task, self.plan)
                 self.original = rebind_plan(task, self.original)
                 self.dmap = None
+                self.deviation = Deviation(task)
+                self.pending = None
+            if self.pending is not None:
+                self.deviation.observe(*self.pending, state)
+                self.pending = None
             event: dict[str, Any] = {
                 "event": "step",
                 "executed": i,
@@ -284,6 +384,16 @@ class Supervisor:
                     reason = "plan finished without reaching the goal"
                     self.log.write(event)
                     break
+                after: State | None = None
+                if cfg.reconfigures and cfg.reserve > 0:
+                    trace = predict(self.task, self.plan, state, i, trace=True).trace
+                    assert trace is not None
+                    kept = self.keep_reserve(state, i, trace)
+                    if kept is not None:
+                        event["reserve"] = kept
+                        trace = predict(self.task, self.plan, state, i, trace=True).trace
+                        assert trace is not None
+                    after = trace[1]
                 step = self.plan[i]
                 try:
                     self.env.execute(step)
@@ -294,9 +404,11 @@ class Supervisor:
                     break
                 event["execute"] = step.text()
                 self.log.write(event)
+                if after is not None:
+                    self.pending = (state, after)
                 i += 1
                 continue
-            if len(self.repairs) >= cfg.max_repairs:
+            if sum(not r.get("proactive") for r in self.repairs) >= cfg.max_repairs:
                 self.log.write(event)
                 reason = f"more than {cfg.max_repairs} repairs"
                 break
