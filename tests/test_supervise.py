@@ -141,6 +141,12 @@ def test_events_errors_are_located(tmp_path: Path) -> None:
     assert code == 2 and err.startswith(f"{bad}:2:11: ") and "unknown object 'f9'" in err
     code, _, err = run_cli("run", "zenotravel", "fig6-7", "fig6-7", "--noise", "fuel:gauss")
     assert code == 2 and "--noise" in err
+    code, _, err = run_cli("run", "zenotravel", "fig6-7", "fig6-7", "--reserve", "-1")
+    assert code == 2 and "--reserve must be between 0 and 10" in err
+    code, _, err = run_cli(
+        "reconfigure", "zenotravel", "fig6-7", "fig6-7", "--state", "fig6-8", "--step", "3", "--reserve", "11"
+    )
+    assert code == 2 and "--reserve must be between 0 and 10" in err
 
 
 # ------------------------------------------------------------------ stability (§4.5.1)

@@ -64,6 +64,13 @@ class TimedSupervisor(Supervisor):
         record["cpu_fine_s"] = _cpu() - cpu0
         return new, record
 
+    def keep_reserve(self, state: State, i: int, trace: tuple[State, ...]) -> dict[str, Any] | None:
+        cpu0 = _cpu()
+        record = super().keep_reserve(state, i, trace)
+        if record is not None:
+            record["cpu_fine_s"] = _cpu() - cpu0
+        return record
+
 
 # ---------------------------------------------------------------------------------------- §7.2
 
@@ -80,10 +87,13 @@ def competence_job(job: Job) -> dict[str, Any]:
     generated = generate(job.domain, job.size, job.seed, hard=bool(params.get("hard", False)))
     task, plan = load_generated(apply_bounds(generated, params.get("bounds", {})))
     impasses: list[list[dict[str, Any]]] = []
+    proactive: list[dict[str, Any]] = []
 
     def listen(event: dict[str, Any]) -> None:
         if event.get("event") == "step" and event.get("repairs"):
             impasses.append(list(event["repairs"]))
+        if event.get("event") == "step" and event.get("reserve"):
+            proactive.append(event["reserve"])
 
     env = SimulatedEnvironment(task, parse_noise(str(params["noise"])), seed=job.noise_seed or 0)
     config = Config(
@@ -119,6 +129,12 @@ def competence_job(job: Job) -> dict[str, Any]:
             "supervisor_cpu_s": summary.repair_cpu_s,
             "repair_wall_s": summary.repair_wall_s,
             "via_replan": summary.replans + summary.kernel_replans > 0,
+            # reconfigurations before a step of a valid plan short of its reserve (not impasses)
+            "proactive": {
+                "attempts": len(proactive),
+                "reconfigured": sum(r["answer"] == "reconfigured" for r in proactive),
+                "cpu_s": sum(float(r["cpu_fine_s"]) for r in proactive),
+            },
             "first_partial": params.get("first_partial"),
             "end": summary.reason,
             "recon_budget_s": params["recon_budget_s"],

@@ -233,11 +233,11 @@ class Supervisor:
             return None
         return self.plan[:i] + result.plan[i:]
 
-    def reconfigure(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+    def recon(self, state: State, i: int, factors: list[float]) -> tuple[ReconResult, Plan | None]:
+        """ReCon from step ``i`` on :meth:`base` with the reserve ``factors``: its answer and the plan to adopt."""
         base = self.base(i)
         if self.dmap is None or self.dmap.plan is not base:
             self.dmap = Dmap(self.task, base)
-        wall0, cpu0 = time.perf_counter(), _cpu()
         result = reconfigure(
             self.task,
             base,
@@ -248,10 +248,14 @@ class Supervisor:
             minimal_change=self.config.minimal_change,
             dmap=self.dmap,
             most_slack=self.config.most_slack,
-            reserve=self.deviation.factors(self.config.reserve),
+            reserve=factors,
         )
+        return result, self.adopted(result, base, i)
+
+    def reconfigure(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+        wall0, cpu0 = time.perf_counter(), _cpu()
+        result, new = self.recon(state, i, self.deviation.factors(self.config.reserve))
         wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
-        new = self.adopted(result, base, i)
         extra = {
             "changed": result.changed,
             "optimal": result.optimal,
@@ -276,19 +280,7 @@ class Supervisor:
         if kept is None:
             return None
         wall0, cpu0 = time.perf_counter(), _cpu()
-        base = self.base(i)
-        result = reconfigure(
-            self.task,
-            base,
-            i,
-            state,
-            backend=self.config.backend,
-            timeout_s=self.config.recon_budget_s,
-            minimal_change=self.config.minimal_change,
-            most_slack=self.config.most_slack,
-            reserve=factors,
-        )
-        new = self.adopted(result, base, i)
+        result, new = self.recon(state, i, factors)
         if new is not None:
             level = reserve_level(self.task, new, state, i, None, factors)
             if level is not None and level <= kept:
