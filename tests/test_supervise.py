@@ -307,7 +307,8 @@ def test_never_executes_an_invalid_plan_and_succeeds_only_at_the_goal(
         )
     )
     env = _Watched(task, noise, seed=seed)
-    sup = Supervisor(task, plan, env, Config(mode=mode, recon_budget_s=5, replan_budget_s=10), EventLog())
+    # small budgets: the property is about safety, whatever the repairs find in time
+    sup = Supervisor(task, plan, env, Config(mode=mode, recon_budget_s=2, replan_budget_s=3), EventLog())
     env.supervisor = sup
     summary = sup.run()
     if summary.outcome == "success":

@@ -79,7 +79,7 @@ def competence_job(job: Job) -> dict[str, Any]:
     """Supervise the case's plan in the noisy simulator under the job's configuration (§7.2)."""
     from flexrr.supervise.environment import SimulatedEnvironment
     from flexrr.supervise.log import EventLog
-    from flexrr.supervise.loop import Config
+    from flexrr.supervise.loop import RESERVE, Config
     from flexrr.supervise.noise import parse_noise
 
     assert job.size is not None and job.seed is not None
@@ -100,6 +100,7 @@ def competence_job(job: Job) -> dict[str, Any]:
         mode=job.config,
         recon_budget_s=float(params["recon_budget_s"]) or 1.0,
         replan_budget_s=float(params["replan_budget_s"]) or None,
+        reserve=float(params.get("reserve", RESERVE)),
     )
     summary = TimedSupervisor(task, plan, env, config, EventLog(listener=listen)).run()
     repair_cpu = [sum(float(r["cpu_fine_s"]) for r in records) for records in impasses]

@@ -36,6 +36,8 @@ from flexrr.task.task import State, Task
 MODES = ("flex-rr", "flex-r", "flex-replan")
 
 
+#: The share of ReCon's budget a proactive reconfiguration (a valid plan short of its reserve) may use.
+PROACTIVE_SHARE = 0.1
 #: The default reserve, in standard deviations of the model error observed so far (``supervise.deviation``).
 RESERVE = 3.0
 
@@ -233,7 +235,9 @@ class Supervisor:
             return None
         return self.plan[:i] + result.plan[i:]
 
-    def recon(self, state: State, i: int, factors: list[float]) -> tuple[ReconResult, Plan | None]:
+    def recon(
+        self, state: State, i: int, factors: list[float], budget_s: float
+    ) -> tuple[ReconResult, Plan | None]:
         """ReCon from step ``i`` on :meth:`base` with the reserve ``factors``: its answer and the plan to adopt."""
         base = self.base(i)
         if self.dmap is None or self.dmap.plan is not base:
@@ -244,7 +248,7 @@ class Supervisor:
             i,
             state,
             backend=self.config.backend,
-            timeout_s=self.config.recon_budget_s,
+            timeout_s=budget_s,
             minimal_change=self.config.minimal_change,
             dmap=self.dmap,
             most_slack=self.config.most_slack,
@@ -254,7 +258,9 @@ class Supervisor:
 
     def reconfigure(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
         wall0, cpu0 = time.perf_counter(), _cpu()
-        result, new = self.recon(state, i, self.deviation.factors(self.config.reserve))
+        result, new = self.recon(
+            state, i, self.deviation.factors(self.config.reserve), self.config.recon_budget_s
+        )
         wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
         extra = {
             "changed": result.changed,
@@ -280,7 +286,8 @@ class Supervisor:
         if kept is None:
             return None
         wall0, cpu0 = time.perf_counter(), _cpu()
-        result, new = self.recon(state, i, factors)
+        # optional work before a step that would run anyway: a tenth of ReCon's budget
+        result, new = self.recon(state, i, factors, self.config.recon_budget_s * PROACTIVE_SHARE)
         if new is not None:
             level = reserve_level(self.task, new, state, i, None, factors)
             if level is not None and level <= kept:
