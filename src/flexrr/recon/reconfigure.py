@@ -225,17 +225,18 @@ def _with_reserve(
 ) -> ReconResult | None:
     """The reconfiguration with the largest reserve level the plan does not already keep, or ``None``.
 
-    For each level of :data:`RESERVE_LEVELS` in turn: if the plan keeps
-    that much reserve already, there is nothing to gain (``None``);
-    otherwise ReCon is asked for a plan that keeps it, which the simulator
-    then checks against the real goals.
+    Each level of :data:`RESERVE_LEVELS` above what the plan keeps
+    (:func:`reserve_level`), largest first: ReCon is asked for a plan that
+    keeps it, which the simulator then checks against the real goals.
     """
     trace = predict(task, plan, state, step, trace=True).trace
     assert trace is not None
-    for level in RESERVE_LEVELS:
+    kept = reserve_level(task, plan, state, step, trace, factors)
+    if kept is None:
+        return None
+    for level in (level for level in RESERVE_LEVELS if level > kept):
         tight = reserve_task(task, trace, [f * level for f in factors])
-        if tight is None or predict(tight, plan, state, step).valid:
-            return None
+        assert tight is not None  # the plan keeps less than this level, so there is a reserve
         left = deadline - time.perf_counter()
         if left <= 0:
             return None
