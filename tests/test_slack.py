@@ -14,11 +14,11 @@ import math
 import pytest
 
 from flexrr.experiment.cases import NOISE_LEVEL, competence_cases, load_generated, noised_fluents
-from flexrr.experiment.slack import SLACK_SIGMAS, _spread, _trace, apply_bounds, with_slack
+from flexrr.experiment.slack import SLACK_SIGMAS, _spread, apply_bounds, with_slack
 from flexrr.generate import generate
 from flexrr.lang import model as m
 from flexrr.lang.planfile import parse_plan_text
-from flexrr.simulate.predict import Status, predict
+from flexrr.simulate.predict import Status, predict, predicted_trace
 from flexrr.task.plan import bind_plan
 
 CASES = [
@@ -48,7 +48,7 @@ def test_slack_bounds_keep_a_witness_with_room_and_the_plan_partially_valid(
     assert slack.generated.witness_text is not None
     witness = bind_plan(task, parse_plan_text(slack.generated.witness_text, "witness"))
     assert [s.action.name for s in witness] == [s.action.name for s in plan]  # a reconfiguration
-    trace = _trace(task, witness)
+    trace = predicted_trace(task, witness)
     assert predict(task, witness).valid
     raw_task, _ = load_generated(raw)
     assert slack.bounds, "at least one goal is re-drawn"

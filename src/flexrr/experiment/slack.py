@@ -39,7 +39,6 @@ document.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -51,7 +50,7 @@ from flexrr.lang.planfile import parse_plan_text
 from flexrr.lang.write import fluent_text, write_problem
 from flexrr.recon.reconfigure import reconfigure, room_objective
 from flexrr.recon.result import Answer
-from flexrr.simulate.predict import Status, predict
+from flexrr.simulate.predict import Status, predict, predicted_trace, rss_of_changes
 from flexrr.task import expr as x
 from flexrr.task.plan import Plan, bind_plan
 from flexrr.task.task import State, Task
@@ -92,11 +91,11 @@ def with_slack(
     goals = [(i, c) for i, g in enumerate(task.problem.goal) if (c := _bounded(g, noised)) is not None]
     if not goals:
         return None
-    plan_trace = _trace(task, plan)
+    plan_trace = predicted_trace(task, plan)
     witness = _witness(task, plan, plan_trace, noised)
     if witness is None:
         return None
-    witness_trace = _trace(task, witness)
+    witness_trace = predicted_trace(task, witness)
     rng = rng_for(generated.domain, generated.size, generated.seed, f"slack/{generated.hard}")
     new: dict[int, float] = {}
     for i, g in goals:
@@ -157,18 +156,9 @@ def _name(goal: m.Condition) -> str:
     return fluent_text(goal.lhs)
 
 
-def _trace(task: Task, plan: Plan) -> tuple[State, ...]:
-    trace = predict(task, plan, trace=True).trace
-    assert trace is not None
-    return trace
-
-
 def _spread(task: Task, trace: Sequence[State], name: str) -> float:
     """sqrt(Σ δ²) over the plan's changes δ of fluent ``name``: what noise of level 1 adds, in one σ."""
-    values = [task.value(s, name) for s in trace]
-    return math.sqrt(
-        sum((b - a) ** 2 for a, b in itertools.pairwise(values) if a is not None and b is not None)
-    )
+    return rss_of_changes([task.value(s, name) for s in trace])
 
 
 def _witness(task: Task, plan: Plan, trace: Sequence[State], noised: Collection[str]) -> Plan | None:

@@ -9,8 +9,6 @@ a plan with the new modalities and simulated again before it is returned
 
 from __future__ import annotations
 
-import itertools
-import math
 import multiprocessing as mp
 import os
 import time
@@ -22,7 +20,7 @@ from typing import Any
 from flexrr.recon.backends import DEFAULT_BACKEND, Backend, registry
 from flexrr.recon.dmap import Dmap, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Objective, ReconResult, Request
-from flexrr.simulate.predict import Status, predict
+from flexrr.simulate.predict import Status, predict, predicted_trace, rss_of_changes
 from flexrr.task import expr as x
 from flexrr.task.plan import Plan, Step, with_modality
 from flexrr.task.task import State, Task
@@ -170,8 +168,7 @@ def reserve_task(task: Task, trace: Sequence[State], factors: Sequence[float]) -
     for condition, factor in zip(task.goal.numeric, factors, strict=True):
         e = condition.expr
         if factor > 0 and condition.op != "=" and isinstance(e, x.Linear):
-            values = [e.evaluate(s.values) for s in trace]
-            room = factor * math.sqrt(sum((b - a) ** 2 for a, b in itertools.pairwise(values)))
+            room = factor * rss_of_changes([e.evaluate(s.values) for s in trace])
             if room > 0:
                 sign = 1.0 if condition.op in ("<", "<=") else -1.0
                 condition = replace(condition, expr=e.plus(x.Linear(sign * room)))
@@ -201,8 +198,7 @@ def reserve_level(
     predicted states from ``step`` (computed when ``None``).
     """
     if trace is None:
-        trace = predict(task, plan, state, step, trace=True).trace
-        assert trace is not None
+        trace = predicted_trace(task, plan, state, step)
     for level in RESERVE_LEVELS:
         tight = reserve_task(task, trace, [f * level for f in factors])
         if tight is None or predict(tight, plan, state, step).valid:
@@ -229,8 +225,7 @@ def _with_reserve(
     (:func:`reserve_level`), largest first: ReCon is asked for a plan that
     keeps it, which the simulator then checks against the real goals.
     """
-    trace = predict(task, plan, state, step, trace=True).trace
-    assert trace is not None
+    trace = predicted_trace(task, plan, state, step)
     kept = reserve_level(task, plan, state, step, trace, factors)
     if kept is None:
         return None

@@ -14,7 +14,9 @@ on as the effects would make them, which is what the report shows.
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum
 
@@ -190,6 +192,20 @@ def _apply_effect(values: list[float], op: str, target: int, r: float) -> None:
         values[target] *= r
     else:
         values[target] /= r if r != 0 else NAN
+
+
+def predicted_trace(task: Task, plan: Plan, state: State | None = None, start: int = 0) -> tuple[State, ...]:
+    """The states :func:`predict` passes through from ``start`` (``state`` first, then one per step)."""
+    trace = predict(task, plan, state, start, trace=True).trace
+    assert trace is not None
+    return trace
+
+
+def rss_of_changes(values: Sequence[float | None]) -> float:
+    """sqrt(Σ δ²) over the changes δ between consecutive defined values (pairs with an undefined one skipped)."""
+    return math.sqrt(
+        sum((b - a) ** 2 for a, b in itertools.pairwise(values) if a is not None and b is not None)
+    )
 
 
 def is_valid(task: Task, plan: Plan, state: State | None = None, start: int = 0) -> bool:

@@ -24,7 +24,7 @@ from flexrr.recon.dmap import Dmap
 from flexrr.recon.reconfigure import reconfigure, reserve_level
 from flexrr.recon.result import Answer, ReconResult
 from flexrr.simulate.apply import goal_violation
-from flexrr.simulate.predict import Prediction, Status, predict
+from flexrr.simulate.predict import Prediction, Status, predict, predicted_trace
 from flexrr.supervise.deviation import Deviation
 from flexrr.supervise.environment import Environment, ExecutionError, bind_observation, rebind_action
 from flexrr.supervise.log import EventLog
@@ -187,10 +187,11 @@ class Supervisor:
             self.kernels = _kernel_support()
 
     # ------------------------------------------------------------ prediction
-    def predict(self, state: State, i: int) -> Prediction:
+    def predict(self, state: State, i: int, trace: bool = False) -> Prediction:
+        """The plan's status from step ``i`` (by the kernels with kernel monitoring); ``trace``: with its states."""
         if self.config.kernel_monitoring and self.kernels is not None:
             return self.kernels.monitor(self.task, self.plan, state, i)  # type: ignore[no-any-return]
-        return predict(self.task, self.plan, state, i)
+        return predict(self.task, self.plan, state, i, trace=trace)
 
     # ------------------------------------------------------------ repairs
     def _record(
@@ -375,7 +376,8 @@ class Supervisor:
                 event["status"] = "goal"
                 self.log.write(event)
                 break
-            prediction = self.predict(state, i)
+            keeps_reserve = cfg.reconfigures and cfg.reserve > 0
+            prediction = self.predict(state, i, trace=keeps_reserve)
             event["status"] = prediction.status.value
             event["failure"] = prediction.failure.as_json() if prediction.failure else None
             if prediction.status is Status.VALID:
@@ -384,14 +386,13 @@ class Supervisor:
                     self.log.write(event)
                     break
                 after: State | None = None
-                if cfg.reconfigures and cfg.reserve > 0:
-                    trace = predict(self.task, self.plan, state, i, trace=True).trace
-                    assert trace is not None
-                    kept = self.keep_reserve(state, i, trace)
-                    if kept is not None:
-                        event["reserve"] = kept
-                        trace = predict(self.task, self.plan, state, i, trace=True).trace
-                        assert trace is not None
+                if keeps_reserve:
+                    trace = prediction.trace or predicted_trace(self.task, self.plan, state, i)
+                    attempt = self.keep_reserve(state, i, trace)
+                    if attempt is not None:
+                        event["reserve"] = attempt
+                        if attempt["answer"] == "reconfigured":  # the plan changed: its new prediction
+                            trace = predicted_trace(self.task, self.plan, state, i)
                     after = trace[1]
                 step = self.plan[i]
                 try:
