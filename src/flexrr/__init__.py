@@ -1,1 +1,54 @@
-"""flexrr: robust execution of plans that consume continuous resources."""
+"""flexrr: robust execution of plans that consume continuous resources.
+
+The user API, imported on first use so that ``import flexrr`` stays cheap::
+
+    import flexrr
+    run = flexrr.load("zenotravel", "fig6-7", "fig6-7", state="fig6-8")
+    prediction = flexrr.predict(run.task, run.plan, run.state, 3)
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "load": "flexrr.loading",
+    "Loaded": "flexrr.loading",
+    "predict": "flexrr.simulate.predict",
+    "Prediction": "flexrr.simulate.predict",
+    "Status": "flexrr.simulate.predict",
+    "reconfigure": "flexrr.recon.reconfigure",
+    "Answer": "flexrr.recon.result",
+    "ReconResult": "flexrr.recon.result",
+    "plan": "flexrr.plan.planner",
+    "PlanResult": "flexrr.plan.planner",
+    "PlanStatus": "flexrr.plan.planner",
+    "supervise": "flexrr.supervise.loop",
+    "Config": "flexrr.supervise.loop",
+    "RunSummary": "flexrr.supervise.loop",
+    "FlexrrError": "flexrr.errors",
+    "InputError": "flexrr.errors",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+if TYPE_CHECKING:
+    from flexrr.errors import FlexrrError, InputError  # noqa: F401
+    from flexrr.loading import Loaded, load  # noqa: F401
+    from flexrr.plan.planner import PlanResult, PlanStatus, plan  # noqa: F401
+    from flexrr.recon.reconfigure import reconfigure  # noqa: F401
+    from flexrr.recon.result import Answer, ReconResult  # noqa: F401
+    from flexrr.simulate.predict import Prediction, Status, predict  # noqa: F401
+    from flexrr.supervise.loop import Config, RunSummary, supervise  # noqa: F401
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'flexrr' has no attribute {name!r}")
+    value = getattr(import_module(module), name)
+    globals()[name] = value
+    return value

@@ -17,20 +17,17 @@ from rich.console import Console
 from rich.table import Table
 
 from flexrr import domains
+from flexrr import loading as front_door
 from flexrr.cli import bench_cmd, figures_cmd, generate_cmd, kernel_cmd, plan_cmd, recon_cmd, run_cmd
 from flexrr.errors import FlexrrError, InputError, UsageError
 from flexrr.lang.flatten import compact, flatten
-from flexrr.lang.load import load_domain, load_problem
+from flexrr.lang.load import load_domain
 from flexrr.lang.parse import section_position
-from flexrr.lang.planfile import PlanLine, read_plan_file
+from flexrr.lang.planfile import PlanLine
 from flexrr.lang.write import write_mma_domain, write_pddl_domain
 from flexrr.simulate.predict import Prediction, Status, goal_fluents, predict
-from flexrr.task.ground import ground
-from flexrr.task.plan import Plan, bind_plan
+from flexrr.task.plan import Plan
 from flexrr.task.stateio import (
-    problem_from_observation,
-    read_observation,
-    state_from_observation,
     state_to_json,
 )
 from flexrr.task.task import DEFAULT_TOLERANCE, State, Task
@@ -58,30 +55,17 @@ def _write(text: str, output: str | None) -> None:
 def load_task(
     domain_arg: str, problem_arg: str, state_arg: str | None = None, tolerance: float = DEFAULT_TOLERANCE
 ) -> tuple[Task, State, str]:
-    """Load and ground a domain and problem; with a state file, ground from that observation.
+    """Load and ground a domain and problem (:func:`flexrr.loading.load_task`) for a command.
 
     Returns the task, the state to start from, and the path the state came from.
     """
-    domain_path = domains.resolve_domain(domain_arg)
-    domain = load_domain(domain_path)
-    problem_path = domains.resolve_in(domain_path, problem_arg, "problem")
-    problem = load_problem(problem_path, domain)
-    task = ground(domain, problem, tolerance=tolerance)
-    if state_arg is None:
-        return task, task.init, problem_path
-    state_path = domains.resolve_in(domain_path, state_arg, "state")
-    obs = read_observation(state_path, domain, problem)
-    state = state_from_observation(task, obs)
-    if state is None:  # the observation changes what grounding took as static: ground from it
-        task = ground(domain, problem_from_observation(problem, obs), tolerance=tolerance)
-        state = task.init
-    return task, state, state_path
+    loaded = front_door.load_task(domain_arg, problem_arg, state_arg, tolerance)
+    return loaded.task, loaded.state, loaded.source
 
 
 def load_plan(task: Task, domain_arg: str, plan_arg: str) -> tuple[Plan, list[PlanLine], str]:
-    path = domains.resolve_in(domains.resolve_domain(domain_arg), plan_arg, "plan")
-    lines = read_plan_file(path)
-    return bind_plan(task, lines, path), lines, path
+    plan, lines, path = front_door.load_plan(task, domain_arg, plan_arg)
+    return plan, list(lines), path
 
 
 def _number(value: float | None) -> str:

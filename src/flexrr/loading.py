@@ -1,0 +1,98 @@
+"""The front door for files: load a domain, a problem, and optionally a plan and an observed state.
+
+``load("rover", "fig6-2", "fig6-2")`` finds shipped files by name (see
+:mod:`flexrr.domains`), or takes paths; it parses, checks and grounds them and
+binds the plan to the task. With a ``state``, the task is grounded from that
+observation when it changes what grounding took as static (a deleted road).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from flexrr import domains
+from flexrr.lang.load import load_domain, load_problem
+from flexrr.lang.model import Domain, Problem
+from flexrr.lang.planfile import PlanLine, read_plan_file
+from flexrr.task.ground import ground
+from flexrr.task.plan import Plan, bind_plan
+from flexrr.task.stateio import problem_from_observation, read_observation, state_from_observation
+from flexrr.task.task import DEFAULT_TOLERANCE, State, Task
+
+
+@dataclass(frozen=True)
+class Loaded:
+    """A grounded task, the state to start from and, when one was given, the bound plan."""
+
+    domain: Domain
+    problem: Problem
+    task: Task
+    state: State
+    domain_path: str
+    problem_path: str
+    state_path: str | None = None
+    plan: Plan | None = None
+    plan_lines: tuple[PlanLine, ...] = ()
+    plan_path: str | None = None
+
+    @property
+    def source(self) -> str:
+        """The file the starting state came from (the state file, else the problem)."""
+        return self.state_path or self.problem_path
+
+
+def load_task(
+    domain: str | Path,
+    problem: str | Path,
+    state: str | Path | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> Loaded:
+    """Load and ground ``domain`` and ``problem`` (names of shipped files or paths), from ``state`` if given."""
+    domain_path = domains.resolve_domain(str(domain))
+    dom = load_domain(domain_path)
+    problem_path = domains.resolve_in(domain_path, str(problem), "problem")
+    prob = load_problem(problem_path, dom)
+    task = ground(dom, prob, tolerance=tolerance)
+    if state is None:
+        return Loaded(dom, prob, task, task.init, domain_path, problem_path)
+    state_path = domains.resolve_in(domain_path, str(state), "state")
+    obs = read_observation(state_path, dom, prob)
+    start = state_from_observation(task, obs)
+    if start is None:  # the observation changes what grounding took as static: ground from it
+        task = ground(dom, problem_from_observation(prob, obs), tolerance=tolerance)
+        start = task.init
+    return Loaded(dom, prob, task, start, domain_path, problem_path, state_path)
+
+
+def load_plan(task: Task, domain: str | Path, plan: str | Path) -> tuple[Plan, tuple[PlanLine, ...], str]:
+    """Read and bind a plan file (a path, or the name of a plan shipped beside ``domain``)."""
+    path = domains.resolve_in(domains.resolve_domain(str(domain)), str(plan), "plan")
+    lines = read_plan_file(path)
+    return bind_plan(task, lines, path), tuple(lines), path
+
+
+def load(
+    domain: str | Path,
+    problem: str | Path,
+    plan: str | Path | None = None,
+    state: str | Path | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> Loaded:
+    """Load a domain and problem, and optionally a plan and an observed state, into one :class:`Loaded`."""
+    loaded = load_task(domain, problem, state, tolerance)
+    if plan is None:
+        return loaded
+    bound, lines, path = load_plan(loaded.task, domain, plan)
+    return Loaded(
+        loaded.domain,
+        loaded.problem,
+        loaded.task,
+        loaded.state,
+        loaded.domain_path,
+        loaded.problem_path,
+        loaded.state_path,
+        bound,
+        lines,
+        path,
+    )
