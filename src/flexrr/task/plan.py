@@ -33,6 +33,19 @@ def plan_text(plan: Plan) -> str:
     return "".join(step.text() + "\n" for step in plan)
 
 
+def ipc_step(step: Step) -> str:
+    """One step in the IPC/VAL form: ``(drive_cruise r1 a b)``, the name ``flexrr flatten`` gives it, no ``@``."""
+    action, modality = step.action, step.modality.name
+    plain = len(action.modalities) == 1 and modality == DEFAULT_MODALITY
+    name = action.schema if plain or modality == action.schema else f"{action.schema}_{modality}"
+    return f"({' '.join((name, *action.args))})"
+
+
+def ipc_plan_text(plan: Plan) -> str:
+    """The plan in the IPC/VAL form that VAL, Unified Planning and other planners read (flattened names)."""
+    return "".join(ipc_step(step) + "\n" for step in plan)
+
+
 def with_modality(step: Step, name: str) -> Step:
     """The same action in another modality."""
     mod = step.action.modality(name)

@@ -1,0 +1,586 @@
+"""A direct converter between Unified Planning problems and plans and flexrr's model, task and plans.
+
+UP → flexrr walks UP's expression trees into the lifted model of
+:mod:`flexrr.lang.model` and grounds it (no PDDL text, no parse); flexrr → UP
+builds UP objects from the lifted model, flattened (UP has no modalities:
+one action per modality, named as ``flexrr flatten`` names them). Going back,
+the modality groups are recovered by :func:`flexrr.lang.flatten.compact`, or
+from the map ``flexrr flatten --map`` writes, so the repairer can reconfigure.
+
+Anything flexrr's model cannot express raises :class:`Unsupported` with the
+reason; the engines turn it into ``UNSUPPORTED_PROBLEM``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+from unified_planning import model as upm
+from unified_planning import plans as upp
+from unified_planning import shortcuts as ups
+
+from flexrr.errors import FlexrrError
+from flexrr.lang import model as m
+from flexrr.lang.flatten import FlatteningMap, compact, flat_name, flatten
+from flexrr.lang.planfile import PlanLine
+from flexrr.lang.syntax import Pos
+from flexrr.task.ground import ground
+from flexrr.task.plan import Plan, bind_plan, ipc_plan_text, ipc_step
+from flexrr.task.task import DEFAULT_TOLERANCE, Task
+
+REQUIREMENTS = (":strips", ":typing", ":negative-preconditions", ":equality", ":numeric-fluents")
+_CMP = {"<": "<", "<=": "<=", "=": "="}
+
+
+class Unsupported(FlexrrError):
+    """The UP problem (or plan) has something flexrr's model cannot express."""
+
+
+@dataclass(frozen=True)
+class Converted:
+    """A UP problem as flexrr sees it: the lifted model, the grounded task, and the UP names."""
+
+    domain: m.Domain
+    problem: m.Problem
+    task: Task
+    up_problem: Any
+    modalities: bool  # True when the modality groups were recovered (compact or a map)
+    names: dict[str, tuple[str, str]]  # UP action name -> (flexrr action, modality)
+
+    def up_name(self, action: str, modality: str) -> str:
+        """The UP action of ``action`` performed in ``modality``."""
+        for name, target in self.names.items():
+            if target == (action, modality):
+                return name
+        return action
+
+
+# ---------------------------------------------------------------- UP expressions → model
+
+
+def _name(n: str) -> str:
+    return n if n.startswith("?") else f"?{n}"
+
+
+def _term(node: Any) -> m.Term:
+    if node.is_parameter_exp():
+        return m.Term(_name(node.parameter().name))
+    if node.is_object_exp():
+        return m.Term(node.object().name)
+    raise Unsupported(f"'{node}' is not an object or a parameter (object-valued fluents are not supported)")
+
+
+def _number(value: Any) -> m.Number:
+    number = float(Fraction(value)) if not isinstance(value, float) else value
+    if not math.isfinite(number):
+        raise Unsupported(f"the number {value} is not finite")
+    return m.Number(number)
+
+
+def _expr(node: Any) -> m.Expr:
+    if node.is_int_constant() or node.is_real_constant():
+        return _number(node.constant_value())
+    if node.is_fluent_exp():
+        if not node.fluent().type.is_int_type() and not node.fluent().type.is_real_type():
+            raise Unsupported(f"'{node}' is not numeric")
+        return m.FluentTerm(node.fluent().name, tuple(_term(a) for a in node.args))
+    for test, op in (("is_plus", "+"), ("is_minus", "-"), ("is_times", "*"), ("is_div", "/")):
+        if getattr(node, test)():
+            args = tuple(_expr(a) for a in node.args)
+            if op == "-" and len(args) > 2:
+                return m.Op("-", (args[0], m.Op("+", args[1:])))
+            if op == "/" and len(args) > 2:
+                return m.Op("/", (args[0], m.Op("*", args[1:])))
+            return args[0] if len(args) == 1 else m.Op(op, args)
+    raise Unsupported(f"the expression '{node}' is not supported")
+
+
+def _conditions(node: Any, positive: bool = True) -> list[m.Condition]:
+    """A conjunction of literals, equalities and comparisons (raises Unsupported on anything else)."""
+    if node.is_and() and positive:
+        return [c for a in node.args for c in _conditions(a)]
+    if node.is_not():
+        return _conditions(node.arg(0), not positive)
+    if node.is_bool_constant():
+        if node.bool_constant_value() == positive:
+            return []
+        return [m.Comparison("<", m.Number(0.0), m.Number(0.0))]  # false: a condition that never holds
+    if node.is_fluent_exp():
+        return [m.Literal(m.Atom(node.fluent().name, tuple(_term(a) for a in node.args)), positive)]
+    if node.is_equals() and node.arg(0).type.is_user_type():
+        return [m.Equality(_term(node.arg(0)), _term(node.arg(1)), positive)]
+    if node.is_equals() or node.is_le() or node.is_lt():
+        op = "=" if node.is_equals() else ("<=" if node.is_le() else "<")
+        lhs, rhs = _expr(node.arg(0)), _expr(node.arg(1))
+        if positive:
+            return [m.Comparison(_CMP[op], lhs, rhs)]
+        if op == "=":
+            raise Unsupported(f"the negated equality '{node}' is a disjunction")
+        return [m.Comparison(m.NEGATED_COMPARISON[op], lhs, rhs)]
+    raise Unsupported(f"the condition '{node}' is not a conjunction of literals and comparisons")
+
+
+def _effects(action: Any) -> tuple[list[m.Atom], list[m.Atom], list[m.NumericEffect]]:
+    add: list[m.Atom] = []
+    delete: list[m.Atom] = []
+    numeric: list[m.NumericEffect] = []
+    for e in action.effects:
+        if e.is_conditional() or e.is_forall():
+            raise Unsupported(f"the effect '{e}' of {action.name} is conditional or universal")
+        args = tuple(_term(a) for a in e.fluent.args)
+        if e.fluent.type.is_bool_type():
+            if not e.value.is_bool_constant() or not e.is_assignment():
+                raise Unsupported(f"the effect '{e}' of {action.name} assigns a non-constant truth value")
+            (add if e.value.bool_constant_value() else delete).append(m.Atom(e.fluent.fluent().name, args))
+            continue
+        op = "assign" if e.is_assignment() else ("increase" if e.is_increase() else "decrease")
+        if op == "assign" and not e.is_assignment():
+            raise Unsupported(f"the effect '{e}' of {action.name} is not supported")
+        numeric.append(m.NumericEffect(op, m.FluentTerm(e.fluent.fluent().name, args), _expr(e.value)))
+    return add, delete, numeric
+
+
+def _bounds(fluent: Any) -> tuple[float | None, float | None]:
+    t = fluent.type
+    if not (t.is_int_type() or t.is_real_type()):
+        return None, None
+    lo, hi = t.lower_bound, t.upper_bound
+    return (None if lo is None else float(Fraction(lo))), (None if hi is None else float(Fraction(hi)))
+
+
+def _bound_conditions(action: Any, effects: list[m.NumericEffect]) -> list[m.Comparison]:
+    """UP's bounded types as preconditions: the value each effect gives a bounded fluent stays in its bounds.
+
+    UP checks the bounds as state invariants after every step; effects read
+    the state before the step, so the value after is known before it.
+    """
+    out: list[m.Comparison] = []
+    bounds = {f.name: _bounds(f) for f in {e.fluent.fluent() for e in action.effects}}
+    for e in effects:
+        lo, hi = bounds.get(e.fluent.function, (None, None))
+        if lo is None and hi is None:
+            continue
+        after: m.Expr = e.expr if e.op == "assign" else m.Op("+" if e.op == "increase" else "-", (e.fluent, e.expr))
+        if lo is not None:
+            out.append(m.Comparison(">=", after, m.Number(lo)))
+        if hi is not None:
+            out.append(m.Comparison("<=", after, m.Number(hi)))
+    return out
+
+
+def _action(action: Any) -> m.Action:
+    if not isinstance(action, upm.InstantaneousAction):
+        raise Unsupported(f"{action.name} is not an instantaneous action")
+    params = []
+    for p in action.parameters:
+        if not p.type.is_user_type():
+            raise Unsupported(f"parameter {p.name} of {action.name} is not an object")
+        params.append(m.Parameter(_name(p.name), (p.type.name,)))
+    conditions = [c for pre in action.preconditions for c in _conditions(pre)]
+    add, delete, numeric = _effects(action)
+    conditions.extend(_bound_conditions(action, numeric))
+    return m.Action(
+        name=action.name,
+        parameters=tuple(params),
+        preconditions=tuple(c for c in conditions if not isinstance(c, m.Comparison)),
+        num_preconditions=tuple(c for c in conditions if isinstance(c, m.Comparison)),
+        add=tuple(add),
+        delete=tuple(delete),
+        num_effects=tuple(numeric),
+        modalities=(m.Modality(m.DEFAULT_MODALITY),),
+    )
+
+
+def _signature(fluent: Any) -> m.Signature:
+    params = []
+    for p in fluent.signature:
+        if not p.type.is_user_type():
+            raise Unsupported(f"parameter {p.name} of fluent {fluent.name} is not an object")
+        params.append(m.Parameter(_name(p.name), (p.type.name,)))
+    return m.Signature(fluent.name, tuple(params))
+
+
+def _types(problem: Any) -> tuple[tuple[str, str], ...]:
+    out = []
+    for t in problem.user_types:
+        if t.name == "object":
+            continue  # flexrr's root type
+        out.append((t.name, t.father.name if t.father is not None else "object"))
+    return tuple(out)
+
+
+def _metric(problem: Any) -> m.Metric | None:
+    for q in problem.quality_metrics:
+        if q.is_minimize_expression_on_final_state():
+            return m.Metric("minimize", _expr(q.expression))
+        if q.is_maximize_expression_on_final_state():
+            return m.Metric("maximize", _expr(q.expression))
+    return None  # plan length and action costs: flexrr's planner does not optimise them
+
+
+def _init(problem: Any) -> tuple[list[m.Atom], list[tuple[m.FluentTerm, float]]]:
+    atoms: list[m.Atom] = []
+    values: list[tuple[m.FluentTerm, float]] = []
+    try:
+        init = problem.initial_values
+    except Exception:  # a fluent without a default and without a value: take the explicit ones
+        init = problem.explicit_initial_values
+    for fexp, value in init.items():
+        args = tuple(_term(a) for a in fexp.args)
+        if fexp.type.is_bool_type():
+            if value.bool_constant_value():
+                atoms.append(m.Atom(fexp.fluent().name, args))
+            continue
+        if not (value.is_int_constant() or value.is_real_constant()):
+            continue  # an undefined numeric value
+        number = _number(value.constant_value()).value
+        lo, hi = _bounds(fexp.fluent())
+        if (lo is not None and number < lo) or (hi is not None and number > hi):
+            raise Unsupported(f"the initial value {number:g} of {fexp} is outside its type's bounds")
+        values.append((m.FluentTerm(fexp.fluent().name, args), number))
+    return atoms, values
+
+
+def _check_undefined(task: Task) -> None:
+    """UP makes a step that reads an undefined value inapplicable; flexrr's predictor would carry it on."""
+    undefined = {i for i, v in enumerate(task.init.values) if math.isnan(v)}
+    if not undefined:
+        return
+    for action in task.actions:
+        for modality in action.modalities:
+            for e in modality.effects:
+                if e.expr.fluents() & undefined or (e.op != "assign" and e.target in undefined):
+                    raise Unsupported(
+                        f"{action.name} reads {task.fluents[e.target] if e.target in undefined else 'a fluent'} "
+                        "that the initial state leaves undefined (UP and flexrr differ on such steps)"
+                    )
+
+
+def check_kind(problem: Any) -> None:
+    """Raise Unsupported unless ``problem`` is an action-based problem with no time, processes or hierarchy."""
+    if not isinstance(problem, upm.Problem) or type(problem) is not upm.Problem:
+        raise Unsupported(f"a {type(problem).__name__} is not a classical or numeric planning problem")
+    from flexrr.up.kind import unsupported_features
+
+    bad = unsupported_features(problem.kind)
+    if bad:
+        raise Unsupported("unsupported features: " + ", ".join(bad))
+
+
+def lift(problem: Any) -> tuple[m.Domain, m.Problem]:
+    """The UP problem as flexrr's lifted, plain (one modality per action) domain and problem."""
+    check_kind(problem)
+    for f in problem.fluents:
+        if not (f.type.is_bool_type() or f.type.is_int_type() or f.type.is_real_type()):
+            raise Unsupported(f"fluent {f.name} has type {f.type}: only truth values and numbers")
+    predicates = tuple(_signature(f) for f in problem.fluents if f.type.is_bool_type())
+    functions = tuple(_signature(f) for f in problem.fluents if not f.type.is_bool_type())
+    name = problem.name or "up-problem"
+    domain = m.Domain(
+        name=name,
+        requirements=REQUIREMENTS,
+        types=_types(problem),
+        constants=(),
+        predicates=predicates,
+        functions=functions,
+        actions=tuple(_action(a) for a in problem.actions),
+        path=f"<UP problem {name}>",
+    )
+    atoms, values = _init(problem)
+    goal = tuple(c for g in problem.goals for c in _conditions(g))
+    prob = m.Problem(
+        name=name,
+        domain_name=name,
+        objects=tuple((o.name, o.type.name) for o in problem.all_objects),
+        init_atoms=tuple(atoms),
+        init_values=tuple(values),
+        goal=goal,
+        metric=_metric(problem),
+        path=f"<UP problem {name}>",
+    )
+    return domain, prob
+
+
+def regroup(domain: m.Domain, modality_map: Mapping[str, tuple[str, str]] | None = None) -> m.Domain:
+    """Recover the MMAs of a flattened domain: by ``modality_map`` (flat → (action, modality)) or by compacting."""
+    if modality_map is None:
+        return compact(domain)
+    groups: dict[str, list[tuple[m.Action, str]]] = {}
+    kept: list[m.Action] = []
+    for a in domain.actions:
+        target = modality_map.get(a.name)
+        if target is None:
+            kept.append(a)
+        else:
+            groups.setdefault(target[0], []).append((a, target[1]))
+    for mma, members in groups.items():
+        first = members[0][0]
+        modalities = []
+        for a, mod in members:
+            if [p.types for p in a.parameters] != [p.types for p in first.parameters]:
+                raise Unsupported(f"{a.name} and {first.name} cannot be modalities of {mma}: parameters differ")
+            rename = {p.name: q.name for p, q in zip(a.parameters, first.parameters, strict=True)}
+            if rename != {p.name: p.name for p in a.parameters}:
+                raise Unsupported(f"{a.name} names its parameters unlike {first.name}")
+            modalities.append(m.Modality(mod, a.num_preconditions, a.num_effects))
+        kept.append(
+            m.Action(
+                name=mma,
+                parameters=first.parameters,
+                preconditions=first.preconditions,
+                num_preconditions=(),
+                add=first.add,
+                delete=first.delete,
+                num_effects=(),
+                modalities=tuple(modalities),
+            )
+        )
+    return m.Domain(
+        domain.name,
+        (*domain.requirements, ":multi-modality"),
+        domain.types,
+        domain.constants,
+        domain.predicates,
+        domain.functions,
+        tuple(kept),
+        domain.path,
+    )
+
+
+def read_modality_map(path: str | Path) -> dict[str, tuple[str, str]]:
+    """The JSON map ``flexrr flatten --map`` writes: ``{flat: {"action": a, "modality": m}}``."""
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise Unsupported(f"cannot read the modality map {path}: {exc}") from None
+    if not isinstance(doc, dict):
+        raise Unsupported(f"{path}: the modality map must be a JSON object")
+    out: dict[str, tuple[str, str]] = {}
+    for flat, entry in doc.items():
+        if not (isinstance(entry, dict) and isinstance(entry.get("action"), str)):
+            raise Unsupported(f"{path}: entry {flat!r} needs an 'action' and a 'modality'")
+        out[str(flat)] = (entry["action"], str(entry.get("modality", m.DEFAULT_MODALITY)))
+    return out
+
+
+def from_up(
+    problem: Any,
+    *,
+    modalities: bool | Mapping[str, tuple[str, str]] = False,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> Converted:
+    """Ground a UP problem into a flexrr task; ``modalities``: recover MMAs (True: by compacting; a map)."""
+    plain, prob = lift(problem)
+    grouped = modalities is not False
+    domain = plain
+    names = {a.name: (a.name, m.DEFAULT_MODALITY) for a in plain.actions}
+    if grouped:
+        given = None if modalities is True else modalities
+        domain = regroup(plain, given)  # type: ignore[arg-type]
+        names = _group_names(plain, domain)
+    task = ground(domain, prob, tolerance=tolerance)
+    _check_undefined(task)
+    return Converted(domain, prob, task, problem, grouped, names)
+
+
+def _group_names(plain: m.Domain, grouped: m.Domain) -> dict[str, tuple[str, str]]:
+    """Each plain action's (MMA, modality) in ``grouped`` (names as compact and flatten --map give them)."""
+    out: dict[str, tuple[str, str]] = {}
+    for a in grouped.actions:
+        for mod in a.modalities:
+            for candidate in (flat_name(a, mod.name), mod.name, a.name):
+                if candidate in out:
+                    continue
+                if plain.action(candidate) is not None:
+                    out[candidate] = (a.name, mod.name)
+                    break
+    missing = [a.name for a in plain.actions if a.name not in out]
+    if missing:
+        raise Unsupported(f"cannot tell which modality {missing[0]} is")
+    return out
+
+
+# ---------------------------------------------------------------- plans
+
+
+def plan_lines(up_plan: Any, names: Mapping[str, tuple[str, str]] | None = None) -> list[PlanLine]:
+    """A UP sequential plan as plan lines (``names``: UP action → (flexrr action, modality))."""
+    if not isinstance(up_plan, upp.SequentialPlan):
+        raise Unsupported(f"a {type(up_plan).__name__} is not a sequential plan")
+    lines = []
+    for k, ai in enumerate(up_plan.actions):
+        args = []
+        for p in ai.actual_parameters:
+            if not p.is_object_exp():
+                raise Unsupported(f"step {k + 1} {ai}: parameter {p} is not an object")
+            args.append(p.object().name)
+        target = (names or {}).get(ai.action.name)
+        if target is None:
+            lines.append(PlanLine(ai.action.name, tuple(args), None, Pos(k + 1, 1)))
+        else:
+            modality = None if target[1] == m.DEFAULT_MODALITY else target[1]
+            lines.append(PlanLine(target[0], tuple(args), modality, Pos(k + 1, 1)))
+    return lines
+
+
+def plan_from_up(converted: Converted, up_plan: Any) -> Plan:
+    """Bind a UP sequential plan to the converted task (raises InputError for a plan of another problem)."""
+    return bind_plan(converted.task, plan_lines(up_plan, converted.names), "<UP plan>")
+
+
+def plan_to_up(converted: Converted, plan: Plan) -> Any:
+    """A flexrr plan as a UP sequential plan of the converted UP problem (its own, flattened, actions)."""
+    up_problem = converted.up_problem
+    objects = {o.name: o for o in up_problem.all_objects}
+    actions = []
+    for step in plan:
+        action = up_problem.action(converted.up_name(step.action.schema, step.modality.name))
+        actions.append(upp.ActionInstance(action, tuple(objects[a] for a in step.action.args)))
+    return upp.SequentialPlan(actions)
+
+
+# ---------------------------------------------------------------- model → UP
+
+
+def _up_type(types: dict[str, Any], parents: dict[str, str], rooted: bool, name: str) -> Any:
+    """The UP user type ``name``; ``rooted``: ``object`` is a type of its own, the root of the others."""
+    if name not in types:
+        parent = parents.get(name, "object")
+        top = name == "object" or (parent == "object" and not rooted)
+        types[name] = ups.UserType(name, None if top else _up_type(types, parents, rooted, parent))
+    return types[name]
+
+
+class _ToUp:
+    """Builds a UP problem from a flattened lifted domain and a problem."""
+
+    def __init__(self, domain: m.Domain, problem: m.Problem) -> None:
+        self.domain = domain
+        objects = [*domain.constants, *problem.objects]
+        used = {t for _, t in objects} | {t for a in domain.actions for p in a.parameters for t in p.types}
+        used |= {t for s in (*domain.predicates, *domain.functions) for p in s.parameters for t in p.types}
+        self.parents = dict(domain.types)
+        self.rooted = "object" in used
+        self.types: dict[str, Any] = {}
+        self.up = ups.Problem(problem.name)
+        self.fluents: dict[str, Any] = {}
+        for sig in domain.predicates:
+            self.fluents[sig.name] = ups.Fluent(sig.name, ups.BoolType(), **self._params(sig.parameters))
+        for sig in domain.functions:
+            self.fluents[sig.name] = ups.Fluent(sig.name, ups.RealType(), **self._params(sig.parameters))
+        for f in self.fluents.values():
+            self.up.add_fluent(f, default_initial_value=False if f.type.is_bool_type() else None)
+        self.objects = {n: ups.Object(n, self.type(t)) for n, t in objects}
+        self.up.add_objects(self.objects.values())
+
+    def type(self, name: str) -> Any:
+        return _up_type(self.types, self.parents, self.rooted, name)
+
+    def _params(self, params: tuple[m.Parameter, ...]) -> dict[str, Any]:
+        out = {}
+        for p in params:
+            if len(p.types) != 1:
+                raise Unsupported(f"parameter {p.name} has the type (either {' '.join(p.types)})")
+            out[p.name.lstrip("?")] = self.type(p.types[0])
+        return out
+
+    def term(self, t: m.Term, scope: dict[str, Any]) -> Any:
+        return scope[t.name.lstrip("?")] if t.is_variable else ups.ObjectExp(self.objects[t.name])
+
+    def expr(self, e: m.Expr, scope: dict[str, Any]) -> Any:
+        em = self.up.environment.expression_manager
+        if isinstance(e, m.Number):
+            v = e.value
+            return em.Int(int(v)) if v == int(v) else em.Real(Fraction(v))
+        if isinstance(e, m.FluentTerm):
+            return self.fluents[e.function](*(self.term(t, scope) for t in e.args))
+        args = [self.expr(a, scope) for a in e.args]
+        if e.op == "-" and len(args) == 1:
+            return em.Minus(0, args[0])
+        return {"+": em.Plus, "-": em.Minus, "*": em.Times, "/": em.Div}[e.op](*args)
+
+    def condition(self, c: m.Condition, scope: dict[str, Any]) -> Any:
+        em = self.up.environment.expression_manager
+        if isinstance(c, m.Literal):
+            atom = self.fluents[c.atom.predicate](*(self.term(t, scope) for t in c.atom.args))
+            return atom if c.positive else em.Not(atom)
+        if isinstance(c, m.Equality):
+            eq = em.Equals(self.term(c.left, scope), self.term(c.right, scope))
+            return eq if c.positive else em.Not(eq)
+        lhs, rhs = self.expr(c.lhs, scope), self.expr(c.rhs, scope)
+        build = {"<": em.LT, "<=": em.LE, "=": em.Equals, ">=": em.GE, ">": em.GT}[c.op]
+        return build(lhs, rhs)
+
+    def action(self, a: m.Action) -> Any:
+        act = ups.InstantaneousAction(a.name, **self._params(a.parameters))
+        scope = {p.name: act.parameter(p.name) for p in act.parameters}
+        for c in (*a.preconditions, *a.num_preconditions):
+            act.add_precondition(self.condition(c, scope))
+        for atom in a.delete:
+            act.add_effect(self.fluents[atom.predicate](*(self.term(t, scope) for t in atom.args)), False)
+        for atom in a.add:
+            act.add_effect(self.fluents[atom.predicate](*(self.term(t, scope) for t in atom.args)), True)
+        for e in a.num_effects:
+            target = self.expr(e.fluent, scope)
+            value = self.expr(e.expr, scope)
+            if e.op == "assign":
+                act.add_effect(target, value)
+            elif e.op == "increase":
+                act.add_increase_effect(target, value)
+            elif e.op == "decrease":
+                act.add_decrease_effect(target, value)
+            else:
+                scale = value if e.op == "scale-up" else self.up.environment.expression_manager.Div(1, value)
+                act.add_effect(target, self.up.environment.expression_manager.Times(target, scale))
+        return act
+
+
+def to_up(domain: m.Domain, problem: m.Problem) -> tuple[Any, FlatteningMap]:
+    """A UP problem for an MMA domain and problem (flattened), and the map back to the modalities."""
+    flat, fmap = flatten(domain)
+    build = _ToUp(flat, problem)
+    for a in flat.actions:
+        build.up.add_action(build.action(a))
+    for atom in problem.init_atoms:
+        build.up.set_initial_value(build.fluents[atom.predicate](*(build.term(t, {}) for t in atom.args)), True)
+    for fluent, value in problem.init_values:
+        build.up.set_initial_value(build.expr(fluent, {}), build.expr(m.Number(value), {}))
+    for c in problem.goal:
+        build.up.add_goal(build.condition(c, {}))
+    if problem.metric is not None:
+        expr = build.expr(problem.metric.expr, {})
+        metric = (
+            upm.metrics.MinimizeExpressionOnFinalState(expr)
+            if problem.metric.direction == "minimize"
+            else upm.metrics.MaximizeExpressionOnFinalState(expr)
+        )
+        build.up.add_quality_metric(metric)
+    return build.up, fmap
+
+
+def task_to_up(converted_or_task: Task) -> Any:
+    """The UP problem of a grounded task's lifted domain and problem."""
+    return to_up(converted_or_task.domain, converted_or_task.problem)[0]
+
+
+__all__ = [
+    "Converted",
+    "Unsupported",
+    "flat_name",
+    "from_up",
+    "ipc_plan_text",
+    "ipc_step",
+    "lift",
+    "plan_from_up",
+    "plan_lines",
+    "plan_to_up",
+    "read_modality_map",
+    "regroup",
+    "to_up",
+]
