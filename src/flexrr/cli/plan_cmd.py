@@ -13,7 +13,7 @@ from flexrr.errors import UsageError
 from flexrr.plan.planner import SEARCHES, PlanStatus
 from flexrr.plan.registry import PLANNER_NAMES, make_planner
 from flexrr.simulate.predict import Status, predict
-from flexrr.task.plan import plan_text
+from flexrr.task.plan import ipc_plan_text, plan_text
 
 
 def add_parser(sub: Any) -> None:
@@ -41,6 +41,11 @@ def add_parser(sub: Any) -> None:
         "--timeout", type=float, default=60.0, metavar="S", help="time budget in seconds (default 60)"
     )
     p.add_argument("-o", "--output", metavar="PLAN", help="also write the plan to this file")
+    p.add_argument(
+        "--ipc",
+        action="store_true",
+        help="write the plan in the IPC/VAL form: flattened names such as (drive_cruise r1 a b), no @modality",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_plan)
@@ -70,7 +75,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     valid = None
     if result.status is PlanStatus.SOLVED:
         valid = predict(task, result.plan, state).status is Status.VALID
-    text = plan_text(result.plan)
+    text = ipc_plan_text(result.plan) if args.ipc else plan_text(result.plan)
     if args.output and result.status is PlanStatus.SOLVED:
         try:
             with open(args.output, "w", encoding="utf-8") as fh:

@@ -20,6 +20,7 @@ from flexrr.plan.registry import PLANNER_NAMES, make_planner
 from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND
 from flexrr.supervise.environment import SimulatedEnvironment
 from flexrr.supervise.events import read_events
+from flexrr.supervise.ipc_log import IpcEventLog
 from flexrr.supervise.log import EventLog
 from flexrr.supervise.loop import MODES, RESERVE, Config, RunSummary, supervise
 from flexrr.supervise.noise import parse_noise
@@ -76,6 +77,11 @@ def _common(p: argparse.ArgumentParser) -> None:
         f"(default {RESERVE:g}; 0: the thesis' purely reactive FLEX-RR)",
     )
     p.add_argument("--log", metavar="FILE", help="write the event log (JSON lines) here")
+    p.add_argument(
+        "--ipc",
+        action="store_true",
+        help="in the event log, also give every plan in the IPC/VAL form (plan_ipc: flattened names, no @)",
+    )
 
 
 def add_parsers(sub: Any) -> None:
@@ -251,7 +257,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError("--reserve must be between 0 and 10")
     task, plan, config, env = _setup(args)
     console = Console(highlight=False, soft_wrap=True)
-    log = EventLog(args.log, listener=None if args.json else Narrator(console, task))
+    listener = None if args.json else Narrator(console, task)
+    log = (
+        IpcEventLog(task, args.log, listener=listener) if args.ipc else EventLog(args.log, listener=listener)
+    )
     try:
         summary = supervise(task, plan, env, config, log)
     finally:

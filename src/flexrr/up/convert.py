@@ -166,7 +166,9 @@ def _bound_conditions(action: Any, effects: list[m.NumericEffect]) -> list[m.Com
         lo, hi = bounds.get(e.fluent.function, (None, None))
         if lo is None and hi is None:
             continue
-        after: m.Expr = e.expr if e.op == "assign" else m.Op("+" if e.op == "increase" else "-", (e.fluent, e.expr))
+        after: m.Expr = (
+            e.expr if e.op == "assign" else m.Op("+" if e.op == "increase" else "-", (e.fluent, e.expr))
+        )
         if lo is not None:
             out.append(m.Comparison(">=", after, m.Number(lo)))
         if hi is not None:
@@ -312,35 +314,16 @@ def regroup(domain: m.Domain, modality_map: Mapping[str, tuple[str, str]] | None
     if modality_map is None:
         return compact(domain)
     groups: dict[str, list[tuple[m.Action, str]]] = {}
-    kept: list[m.Action] = []
+    order: list[m.Action | str] = []  # the domain's order: an MMA where its first modality was
     for a in domain.actions:
         target = modality_map.get(a.name)
         if target is None:
-            kept.append(a)
-        else:
-            groups.setdefault(target[0], []).append((a, target[1]))
-    for mma, members in groups.items():
-        first = members[0][0]
-        modalities = []
-        for a, mod in members:
-            if [p.types for p in a.parameters] != [p.types for p in first.parameters]:
-                raise Unsupported(f"{a.name} and {first.name} cannot be modalities of {mma}: parameters differ")
-            rename = {p.name: q.name for p, q in zip(a.parameters, first.parameters, strict=True)}
-            if rename != {p.name: p.name for p in a.parameters}:
-                raise Unsupported(f"{a.name} names its parameters unlike {first.name}")
-            modalities.append(m.Modality(mod, a.num_preconditions, a.num_effects))
-        kept.append(
-            m.Action(
-                name=mma,
-                parameters=first.parameters,
-                preconditions=first.preconditions,
-                num_preconditions=(),
-                add=first.add,
-                delete=first.delete,
-                num_effects=(),
-                modalities=tuple(modalities),
-            )
-        )
+            order.append(a)
+            continue
+        if target[0] not in groups:
+            order.append(target[0])
+        groups.setdefault(target[0], []).append((a, target[1]))
+    kept = [item if isinstance(item, m.Action) else _merge(item, groups[item]) for item in order]
     return m.Domain(
         domain.name,
         (*domain.requirements, ":multi-modality"),
@@ -350,6 +333,30 @@ def regroup(domain: m.Domain, modality_map: Mapping[str, tuple[str, str]] | None
         domain.functions,
         tuple(kept),
         domain.path,
+    )
+
+
+def _merge(mma: str, members: list[tuple[m.Action, str]]) -> m.Action:
+    """Plain actions (with the same parameters and propositional part) as the modalities of one MMA."""
+    first = members[0][0]
+    modalities = []
+    for a, mod in members:
+        if [(p.name, p.types) for p in a.parameters] != [(p.name, p.types) for p in first.parameters]:
+            raise Unsupported(f"{a.name} and {first.name} cannot be modalities of {mma}: parameters differ")
+        if (a.preconditions, a.add, a.delete) != (first.preconditions, first.add, first.delete):
+            raise Unsupported(
+                f"{a.name} and {first.name} cannot be modalities of {mma}: propositional parts differ"
+            )
+        modalities.append(m.Modality(mod, a.num_preconditions, a.num_effects))
+    return m.Action(
+        name=mma,
+        parameters=first.parameters,
+        preconditions=first.preconditions,
+        num_preconditions=(),
+        add=first.add,
+        delete=first.delete,
+        num_effects=(),
+        modalities=tuple(modalities),
     )
 
 
@@ -548,7 +555,9 @@ def to_up(domain: m.Domain, problem: m.Problem) -> tuple[Any, FlatteningMap]:
     for a in flat.actions:
         build.up.add_action(build.action(a))
     for atom in problem.init_atoms:
-        build.up.set_initial_value(build.fluents[atom.predicate](*(build.term(t, {}) for t in atom.args)), True)
+        build.up.set_initial_value(
+            build.fluents[atom.predicate](*(build.term(t, {}) for t in atom.args)), True
+        )
     for fluent, value in problem.init_values:
         build.up.set_initial_value(build.expr(fluent, {}), build.expr(m.Number(value), {}))
     for c in problem.goal:

@@ -31,7 +31,7 @@ from flexrr.errors import FlexrrError, InputError
 from flexrr.plan.planner import SEARCHES, PlanResult, PlanStatus, plan
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
-from flexrr.simulate.predict import Prediction, Status, predict
+from flexrr.simulate.predict import Prediction, predict
 from flexrr.supervise.stability import items, stability
 from flexrr.task.plan import Plan
 from flexrr.up import kind as k
@@ -176,7 +176,11 @@ class FlexrrEngine(_Common, mixins.OneshotPlannerMixin, mixins.PlanValidatorMixi
             why = check.failure.describe() if check.failure else check.status.value
             notes.append(_log(LogLevel.ERROR, f"the plan found is not valid by the predictor: {why}"))
             return PlanGenerationResult(
-                PlanGenerationResultStatus.INTERNAL_ERROR, None, self.name, metrics=metrics, log_messages=notes
+                PlanGenerationResultStatus.INTERNAL_ERROR,
+                None,
+                self.name,
+                metrics=metrics,
+                log_messages=notes,
             )
         up_plan = plan_to_up(converted, result.plan)
         if output_stream is not None:
@@ -192,7 +196,9 @@ class FlexrrEngine(_Common, mixins.OneshotPlannerMixin, mixins.PlanValidatorMixi
         try:
             bound = plan_from_up(converted, plan)
         except Unsupported as exc:
-            return ValidationResult(ValidationResultStatus.UNKNOWN, self.name, [_log(LogLevel.ERROR, str(exc))])
+            return ValidationResult(
+                ValidationResultStatus.UNKNOWN, self.name, [_log(LogLevel.ERROR, str(exc))]
+            )
         except InputError as exc:  # a step names an action or object this problem does not have
             return ValidationResult(
                 ValidationResultStatus.INVALID,
@@ -280,7 +286,9 @@ class FlexrrRepairer(_Common, mixins.PlanRepairerMixin):  # type: ignore[misc]
             return _unsupported(self.name, str(exc))
         except InputError as exc:
             bound = None
-            notes = [_log(LogLevel.INFO, f"the plan is not a plan of this problem ({exc.message}): replanning")]
+            notes = [
+                _log(LogLevel.INFO, f"the plan is not a plan of this problem ({exc.message}): replanning")
+            ]
         else:
             notes = []
         done = self.repair_plan(converted, bound)
@@ -320,7 +328,9 @@ class FlexrrRepairer(_Common, mixins.PlanRepairerMixin):  # type: ignore[misc]
             )
             if result.status is Answer.RECONFIGURED and result.plan is not None:
                 s = stability(items(bound), items(result.plan))
-                text = f"reconfigured: {result.changed} modality change(s), stability {s:.3f} vs the input plan"
+                text = (
+                    f"reconfigured: {result.changed} modality change(s), stability {s:.3f} vs the input plan"
+                )
                 return Repair("reconfigure", result.plan, s, result.changed, text)
             why = f"no reconfiguration ({result.status.value}{': ' + result.detail if result.detail else ''})"
         else:
@@ -328,8 +338,8 @@ class FlexrrRepairer(_Common, mixins.PlanRepairerMixin):  # type: ignore[misc]
         found = plan(task, search=self.search, timeout_s=self.replan_timeout)
         if found.status is not PlanStatus.SOLVED:
             return Repair("replan", None, None, None, f"{why}; replanning: {found.status.value}")
-        s = stability(items(bound), items(found.plan)) if bound is not None else None
+        kept = stability(items(bound), items(found.plan)) if bound is not None else None
         text = f"{why}; replanned: {len(found.plan)} steps" + (
-            f", stability {s:.3f} vs the input plan" if s is not None else ""
+            f", stability {kept:.3f} vs the input plan" if kept is not None else ""
         )
-        return Repair("replan", found.plan, s, None, text)
+        return Repair("replan", found.plan, kept, None, text)

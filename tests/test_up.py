@@ -1,0 +1,269 @@
+"""flexrr inside Unified Planning: UP's own engine test cases, round trips, the §6.7 repairs, bad input."""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("unified_planning")
+
+from unified_planning.engines.results import PlanGenerationResultStatus, ValidationResultStatus
+from unified_planning.io import PDDLReader
+from unified_planning.plans import ActionInstance, SequentialPlan
+from unified_planning.shortcuts import OneshotPlanner, PlanRepairer, PlanValidator
+
+import flexrr
+import flexrr.up
+from conftest import BENCHMARKS, run_json
+from flexrr import domains
+from flexrr.simulate.apply import is_applicable
+from flexrr.simulate.predict import predict
+from flexrr.supervise.ipc_log import ipc_of
+from flexrr.task.plan import Step, ipc_step
+from flexrr.task.stateio import problem_from_observation, read_observation
+from flexrr.task.task import State, Task
+from flexrr.up import suite
+from flexrr.up.convert import Unsupported, from_up, to_up
+
+# ------------------------------------------------------------------ UP's own engine test cases
+
+
+@pytest.fixture(scope="module")
+def cases() -> list[suite.Case]:
+    loaded, _ = suite.load_cases()
+    return loaded
+
+
+@pytest.mark.parametrize(
+    "mode,engine", [("oneshot", "flexrr"), ("validation", "flexrr"), ("repair", "flexrr-repair")]
+)
+def test_up_engine_test_cases(cases: list[suite.Case], mode: str, engine: str) -> None:
+    outcomes = suite.run(cases, engine, mode, timeout=5.0)
+    errors = [f"{o.case}: {o.status} {o.error}" for o in outcomes if o.error]
+    assert not errors, "\n".join(errors)
+    supported = [o for o in outcomes if o.supported]
+    assert len(supported) >= 20  # UP's numeric and classical cases (the README's table counts them)
+    if mode == "validation":
+        assert all(o.valid is True for o in supported)  # every verdict is UP's validator's
+    else:
+        assert all(o.valid is True for o in supported if o.solved)
+        assert sum(o.solved for o in supported) >= len(supported) - 1
+
+
+def test_engines_are_found_by_name_and_routed_by_kind(cases: list[suite.Case]) -> None:
+    with OneshotPlanner(name="flexrr") as planner:
+        kinds = [planner.supports(c.problem.kind) for c in cases]
+    assert any(kinds) and not all(kinds)  # temporal, hierarchical, ... cases are declared unsupported
+    with PlanValidator(name="flexrr") as v, PlanRepairer(name="flexrr-repair") as r:
+        assert v.name == "flexrr" and r.name == "flexrr-repair"
+    assert flexrr.up.register() == ["flexrr", "flexrr-repair"]  # idempotent
+
+
+# ------------------------------------------------------------------ bad input through UP
+
+
+def _case(cases: list[suite.Case], name: str) -> suite.Case:
+    return next(c for c in cases if c.name == name)
+
+
+def test_an_unsupported_kind_gets_unsupported_problem_not_an_exception(cases: list[suite.Case]) -> None:
+    temporal = _case(cases, "examples:matchcellar").problem
+    with OneshotPlanner(name="flexrr") as planner:
+        planner.skip_checks = True  # past UP's own kind check: the engine must say it, not crash
+        result = planner.solve(temporal, timeout=2)
+    assert result.status is PlanGenerationResultStatus.UNSUPPORTED_PROBLEM
+    assert result.log_messages and "CONTINUOUS_TIME" in result.log_messages[0].message
+    disjunctive = _case(
+        cases, "up_test_cases:builtin.numeric.simple_linear_conditions:negative_linear_conditions"
+    )
+    with PlanValidator(name="flexrr") as validator:
+        verdict = validator.validate(disjunctive.problem, disjunctive.valid_plans[0])
+    assert verdict.status is ValidationResultStatus.UNKNOWN
+    assert verdict.log_messages and "disjunction" in verdict.log_messages[0].message
+    with PlanRepairer(name="flexrr-repair") as repairer:
+        repairer.skip_checks = True
+        assert (
+            repairer.repair(temporal, SequentialPlan([])).status
+            is PlanGenerationResultStatus.UNSUPPORTED_PROBLEM
+        )
+
+
+def test_a_plan_for_another_problem_is_invalid_and_says_so(cases: list[suite.Case]) -> None:
+    robot, blocks = (
+        _case(cases, "examples:robot").problem,
+        _case(cases, "examples:robot_loader").valid_plans[0],
+    )
+    with PlanValidator(name="flexrr") as validator:
+        verdict = validator.validate(robot, blocks)
+    assert verdict.status is ValidationResultStatus.INVALID
+    assert verdict.log_messages and "not a plan of this problem" in verdict.log_messages[0].message
+    with PlanRepairer(name="flexrr-repair", params={"replan_timeout": 5}) as repairer:
+        repaired = repairer.repair(robot, blocks)
+    assert repaired.status is PlanGenerationResultStatus.SOLVED_SATISFICING
+    assert repaired.metrics and repaired.metrics["repair"] == "replan"
+
+
+def test_the_validator_names_the_failing_step_and_condition() -> None:
+    loaded = flexrr.load("zenotravel", "fig6-7", "fig6-7", state="fig6-8")
+    up_problem, _ = to_up(loaded.domain, _observed_problem("zenotravel", "fig6-7", "fig6-8"))
+    plan = _up_plan(up_problem, loaded.plan[3:] if loaded.plan else ())
+    with PlanValidator(name="flexrr") as validator:
+        verdict = validator.validate(up_problem, plan)
+    assert verdict.status is ValidationResultStatus.INVALID
+    text = verdict.log_messages[0].message if verdict.log_messages else ""
+    assert "partially-valid" in text and "fuel f1" in text, text
+    with PlanValidator(name="sequential_plan_validator") as reference:
+        assert reference.validate(up_problem, plan).status is ValidationResultStatus.INVALID
+
+
+# ------------------------------------------------------------------ the §6.7 repairs, given as UP problems
+
+# (domain, problem, events, observed state, step after which it is observed)
+THESIS_EXAMPLES = [
+    ("rover", "fig6-2", "scenario1", "scenario1", 1),
+    ("rover", "fig6-2", "scenario2", "scenario2", 2),
+    ("zenotravel", "fig6-7", "fig6-8", "fig6-8", 3),
+    ("zenotravel", "fig6-7", "fig6-9", "fig6-9", 3),
+]
+
+
+def _observed_problem(domain: str, problem: str, state: str) -> flexrr.lang.model.Problem:  # type: ignore[name-defined]
+    loaded = flexrr.load(domain, problem)
+    path = domains.resolve_in(domains.resolve_domain(domain), state, "state")
+    return problem_from_observation(loaded.problem, read_observation(path, loaded.domain, loaded.problem))
+
+
+def _up_plan(up_problem: object, steps: tuple[Step, ...]) -> SequentialPlan:
+    objects = {o.name: o for o in up_problem.all_objects}  # type: ignore[attr-defined]
+    out = []
+    for step in steps:
+        name = ipc_step(step)[1:-1].split()[0]
+        out.append(ActionInstance(up_problem.action(name), [objects[a] for a in step.action.args]))  # type: ignore[attr-defined]
+    return SequentialPlan(out)
+
+
+@pytest.mark.parametrize("domain,problem,events,state,step", THESIS_EXAMPLES)
+def test_the_repairer_returns_flexrr_runs_repairs(
+    tmp_path: Path, domain: str, problem: str, events: str, state: str, step: int
+) -> None:
+    log = tmp_path / "run.jsonl"
+    run_json("run", domain, problem, problem, "--events", events, "--reserve", "0", "--log", str(log))
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    repairs = [r for e in records if e["event"] == "step" for r in e.get("repairs", []) if "plan" in r]
+    assert len(repairs) == 1
+    expected = repairs[0]
+    loaded = flexrr.load(domain, problem, problem)
+    assert loaded.plan is not None
+    up_problem, fmap = to_up(loaded.domain, _observed_problem(domain, problem, state))
+    modality_map = {flat: (action, modality) for flat, action, modality in fmap.entries}
+    params = {"modality_map": modality_map, "replan_timeout": 30}
+    with PlanRepairer(name="flexrr-repair", params=params) as repairer:
+        result = repairer.repair(up_problem, _up_plan(up_problem, loaded.plan[step:]))
+    assert result.status is PlanGenerationResultStatus.SOLVED_SATISFICING
+    assert result.metrics is not None and result.metrics["repair"] == expected["kind"]
+    got = [f"({a.action.name} {' '.join(str(p) for p in a.actual_parameters)})" for a in result.plan.actions]
+    want = ipc_of(loaded.task, expected["plan"]).splitlines()[step:]
+    if expected["kind"] == "reconfigure":
+        assert got == want  # the same modalities changed, step by step
+    else:  # a replan from a task grounded from the observed state: ties may break another way
+        assert len(got) == len(want) and sorted(got) == sorted(want), (got, want)
+    with PlanValidator(name="sequential_plan_validator") as reference:
+        assert reference.validate(up_problem, result.plan).status is ValidationResultStatus.VALID
+
+
+def test_the_modality_groups_are_recovered_without_a_map() -> None:
+    loaded = flexrr.load("zenotravel", "fig6-7", "fig6-7")
+    up_problem, _ = to_up(loaded.domain, loaded.problem)
+    converted = from_up(up_problem, modalities=True)
+    assert {a.name: sorted(m.name for m in a.modalities) for a in converted.domain.actions} == {
+        a.name: sorted(m.name for m in a.modalities) for a in loaded.domain.actions
+    }
+
+
+# ------------------------------------------------------------------ round trips
+
+
+def _walk(task: Task, steps: int, seed: int) -> tuple[list[str], State]:
+    """A random walk of applicable (action, modality) pairs, by name: the same on equal tasks."""
+    rng = random.Random(seed)
+    state, names = task.init, []
+    by_name = sorted(task.actions, key=lambda a: a.name)
+    for _ in range(steps):
+        options = [Step(a, m) for a in by_name for m in a.modalities if is_applicable(task, state, a, m)]
+        if not options:
+            break
+        chosen = rng.choice(options)
+        names.append(f"{chosen.action.name} @{chosen.modality.name}")
+        state = predict(task, (chosen,), state).final_state
+    return names, state
+
+
+def _same_task(a: Task, b: Task) -> None:
+    assert sorted((x.name, tuple(m.name for m in x.modalities)) for x in a.actions) == sorted(
+        (x.name, tuple(m.name for m in x.modalities)) for x in b.actions
+    )
+    walk_a, end_a = _walk(a, 12, 7)
+    walk_b, end_b = _walk(b, 12, 7)
+    assert walk_a == walk_b
+    assert a.atom_names(end_a) == b.atom_names(end_b)
+    assert a.fluent_values(end_a) == pytest.approx(b.fluent_values(end_b))
+
+
+@pytest.mark.parametrize("name", domains.shipped())
+def test_shipped_domains_round_trip(name: str) -> None:
+    for problem in sorted(Path(domains.resolve_domain(name)).parent.glob("*.pddl")):
+        if problem.name == "domain.pddl":
+            continue
+        loaded = flexrr.load(name, problem)
+        up_problem, _ = to_up(loaded.domain, loaded.problem)  # flexrr → UP
+        back = from_up(up_problem, modalities=True)  # UP → flexrr, modalities recovered
+        _same_task(loaded.task, back.task)
+        again = from_up(to_up(back.domain, back.problem)[0], modalities=True)  # → UP → flexrr
+        _same_task(back.task, again.task)
+
+
+def _corpus() -> list[tuple[Path, Path]]:
+    if not BENCHMARKS.is_dir():
+        return []
+    return [
+        (d, p) for d in sorted(BENCHMARKS.glob("*/domain.pddl")) for p in sorted(d.parent.glob("p*.pddl"))
+    ]
+
+
+CORPUS = _corpus()
+QUICK = [(d, p) for d, p in CORPUS if p.stem in ("p01", "p02")]
+
+
+def _round_trip(domain: Path, problem: Path) -> None:
+    reference = flexrr.load(domain, problem)
+    try:
+        up_problem = PDDLReader().parse_problem(str(domain), str(problem))
+    except Exception as exc:  # UP's reader: e.g. `total-time` in a metric, `- number` parameters
+        pytest.skip(f"UP cannot read {problem}: {str(exc)[:80]}")
+    try:
+        converted = from_up(up_problem)  # UP → flexrr
+    except Unsupported as exc:
+        pytest.skip(f"flexrr does not support {problem} as UP gives it: {exc}")
+    _same_task(reference.task, converted.task)
+    again = from_up(to_up(converted.domain, converted.problem)[0])  # → UP → flexrr
+    _same_task(converted.task, again.task)
+
+
+@pytest.mark.parametrize("domain,problem", QUICK, ids=[f"{d.parent.name}/{p.stem}" for d, p in QUICK])
+def test_benchmarks_round_trip(domain: Path, problem: Path) -> None:
+    _round_trip(domain, problem)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("domain,problem", CORPUS, ids=[f"{d.parent.name}/{p.stem}" for d, p in CORPUS])
+def test_benchmarks_round_trip_all(domain: Path, problem: Path) -> None:
+    _round_trip(domain, problem)
+
+
+def test_the_corpus_is_there_or_skipped_with_a_reason() -> None:
+    if not CORPUS:
+        pytest.skip("../shared/benchmarks is absent")
+    assert len(QUICK) == 14
