@@ -12,21 +12,23 @@ pytest.importorskip("unified_planning")
 
 from unified_planning.engines.results import PlanGenerationResultStatus, ValidationResultStatus
 from unified_planning.io import PDDLReader
-from unified_planning.plans import ActionInstance, SequentialPlan
+from unified_planning.plans import SequentialPlan
 from unified_planning.shortcuts import OneshotPlanner, PlanRepairer, PlanValidator
 
 import flexrr
 import flexrr.up
 from conftest import BENCHMARKS, run_json
 from flexrr import domains
+from flexrr.plan.planner import plan
 from flexrr.simulate.apply import is_applicable
 from flexrr.simulate.predict import predict
 from flexrr.supervise.ipc_log import ipc_of
-from flexrr.task.plan import Step, ipc_step
+from flexrr.task.ground import ground
+from flexrr.task.plan import Step, ipc_plan_text
 from flexrr.task.stateio import problem_from_observation, read_observation
 from flexrr.task.task import State, Task
 from flexrr.up import suite
-from flexrr.up.convert import Unsupported, from_up, to_up
+from flexrr.up.convert import Unsupported, from_up, loaded_to_up, steps_to_up, to_up
 
 # ------------------------------------------------------------------ UP's own engine test cases
 
@@ -107,9 +109,8 @@ def test_a_plan_for_another_problem_is_invalid_and_says_so(cases: list[suite.Cas
 
 
 def test_the_validator_names_the_failing_step_and_condition() -> None:
-    loaded = flexrr.load("zenotravel", "fig6-7", "fig6-7", state="fig6-8")
-    up_problem, _ = to_up(loaded.domain, _observed_problem("zenotravel", "fig6-7", "fig6-8"))
-    plan = _up_plan(up_problem, loaded.plan[3:] if loaded.plan else ())
+    up_problem, whole, _ = loaded_to_up(flexrr.load("zenotravel", "fig6-7", "fig6-7", state="fig6-8"))
+    plan = SequentialPlan(whole.actions[3:])
     with PlanValidator(name="flexrr") as validator:
         verdict = validator.validate(up_problem, plan)
     assert verdict.status is ValidationResultStatus.INVALID
@@ -136,15 +137,6 @@ def _observed_problem(domain: str, problem: str, state: str) -> flexrr.lang.mode
     return problem_from_observation(loaded.problem, read_observation(path, loaded.domain, loaded.problem))
 
 
-def _up_plan(up_problem: object, steps: tuple[Step, ...]) -> SequentialPlan:
-    objects = {o.name: o for o in up_problem.all_objects}  # type: ignore[attr-defined]
-    out = []
-    for step in steps:
-        name = ipc_step(step)[1:-1].split()[0]
-        out.append(ActionInstance(up_problem.action(name), [objects[a] for a in step.action.args]))  # type: ignore[attr-defined]
-    return SequentialPlan(out)
-
-
 @pytest.mark.parametrize("domain,problem,events,state,step", THESIS_EXAMPLES)
 def test_the_repairer_returns_flexrr_runs_repairs(
     tmp_path: Path, domain: str, problem: str, events: str, state: str, step: int
@@ -161,17 +153,31 @@ def test_the_repairer_returns_flexrr_runs_repairs(
     modality_map = {flat: (action, modality) for flat, action, modality in fmap.entries}
     params = {"modality_map": modality_map, "replan_timeout": 30}
     with PlanRepairer(name="flexrr-repair", params=params) as repairer:
-        result = repairer.repair(up_problem, _up_plan(up_problem, loaded.plan[step:]))
+        result = repairer.repair(up_problem, steps_to_up(up_problem, loaded.plan[step:]))
     assert result.status is PlanGenerationResultStatus.SOLVED_SATISFICING
     assert result.metrics is not None and result.metrics["repair"] == expected["kind"]
     got = [f"({a.action.name} {' '.join(str(p) for p in a.actual_parameters)})" for a in result.plan.actions]
     want = ipc_of(loaded.task, expected["plan"]).splitlines()[step:]
     if expected["kind"] == "reconfigure":
         assert got == want  # the same modalities changed, step by step
-    else:  # a replan from a task grounded from the observed state: ties may break another way
-        assert len(got) == len(want) and sorted(got) == sorted(want), (got, want)
+    else:
+        # flexrr run replans in the task grounded from the original problem; the UP problem starts in the
+        # observed state, and grounding from it orders the actions otherwise: the same steps (ties broken
+        # another way), and exactly flexrr's own replan of the observed problem
+        assert sorted(got) == sorted(want), (got, want)
+        observed = ground(loaded.domain, _observed_problem(domain, problem, state))
+        assert got == ipc_plan_text(plan(observed).plan).splitlines()
     with PlanValidator(name="sequential_plan_validator") as reference:
         assert reference.validate(up_problem, result.plan).status is ValidationResultStatus.VALID
+
+
+def test_ups_replanner_meta_engine_wraps_flexrr(cases: list[suite.Case]) -> None:
+    from unified_planning.shortcuts import Replanner
+
+    robot = _case(cases, "examples:robot").problem
+    with Replanner(problem=robot, name="replanner[flexrr]") as replanner:
+        result = replanner.resolve(timeout=5)
+    assert result.plan is not None and suite._reference_valid(robot, result.plan)
 
 
 def test_the_modality_groups_are_recovered_without_a_map() -> None:
@@ -241,12 +247,9 @@ def _round_trip(domain: Path, problem: Path) -> None:
     reference = flexrr.load(domain, problem)
     try:
         up_problem = PDDLReader().parse_problem(str(domain), str(problem))
-    except Exception as exc:  # UP's reader: e.g. `total-time` in a metric, `- number` parameters
-        pytest.skip(f"UP cannot read {problem}: {str(exc)[:80]}")
-    try:
-        converted = from_up(up_problem)  # UP → flexrr
-    except Unsupported as exc:
-        pytest.skip(f"flexrr does not support {problem} as UP gives it: {exc}")
+    except Exception:  # UP's reader: `total-time` in a metric, `(either ...)` types: start from flexrr's parse
+        up_problem, _ = to_up(reference.domain, reference.problem)
+    converted = from_up(up_problem)  # UP → flexrr
     _same_task(reference.task, converted.task)
     again = from_up(to_up(converted.domain, converted.problem)[0])  # → UP → flexrr
     _same_task(converted.task, again.task)

@@ -30,8 +30,10 @@ from flexrr.lang import model as m
 from flexrr.lang.flatten import FlatteningMap, compact, flat_name, flatten
 from flexrr.lang.planfile import PlanLine
 from flexrr.lang.syntax import Pos
+from flexrr.loading import Loaded
 from flexrr.task.ground import ground
 from flexrr.task.plan import Plan, bind_plan, ipc_plan_text, ipc_step
+from flexrr.task.stateio import observation_of, problem_from_observation
 from flexrr.task.task import DEFAULT_TOLERANCE, Task
 
 REQUIREMENTS = (":strips", ":typing", ":negative-preconditions", ":equality", ":numeric-fluents")
@@ -471,16 +473,20 @@ class _ToUp:
         self.domain = domain
         objects = [*domain.constants, *problem.objects]
         used = {t for _, t in objects} | {t for a in domain.actions for p in a.parameters for t in p.types}
-        used |= {t for s in (*domain.predicates, *domain.functions) for p in s.parameters for t in p.types}
+        used |= {self._common(p.types) for s in (*domain.predicates, *domain.functions) for p in s.parameters}
         self.parents = dict(domain.types)
         self.rooted = "object" in used
         self.types: dict[str, Any] = {}
         self.up = ups.Problem(problem.name)
         self.fluents: dict[str, Any] = {}
         for sig in domain.predicates:
-            self.fluents[sig.name] = ups.Fluent(sig.name, ups.BoolType(), **self._params(sig.parameters))
+            self.fluents[sig.name] = ups.Fluent(
+                sig.name, ups.BoolType(), **self._params(sig.parameters, True)
+            )
         for sig in domain.functions:
-            self.fluents[sig.name] = ups.Fluent(sig.name, ups.RealType(), **self._params(sig.parameters))
+            self.fluents[sig.name] = ups.Fluent(
+                sig.name, ups.RealType(), **self._params(sig.parameters, True)
+            )
         for f in self.fluents.values():
             self.up.add_fluent(f, default_initial_value=False if f.type.is_bool_type() else None)
         self.objects = {n: ups.Object(n, self.type(t)) for n, t in objects}
@@ -489,12 +495,24 @@ class _ToUp:
     def type(self, name: str) -> Any:
         return _up_type(self.types, self.parents, self.rooted, name)
 
-    def _params(self, params: tuple[m.Parameter, ...]) -> dict[str, Any]:
+    def _common(self, types: tuple[str, ...]) -> str:
+        """The nearest type every one of ``types`` is a subtype of (``object`` at worst)."""
+        current: str | None = types[0]
+        seen: set[str] = set()
+        while current is not None and current not in seen:
+            if all(self.domain.is_subtype(t, current) for t in types):
+                return current
+            seen.add(current)
+            current = dict(self.domain.types).get(current, "object" if current != "object" else None)
+        return "object"
+
+    def _params(self, params: tuple[m.Parameter, ...], widen: bool = False) -> dict[str, Any]:
+        """UP parameters; ``widen``: a fluent's ``(either a b)`` becomes their common supertype (no union in UP)."""
         out = {}
         for p in params:
-            if len(p.types) != 1:
+            if len(p.types) != 1 and not widen:
                 raise Unsupported(f"parameter {p.name} has the type (either {' '.join(p.types)})")
-            out[p.name.lstrip("?")] = self.type(p.types[0])
+            out[p.name.lstrip("?")] = self.type(self._common(p.types))
         return out
 
     def term(self, t: m.Term, scope: dict[str, Any]) -> Any:
@@ -548,6 +566,15 @@ class _ToUp:
         return act
 
 
+def _declared(e: m.Expr, fluents: Mapping[str, Any]) -> bool:
+    """True when every fluent of ``e`` is declared (a metric over ``total-time`` is not: UP has no such fluent)."""
+    if isinstance(e, m.Number):
+        return True
+    if isinstance(e, m.FluentTerm):
+        return e.function in fluents
+    return all(_declared(a, fluents) for a in e.args)
+
+
 def to_up(domain: m.Domain, problem: m.Problem) -> tuple[Any, FlatteningMap]:
     """A UP problem for an MMA domain and problem (flattened), and the map back to the modalities."""
     flat, fmap = flatten(domain)
@@ -562,7 +589,7 @@ def to_up(domain: m.Domain, problem: m.Problem) -> tuple[Any, FlatteningMap]:
         build.up.set_initial_value(build.expr(fluent, {}), build.expr(m.Number(value), {}))
     for c in problem.goal:
         build.up.add_goal(build.condition(c, {}))
-    if problem.metric is not None:
+    if problem.metric is not None and _declared(problem.metric.expr, build.fluents):
         expr = build.expr(problem.metric.expr, {})
         metric = (
             upm.metrics.MinimizeExpressionOnFinalState(expr)
@@ -573,9 +600,26 @@ def to_up(domain: m.Domain, problem: m.Problem) -> tuple[Any, FlatteningMap]:
     return build.up, fmap
 
 
-def task_to_up(converted_or_task: Task) -> Any:
-    """The UP problem of a grounded task's lifted domain and problem."""
-    return to_up(converted_or_task.domain, converted_or_task.problem)[0]
+def loaded_to_up(loaded: Loaded) -> tuple[Any, Any, FlatteningMap]:
+    """What :func:`flexrr.load` loaded, in UP: the problem from the loaded state (an observed one when given,
+    so its initial state is the observation), the plan (``None`` without one), and the flattening map."""
+    problem = loaded.problem
+    if loaded.state_path is not None:
+        problem = problem_from_observation(problem, observation_of(loaded.task, loaded.state))
+    up_problem, fmap = to_up(loaded.domain, problem)
+    return up_problem, (None if loaded.plan is None else steps_to_up(up_problem, loaded.plan)), fmap
+
+
+def steps_to_up(up_problem: Any, steps: Plan) -> Any:
+    """Bound flexrr steps as a UP sequential plan of the flattened ``up_problem`` (IPC names)."""
+    objects = {o.name: o for o in up_problem.all_objects}
+    actions = []
+    for step in steps:
+        name = ipc_step(step)[1:-1].split(" ")[0]
+        actions.append(
+            upp.ActionInstance(up_problem.action(name), tuple(objects[a] for a in step.action.args))
+        )
+    return upp.SequentialPlan(actions)
 
 
 __all__ = [
@@ -586,10 +630,12 @@ __all__ = [
     "ipc_plan_text",
     "ipc_step",
     "lift",
+    "loaded_to_up",
     "plan_from_up",
     "plan_lines",
     "plan_to_up",
     "read_modality_map",
     "regroup",
+    "steps_to_up",
     "to_up",
 ]
