@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import random
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -270,3 +273,14 @@ def test_the_corpus_is_there_or_skipped_with_a_reason() -> None:
     if not CORPUS:
         pytest.skip("../shared/benchmarks is absent")
     assert len(QUICK) == 14
+
+
+def test_the_readme_examples_run() -> None:
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    section = readme.split("## Using flexrr from Unified Planning", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, re.S)
+    assert len(blocks) == 3
+    for block in blocks:  # run as a user would paste them
+        done = subprocess.run([sys.executable, "-c", block], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        assert "SequentialPlan" in done.stdout or "INVALID" in done.stdout
