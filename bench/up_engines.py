@@ -31,7 +31,7 @@ import flexrr.up
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.task.ground import ground
 from flexrr.up import suite
-from flexrr.up.convert import from_up, to_up
+from flexrr.up.convert import from_up, lift, to_up
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCHMARKS = ROOT.parent / "shared" / "benchmarks"
@@ -69,7 +69,7 @@ def _valid(problem: object, plan: object) -> bool:
             return bool(validator.validate(problem, plan).status.name == "VALID")
 
 
-def _solve(engine: str, problem: object, timeout: float) -> tuple[bool, float]:
+def _solve(engine: str, problem: object, timeout: float) -> tuple[bool, float, str]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with OneshotPlanner(name=engine) as planner:
@@ -77,13 +77,17 @@ def _solve(engine: str, problem: object, timeout: float) -> tuple[bool, float]:
             result = planner.solve(problem, timeout=timeout)
             took = time.perf_counter() - t0
     solved = result.plan is not None and _valid(problem, result.plan)
-    return solved, took
+    return solved, took, result.status.name
 
 
-def _conversion(problem: object) -> tuple[float, float, bool]:
-    """Seconds for the direct conversion and for the PDDL-text route (the lower of 3 runs); same ground actions?"""
-    direct, text = [], []
+def _conversion(problem: object) -> tuple[float, float, bool, float]:
+    """Seconds for the direct conversion and for the PDDL-text route (the lower of 3 runs), both to a
+    grounded task; whether they give the same ground actions; and the seconds of the UP walk alone."""
+    direct, text, walk = [], [], []
     for _ in range(3):
+        t0 = time.perf_counter()
+        lift(problem)
+        walk.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         a = from_up(problem).task
         direct.append(time.perf_counter() - t0)
@@ -93,7 +97,7 @@ def _conversion(problem: object) -> tuple[float, float, bool]:
         b = ground(dom, problem_from_text(writer.get_problem(), dom))
         text.append(time.perf_counter() - t0)
     same = sorted(x.name for x in a.actions) == sorted(x.name for x in b.actions)
-    return min(direct), min(text), same
+    return min(direct), min(text), same, min(walk)
 
 
 def ipc_table(timeout: float, per_domain: int) -> None:
@@ -103,6 +107,7 @@ def ipc_table(timeout: float, per_domain: int) -> None:
     print(f"\nIPC-2002 numeric, timeout {timeout:g} s, first {per_domain} problems per domain")
     print(f"{'domain':<24}{'n':>4}{'flexrr':>8}{'enhsp':>7}{'flexrr s':>10}{'enhsp s':>9}{'ratio':>7}")
     all_f, all_e, overhead, routes = [], [], [], []
+    statuses: dict[str, int] = {}
     for name in IPC_2002:
         folder = BENCHMARKS / name
         problems = sorted(folder.glob("p*.pddl"))[:per_domain]
@@ -111,10 +116,11 @@ def ipc_table(timeout: float, per_domain: int) -> None:
         for path in problems:
             loaded = flexrr.load(folder / "domain.pddl", path)
             up_problem, _ = to_up(loaded.domain, loaded.problem)
-            direct, text, same = _conversion(up_problem)
-            routes.append((direct, text, same))
-            ok_f, t_f = _solve("flexrr", up_problem, timeout)
-            ok_e, t_e = _solve("enhsp", up_problem, timeout)
+            direct, text, same, walk = _conversion(up_problem)
+            routes.append((direct, text, same, walk))
+            ok_f, t_f, _ = _solve("flexrr", up_problem, timeout)
+            ok_e, t_e, status = _solve("enhsp", up_problem, timeout)
+            statuses[status] = statuses.get(status, 0) + 1
             overhead.append(direct / t_f if t_f > 0 else 0.0)
             cov_f += ok_f
             cov_e += ok_e
@@ -131,11 +137,16 @@ def ipc_table(timeout: float, per_domain: int) -> None:
     print(f"total time flexrr / enhsp on the problems both solve: {ratio:.2f}")
     d = statistics.median(r[0] for r in routes)
     t = statistics.median(r[1] for r in routes)
+    print("enhsp answers: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
     exact = sum(r[2] for r in routes)
     print(f"both routes give the same ground actions on {exact}/{len(routes)} problems")
     print(
         f"conversion per call (median): direct {d * 1000:.1f} ms, PDDL-text route {t * 1000:.1f} ms "
         f"(text/direct {t / d:.1f}x); direct conversion = {statistics.median(overhead):.1%} of flexrr's solve call"
+    )
+    w = statistics.median(r[3] for r in routes)
+    print(
+        f"of the direct conversion, reading the UP problem takes {w * 1000:.1f} ms (median), grounding the rest"
     )
 
 

@@ -231,10 +231,14 @@ def _metric(problem: Any) -> m.Metric | None:
 def _init(problem: Any) -> tuple[list[m.Atom], list[tuple[m.FluentTerm, float]]]:
     atoms: list[m.Atom] = []
     values: list[tuple[m.FluentTerm, float]] = []
-    try:
-        init = problem.initial_values
-    except Exception:  # a fluent without a default and without a value: take the explicit ones
-        init = problem.explicit_initial_values
+    defaults = problem.fluents_defaults
+    if all(v.is_bool_constant() and not v.bool_constant_value() for v in defaults.values()):
+        init = problem.explicit_initial_values  # false by default, or undefined: the explicit values say all
+    else:
+        try:
+            init = problem.initial_values  # every grounding, defaults filled in
+        except Exception:  # a fluent without a default and without a value: take the explicit ones
+            init = problem.explicit_initial_values
     for fexp, value in init.items():
         args = tuple(_term(a) for a in fexp.args)
         if fexp.type.is_bool_type():
