@@ -31,7 +31,7 @@ from flexrr.task.plan import Step, ipc_plan_text
 from flexrr.task.stateio import problem_from_observation, read_observation
 from flexrr.task.task import State, Task
 from flexrr.up import suite
-from flexrr.up.convert import Unsupported, from_up, loaded_to_up, steps_to_up, to_up
+from flexrr.up.convert import from_up, loaded_to_up, steps_to_up, to_up
 
 # ------------------------------------------------------------------ UP's own engine test cases
 
@@ -250,7 +250,7 @@ def _round_trip(domain: Path, problem: Path) -> None:
     reference = flexrr.load(domain, problem)
     try:
         up_problem = PDDLReader().parse_problem(str(domain), str(problem))
-    except Exception:  # UP's reader: `total-time` in a metric, `(either ...)` types: start from flexrr's parse
+    except Exception:  # UP's reader fails on `total-time` metrics and `either`: start from flexrr's parse
         up_problem, _ = to_up(reference.domain, reference.problem)
     converted = from_up(up_problem)  # UP → flexrr
     _same_task(reference.task, converted.task)

@@ -57,10 +57,11 @@ class Converted:
 
     def up_name(self, action: str, modality: str) -> str:
         """The UP action of ``action`` performed in ``modality``."""
-        for name, target in self.names.items():
-            if target == (action, modality):
-                return name
-        return action
+        inverse = self.__dict__.get("_inverse")
+        if inverse is None:
+            inverse = {target: name for name, target in self.names.items()}
+            object.__setattr__(self, "_inverse", inverse)
+        return str(inverse.get((action, modality), action))
 
 
 # ---------------------------------------------------------------- UP expressions → model

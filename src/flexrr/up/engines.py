@@ -244,6 +244,7 @@ class Repair:
     stability: float | None
     changed: int | None
     detail: str
+    replan: PlanStatus | None = None  # the planner's answer, when it ran
 
 
 class FlexrrRepairer(_Common, mixins.PlanRepairerMixin):  # type: ignore[misc]
@@ -301,12 +302,10 @@ class FlexrrRepairer(_Common, mixins.PlanRepairerMixin):  # type: ignore[misc]
         notes.append(_log(LogLevel.INFO, done.detail))
         if done.plan is None:
             status = (
-                PlanGenerationResultStatus.TIMEOUT
-                if "timeout" in done.detail
-                else PlanGenerationResultStatus.UNSOLVABLE_INCOMPLETELY
+                PlanGenerationResultStatus.UNSOLVABLE_INCOMPLETELY
+                if done.replan is None
+                else _PLAN_STATUS[done.replan]
             )
-            if "unsolvable" in done.detail:
-                status = PlanGenerationResultStatus.UNSOLVABLE_PROVEN
             return PlanGenerationResult(status, None, self.name, metrics=metrics, log_messages=notes)
         return PlanGenerationResult(
             PlanGenerationResultStatus.SOLVED_SATISFICING,
@@ -337,9 +336,11 @@ class FlexrrRepairer(_Common, mixins.PlanRepairerMixin):  # type: ignore[misc]
             why = "no plan to reconfigure"
         found = plan(task, search=self.search, timeout_s=self.replan_timeout)
         if found.status is not PlanStatus.SOLVED:
-            return Repair("replan", None, None, None, f"{why}; replanning: {found.status.value}")
+            return Repair(
+                "replan", None, None, None, f"{why}; replanning: {found.status.value}", found.status
+            )
         kept = stability(items(bound), items(found.plan)) if bound is not None else None
         text = f"{why}; replanned: {len(found.plan)} steps" + (
             f", stability {kept:.3f} vs the input plan" if kept is not None else ""
         )
-        return Repair("replan", found.plan, kept, None, text)
+        return Repair("replan", found.plan, kept, None, text, found.status)
