@@ -204,6 +204,10 @@ def summarize(campaign: str, rows: list[dict[str, Any]], budget_scale: float = 1
         return _scaling_summary(campaign, rows, budget_scale)
     if campaign == "kernel-replanning":
         return _kernel_summary(rows)
+    if campaign == "acts":
+        from flexrr.experiment.acts import acts_summary
+
+        return acts_summary(rows)
     return {"campaign": campaign, "tables": []}
 
 

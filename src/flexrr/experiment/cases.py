@@ -31,7 +31,7 @@ from flexrr.generate import Generated, generate, scaling_suite
 
 log = logging.getLogger(__name__)
 
-CAMPAIGNS = ("competence", "scaling", "optimise", "kernel-replanning")
+CAMPAIGNS = ("competence", "scaling", "optimise", "kernel-replanning", "acts")
 
 #: Extra budget factor of ``--smoke`` (on top of ``--budget-scale``).
 SMOKE_SCALE = 0.05
@@ -165,6 +165,7 @@ def domains_of(campaign: str, wanted: tuple[str, ...] | None) -> tuple[str, ...]
         "scaling": SCALING_DOMAINS,
         "optimise": SCALING_DOMAINS,
         "kernel-replanning": ("zenotravel",),
+        "acts": ("rover",),
     }[campaign]
     if wanted is None:
         return known
@@ -184,6 +185,10 @@ def jobs_for(campaign: str, selection: Selection) -> list[Job]:
         return scaling_jobs(selection, optimise=campaign == "optimise")
     if campaign == "kernel-replanning":
         return kernel_jobs(selection)
+    if campaign == "acts":  # §9.6 (flexrr.experiment.acts)
+        from flexrr.experiment.acts import acts_jobs
+
+        return acts_jobs(selection)
     raise ValueError(f"unknown campaign '{campaign}' (known: {', '.join(CAMPAIGNS)})")
 
 

@@ -411,7 +411,14 @@ JOB_FUNCTIONS: dict[str, JobFunction] = {
     "scaling": scaling_job,
     "optimise": scaling_job,
     "kernel-replanning": kernel_job,
+    "acts": lambda job: _acts_job(job),
 }
+
+
+def _acts_job(job: Job) -> dict[str, Any]:
+    from flexrr.experiment.acts import acts_job
+
+    return acts_job(job)
 
 
 def run_job(job: Job) -> dict[str, Any]:

@@ -1,0 +1,250 @@
+"""The §9.6 campaign: ActS off and on over easy and difficult drives at six DEM noise degrees.
+
+6 noise degrees (10 … 15 cm) × (160 easy + 160 difficult) drives × ActS
+off / on = 3,840 simulated drives. The drives of one degree are spread over
+:data:`BATCHES` terrains of their own (so the 1,920 drives all differ in
+their start, end and length, as in the thesis), :data:`PER_BATCH` drives
+of a class per terrain. One job runs one batch — one terrain, one class,
+ActS off or on — so that a terrain and its paths are made once per job, not
+per drive; its row holds every drive's outcome in ``stats["drives"]``. A
+terrain is D_init from :func:`flexrr.terrain.dem.generate_nominal` with 20
+random sites (more when it has too few missions of a class), and a real
+map D_init + correlated noise of the job's degree; ActS off and on drive
+the same real map with the same sensor noise, so the comparison is paired.
+
+``--smoke``: one terrain per degree and 5 drives per class.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from flexrr.experiment.cases import Job, Selection
+from flexrr.terrain.dem import NOISE_DEGREES_M, Terrain, generate_nominal, real_map
+from flexrr.terrain.missions import CLASSES, Mission, find_missions, random_sites
+from flexrr.terrain.paths import PathPlanner
+
+BATCHES = 8
+PER_BATCH = 20
+SMOKE_BATCHES = 1
+SMOKE_PER_BATCH = 5
+SIZE = 256
+SITES = 20
+CONFIGS = ("acts-off", "acts-on")
+JOB_LIMIT_S = 300.0
+
+#: The thesis' statements of §9.6 (Fig. 9.8), checked against our data by :func:`acts_summary`.
+CLAIMS = (
+    "ActS improves success and progress at every noise degree",
+    "in difficult cases the gain is significant even for small deviations, in easy ones mainly for larger",
+    "the share of the path at reduced speed grows with the noise and is larger in difficult cases",
+)
+
+
+def terrain_seed(degree: int, batch: int) -> int:
+    return 9600 + 100 * degree + batch
+
+
+def acts_jobs(selection: Selection) -> list[Job]:
+    """Every job of the §9.6 campaign: degree × terrain × class × ActS off/on."""
+    batches, per = (SMOKE_BATCHES, SMOKE_PER_BATCH) if selection.smoke else (BATCHES, PER_BATCH)
+    if selection.limit is not None:
+        per = min(per, selection.limit)
+    jobs = []
+    for d, sigma in enumerate(NOISE_DEGREES_M):
+        for b in range(batches):
+            seed = terrain_seed(d, b)
+            for kind in CLASSES:
+                for config in CONFIGS:
+                    jobs.append(
+                        Job(
+                            "acts",
+                            selection.smoke,
+                            f"acts-{kind}-{round(sigma * 100)}cm-t{b}",
+                            config,
+                            "rover",
+                            kind,
+                            JOB_LIMIT_S,
+                            SIZE,
+                            seed,
+                            seed,
+                            sigma,
+                            None,
+                            {"drives": per},
+                        )
+                    )
+    return jobs
+
+
+@lru_cache(maxsize=4)
+def campaign_terrain(seed: int, per: int) -> tuple[Terrain, tuple[Mission, ...], PathPlanner]:
+    """The terrain of a batch and ``per`` missions of each class on it (the same for every job of the batch)."""
+    from flexrr.acts.acts import speed_of
+    from flexrr.acts.knowledge import load_knowledge
+
+    cruise = speed_of(load_knowledge("rover"), "drive", "cruise")
+    nominal = generate_nominal(seed, SIZE)
+    planner = PathPlanner(nominal, 1.0)
+    rng = np.random.default_rng(seed)
+    sites = random_sites(nominal.shape, SITES, rng)
+    missions: list[Mission] = []
+    for _ in range(4):
+        terrain = Terrain(nominal, 1.0, sites)
+        missions = find_missions(terrain, cruise, dict.fromkeys(CLASSES, per), planner=planner)
+        if all(sum(m.kind == k for m in missions) >= per for k in CLASSES):
+            break
+        extra = random_sites(nominal.shape, len(sites) + 10, rng)
+        sites = {**sites, **{f"s{len(sites) + i}": v for i, v in enumerate(extra.values()) if i < 10}}
+    return Terrain(nominal, 1.0, sites), tuple(missions), planner
+
+
+def drive_missions(
+    terrain: Terrain, missions: list[Mission], planner: PathPlanner, real: Any, acts_on: bool, seed: int
+) -> list[dict[str, Any]]:
+    """Drive each mission on ``real`` at cruise under ActS on or off; one result per drive."""
+    from flexrr.acts.acts import ActS, speed_of
+    from flexrr.acts.knowledge import load_knowledge
+    from flexrr.acts.supervision import ActsOptions, TerrainRun, supervise_run
+    from flexrr.terrain.rover import Drive
+
+    kb = load_knowledge("rover")
+    invariant = rover_invariant()
+    modalities = [m.name for m in kb.action("drive").modalities]
+    speeds = {m: speed_of(kb, "drive", m) for m in modalities}
+    out = []
+    for k, mission in enumerate(missions):
+        profile = planner.profile(np.asarray(mission.cells, dtype=np.float64), real)
+        run = TerrainRun(Drive(profile, seed * 1000 + k), "cruise", speeds)
+        acts = ActS(kb, "drive", modalities, invariant)
+        record = supervise_run(run, acts, mission.name, {}, ActsOptions(enabled=acts_on))
+        out.append(
+            {
+                "mission": mission.name,
+                "length_m": round(mission.length_m, 2),
+                "hazard": round(mission.hazard, 3),
+                "completed": record.completed,
+                "progress": round(record.progress, 4),
+                "slowed": round(record.slowed_fraction(("safe",)), 4),
+                "violation": record.violation,
+                "duration_s": round(record.duration_s, 2),
+                "switches": len(record.switches),
+            }
+        )
+    return out
+
+
+@lru_cache(maxsize=1)
+def rover_invariant() -> Any:
+    """The over-all invariant of the shipped rover-acts drive (Fig. 9.1)."""
+    from flexrr import domains
+    from flexrr.acts.acts import invariant_from_action
+    from flexrr.acts.knowledge import load_knowledge
+    from flexrr.lang.load import load_domain
+
+    schema = load_domain(domains.resolve_domain("rover-acts")).action("drive")
+    assert schema is not None
+    return invariant_from_action(schema, kb=load_knowledge("rover"))
+
+
+def acts_job(job: Job) -> dict[str, Any]:
+    """One batch: the job's class of drives on its terrain, at its noise degree, ActS off or on."""
+    assert job.seed is not None and job.noise_level is not None
+    per = int(job.params.get("drives", PER_BATCH))
+    terrain, missions, planner = campaign_terrain(job.seed, per)
+    mine = [m for m in missions if m.kind == job.variant][:per]
+    real = real_map(terrain.nominal, float(job.noise_level), job.seed)
+    drives = drive_missions(terrain, mine, planner, real, job.config == "acts-on", job.seed)
+    n = len(drives)
+    return {
+        **job.base_row(),
+        "outcome": "done" if n == per else "short",
+        "reason": None if n == per else f"the terrain has only {n} {job.variant} missions",
+        "plan_length": n,
+        "final_length": sum(d["completed"] for d in drives),
+        "stats": {"drives": drives},
+        "seed_info": {"terrain_seed": job.seed, "noise_seed": job.seed, "noise_m": job.noise_level},
+    }
+
+
+def _pct(values: list[float]) -> float | None:
+    return 100.0 * sum(values) / len(values) if values else None
+
+
+def aggregate(rows: list[dict[str, Any]]) -> dict[tuple[float, str, str], dict[str, Any]]:
+    """Per (noise degree, class, configuration): drives, success %, progress %, slowed %."""
+    groups: dict[tuple[float, str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        drives = (r.get("stats") or {}).get("drives") or []
+        key = (round(float(r["noise_level"]), 4), str(r["variant"]), str(r["config"]))
+        groups.setdefault(key, []).extend(drives)
+    out = {}
+    for key, drives in sorted(groups.items()):
+        out[key] = {
+            "noise_cm": round(key[0] * 100, 1),
+            "class": key[1],
+            "config": key[2],
+            "drives": len(drives),
+            "success": _pct([float(d["completed"]) for d in drives]),
+            "progress": _pct([float(d["progress"]) for d in drives]),
+            "slowed": _pct([float(d["slowed"]) for d in drives]),
+        }
+    return out
+
+
+def claim_checks(table: dict[tuple[float, str, str], dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each §9.6 claim, per class, with what our data say."""
+    degrees = sorted({k[0] for k in table})
+    checks = []
+    for kind in CLASSES:
+        pairs = [(table.get((d, kind, "acts-off")), table.get((d, kind, "acts-on"))) for d in degrees]
+        pairs = [(a, b) for a, b in pairs if a and b]
+        if not pairs:
+            continue
+        gains = [b["success"] - a["success"] for a, b in pairs]
+        progress = [b["progress"] - a["progress"] for a, b in pairs]
+        slowed = [b["slowed"] for _, b in pairs]
+        checks.append(
+            {
+                "class": kind,
+                "success_gain_every_degree": all(g > 0 for g in gains),
+                "progress_gain_every_degree": all(g > 0 for g in progress),
+                "success_gain_pp": " ".join(f"{g:+.0f}" for g in gains),
+                "gain_smallest_noise_pp": gains[0],
+                "gain_largest_noise_pp": gains[-1],
+                "slowed_grows_with_noise": slowed[-1] > slowed[0],
+                "slowed_pct": " ".join(f"{s:.1f}" for s in slowed),
+            }
+        )
+    return checks
+
+
+def acts_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The §9.6 figures as tables: Fig. 9.8 a-c per degree, class and configuration; the claims."""
+    table = aggregate(rows)
+    columns = [
+        ("noise_cm", "noise cm"),
+        ("class", "class"),
+        ("config", "ActS"),
+        ("drives", "drives"),
+        ("success", "success %"),
+        ("progress", "progress %"),
+        ("slowed", "slowed %"),
+    ]
+    check_columns = [
+        ("class", "class"),
+        ("success_gain_every_degree", "success ↑ every degree"),
+        ("progress_gain_every_degree", "progress ↑ every degree"),
+        ("success_gain_pp", "success gain (pp) by degree"),
+        ("slowed_grows_with_noise", "slowed ↑ with noise"),
+        ("slowed_pct", "slowed % by degree"),
+    ]
+    return {
+        "campaign": "acts",
+        "tables": [
+            {"title": "§9.6 ActS off / on (Fig. 9.8 a-c)", "columns": columns, "rows": list(table.values())},
+            {"title": "§9.6 claims", "columns": check_columns, "rows": claim_checks(table)},
+        ],
+    }
