@@ -283,15 +283,27 @@ def _parser() -> Lark:
 
 
 def knowledge_path(name_or_path: str | Path) -> Path:
-    """A ``.kb`` path as given, the ``acts.kb`` next to a domain file, or the one of a shipped domain."""
+    """A ``.kb`` path as given, the ``acts.kb`` next to a domain file, or the one of a shipped domain.
+
+    A shipped variant folder ``NAME-VARIANT`` (``rover-acts``) without its own
+    ``acts.kb`` shares the knowledge of ``NAME``.
+    """
     p = Path(name_or_path)
     if p.is_file() and p.suffix != ".pddl":
         return p
     if p.suffix == ".pddl":
-        return p.parent / KB_FILE
-    if p.is_dir():
-        return p / KB_FILE
-    return Path(str(resources.files("flexrr.domains"))) / str(name_or_path) / KB_FILE
+        folder = p.parent
+    elif p.is_dir():
+        folder = p
+    else:
+        folder = Path(str(resources.files("flexrr.domains"))) / str(name_or_path)
+    candidate = folder / KB_FILE
+    shipped = Path(str(resources.files("flexrr.domains"))).resolve()
+    if not candidate.is_file() and folder.resolve().parent == shipped and "-" in folder.name:
+        shared = shipped / folder.name.split("-", 1)[0] / KB_FILE
+        if shared.is_file():
+            return shared
+    return candidate
 
 
 def load_knowledge(name_or_path: str | Path) -> KnowledgeBase:
@@ -332,6 +344,8 @@ def _syntax_error(exc: UnexpectedInput, path: str, text: str) -> InputError:
 
 
 def _terminal_text(name: str) -> str:
+    if name == "$END":
+        return "end of file"
     try:
         pattern = _parser().get_terminal(name).pattern
     except KeyError:
@@ -610,7 +624,7 @@ class _Checker:
         minimum = self.bound(low)
         if minimum != int(minimum) or minimum < 1:
             raise self.error(part, "the least number of occurrences must be a whole number >= 1")
-        if _tok(upper.children[0]).type != "INFINITY":
+        if not (isinstance(upper.children[0], Token) and upper.children[0].type == "INFINITY"):
             raise self.error(
                 upper, "only (N, +oo) counts are supported: an upper bound needs the window to close"
             )
