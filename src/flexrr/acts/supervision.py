@@ -191,6 +191,7 @@ class TerrainSetup:
     rover: Rover = Rover()
     seed: int = 0
     period_s: float = DEFAULT_PERIOD_S
+    kb: KnowledgeBase | None = None
 
 
 class TerrainEnvironment:
@@ -392,3 +393,39 @@ __all__ = [
     "make_acts",
     "supervise_run",
 ]
+
+
+def _safe_names(task: Task, plan: Any, state: State, i: int) -> tuple[str, ...]:
+    """Def. 18 / Alg. 9: the safe execution modalities of step ``i`` from the numeric kernels (all, if none)."""
+    from flexrr.kernel.regress import compute_kernels
+    from flexrr.kernel.safe import safe_modalities
+
+    try:
+        kernels = compute_kernels(task, plan)
+        return tuple(m.name for m in safe_modalities(kernels, state, i))
+    except (ValueError, NotImplementedError):  # a plan the kernels cannot regress: no preference
+        return tuple(m.name for m in plan[i].action.modalities)
+
+
+def supervise_step(supervisor: Any, state: State, i: int, step: Step) -> ActsRecord:
+    """Run step ``i`` of FLEX-RR's plan under ActS in its durative environment, and log the ``acts`` record.
+
+    ActS is guided by the safe execution modalities of the step in the
+    observed state (computed only when a chronicle asks for a change).
+    """
+    env = supervisor.env
+    setup = getattr(env, "setup", None)
+    kb = setup.kb if setup is not None and setup.kb is not None else _default_kb()
+    task, plan = supervisor.task, supervisor.plan
+    options = ActsOptions(supervisor.config.acts_control, Heuristic(supervisor.config.acts_heuristic))
+    acts = make_acts(kb, task, step.action, options, safe=lambda: _safe_names(task, plan, state, i))
+    run = env.start(step)
+    record = supervise_run(run, acts, step.text(), derivative_limits(step.action, task), options)
+    supervisor.log.write(record.as_json(i))
+    return record
+
+
+def _default_kb() -> KnowledgeBase:
+    from flexrr.acts.knowledge import load_knowledge
+
+    return load_knowledge("rover")

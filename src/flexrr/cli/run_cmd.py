@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 from flexrr import domains
+from flexrr.cli import acts_cmd
 from flexrr.errors import UsageError
 from flexrr.lang.planfile import read_plan_file
 from flexrr.plan.planner import PlanStatus
@@ -76,6 +77,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         f"(default {RESERVE:g}; 0: the thesis' purely reactive FLEX-RR)",
     )
     p.add_argument("--log", metavar="FILE", help="write the event log (JSON lines) here")
+    acts_cmd.add_run_options(p)
 
 
 def add_parsers(sub: Any) -> None:
@@ -143,6 +145,9 @@ class Narrator:
                 c.print(f"   {line}")
             return
         if kind == "summary":
+            return
+        if kind == "acts":  # a durative step under ActS (flexrr run --acts)
+            acts_cmd.ActsNarrator(c)(event)
             return
         i = event["executed"]
         status = event["status"]
@@ -237,7 +242,12 @@ def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
         reserve=args.reserve,
         kernel_monitoring=args.kernel_monitoring,
         kernel_replanning=args.kernel_replanning,
+        acts=getattr(args, "acts", False),
+        acts_heuristic=getattr(args, "heuristic", "thesis"),
     )
+    if config.acts:  # durative steps under ActS on a terrain (Ch. 9)
+        env: Any = acts_cmd.terrain_environment(task, args.domain, args, parse_noise(args.noise), events)
+        return task, plan, config, env
     env = SimulatedEnvironment(task, parse_noise(args.noise), events, seed=args.seed)
     return task, plan, config, env
 

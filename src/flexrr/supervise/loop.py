@@ -75,6 +75,12 @@ class Config:
     kernel_replanning: bool = False
     max_repairs: int = 100
     costs: Costs = field(default_factory=Costs)
+    #: Run every controllable (durative) step under ActS in a durative environment (Ch. 9, Alg. 10).
+    acts: bool = False
+    #: ActS's tie-breaking among equally safe modalities: thesis, most-room or closest (§9.4.2).
+    acts_heuristic: str = "thesis"
+    #: With ``acts``: False keeps only the invariant check (the thesis' basic architecture, "ActS off").
+    acts_control: bool = True
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -106,6 +112,7 @@ class Config:
             "reserve": self.reserve,
             "kernel_monitoring": self.kernel_monitoring,
             "kernel_replanning": self.kernel_replanning,
+            "acts": self.acts,
         }
 
 
@@ -396,7 +403,17 @@ class Supervisor:
                     after = trace[1]
                 step = self.plan[i]
                 try:
-                    self.env.execute(step)
+                    if cfg.acts and _durative(self.env, step):
+                        from flexrr.acts.supervision import supervise_step
+
+                        record = supervise_step(self, state, i, step)
+                        event["acts"] = record.outcome
+                        if not record.completed:  # an abort is a failure that goes to replanning (§9.4)
+                            event["execute"] = step.text()
+                            self.log.write(event)
+                            continue
+                    else:
+                        self.env.execute(step)
                 except ExecutionError as exc:
                     event["error"] = str(exc)
                     self.log.write(event)
@@ -452,6 +469,12 @@ class Supervisor:
         )
         self.log.write({"event": "summary", **summary.as_json(), "executed": list(summary.executed)})
         return summary
+
+
+def _durative(env: Environment, step: Step) -> bool:
+    """A step ActS supervises: an action with an over-all condition, in an environment that can start it."""
+    a = step.action
+    return hasattr(env, "start") and bool(a.over_all_num or a.over_all_pos or a.over_all_neg)
 
 
 def _kernel_support() -> Any:
