@@ -106,6 +106,7 @@ class ActS:
         self.controller = ActiveController(knowledge, modalities, heuristic, room)
         self._modality: str | None = None
         self.nominal: str | None = None
+        self.started = 0.0
 
     def start(self, modality: str, time: float) -> None:
         """A new run of the action starts in ``modality`` (the plan's: the nominal one) at ``time``."""

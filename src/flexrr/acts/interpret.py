@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 from flexrr.acts.knowledge import (
     Abs,
-    All,
-    Any_,
+    AllOf,
+    AnyOf,
     Compare,
     Condition,
     Const,
@@ -69,10 +69,10 @@ def compile_condition(c: Condition) -> Callable[[Status], bool]:
     if isinstance(c, Compare):
         op, lhs, rhs = _OPS[c.op], compile_quantity(c.lhs), compile_quantity(c.rhs)
         return lambda s: op(lhs(s), rhs(s))
-    if isinstance(c, All):
+    if isinstance(c, AllOf):
         parts = tuple(compile_condition(p) for p in c.parts)
         return lambda s: all(p(s) for p in parts)
-    if isinstance(c, Any_):
+    if isinstance(c, AnyOf):
         alts = tuple(compile_condition(p) for p in c.parts)
         return lambda s: any(p(s) for p in alts)
     if isinstance(c, Not):

@@ -143,12 +143,12 @@ class QualityIn:
 
 
 @dataclass(frozen=True, slots=True)
-class All:
+class AllOf:
     parts: tuple[Condition, ...]
 
 
 @dataclass(frozen=True, slots=True)
-class Any_:
+class AnyOf:
     parts: tuple[Condition, ...]
 
 
@@ -157,7 +157,7 @@ class Not:
     part: Condition
 
 
-Condition = Union[Compare, QualityIn, All, Any_, Not]
+Condition = Union[Compare, QualityIn, AllOf, AnyOf, Not]
 
 
 @dataclass(frozen=True, slots=True)
@@ -496,13 +496,13 @@ class _Checker:
     def condition(self, node: Tree[Any]) -> Condition:
         kind = node.data
         if kind == "or_cond":
-            return Any_(tuple(self.condition(c) for c in node.children))
+            return AnyOf(tuple(self.condition(c) for c in node.children))
         if kind == "and_cond":
-            return All(tuple(self.condition(c) for c in node.children))
+            return AllOf(tuple(self.condition(c) for c in node.children))
         if kind == "negation":
             return Not(self.condition(node.children[0]))
         if kind == "always":
-            return All(())
+            return AllOf(())
         if kind == "compare":
             lhs, op, rhs = node.children
             return Compare(str(op), self.quantity(lhs), self.quantity(rhs))
