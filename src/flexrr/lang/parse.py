@@ -10,6 +10,7 @@ the nodes of :mod:`flexrr.lang.syntax`. Nothing read is ever evaluated.
 from __future__ import annotations
 
 import math
+import os
 import re
 import string
 from collections.abc import Iterable
@@ -41,10 +42,29 @@ _LOOKS_NUMERIC = re.compile(r"[+-]?\.?\d")
 _ASCII_LOWER = str.maketrans(string.ascii_uppercase, string.ascii_lowercase)
 
 
+def _cache_file() -> str | bool:
+    """Where Lark keeps the built parser tables between processes: a folder only this user may write.
+
+    Lark names the grammar's hash in the file and rebuilds when it differs; without a
+    private folder (no home, read-only), the tables are built in every process.
+    """
+    folder = Path.home() / ".cache" / "flexrr"
+    try:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        info = folder.stat()
+    except (OSError, RuntimeError):
+        return False
+    if info.st_uid != os.getuid() or info.st_mode & 0o022:
+        return False
+    return str(folder / "grammar-lalr.cache")
+
+
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
     grammar = resources.files("flexrr.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
+    return Lark(
+        grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=_cache_file()
+    )
 
 
 def read_text(path: str | Path, kind: str = "PDDL text") -> str:
