@@ -248,3 +248,38 @@ def acts_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
             {"title": "§9.6 claims", "columns": check_columns, "rows": claim_checks(table)},
         ],
     }
+
+
+#: Fig. 9.7's drive: navigate(A, B) of the running example (§9.5), on the Situation B terrain with 5 cm of
+#: DEM error, seed 1 — ActS off aborts on the roll derivative, ActS on slows down and completes.
+FIG_9_7 = {"terrain": "situation-b", "noise_cm": 5.0, "seed": 1}
+
+
+def example_drive(acts_on: bool, terrain: str = "situation-b", noise_cm: float = 5.0, seed: int = 1) -> Any:
+    """The drive of the running example (rover-acts fig9-6, step 0) under ActS on or off: its ActsRecord."""
+    from flexrr import domains
+    from flexrr.acts.acts import speed_of
+    from flexrr.acts.knowledge import load_knowledge
+    from flexrr.acts.supervision import (
+        ActsOptions,
+        TerrainEnvironment,
+        TerrainSetup,
+        derivative_limits,
+        make_acts,
+        supervise_run,
+    )
+    from flexrr.loading import load
+    from flexrr.terrain import store
+
+    loaded = load("rover-acts", "fig9-6", "fig9-6")
+    task, plan = loaded.task, loaded.plan
+    assert plan is not None
+    land, _, _ = store.load(domains.root() / "rover-acts" / terrain)
+    base = land.real if land.real is not None else land.nominal
+    kb = load_knowledge("rover")
+    speeds = {m.name: speed_of(kb, "drive", m.name) for m in kb.action("drive").modalities}
+    env = TerrainEnvironment(task, TerrainSetup(land, real_map(base, noise_cm / 100, seed), speeds, seed=seed, kb=kb))
+    step = plan[0]
+    options = ActsOptions(enabled=acts_on)
+    acts = make_acts(kb, task, step.action, options)
+    return supervise_run(env.start(step), acts, step.text(), derivative_limits(step.action, task), options)
