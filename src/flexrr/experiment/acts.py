@@ -8,7 +8,8 @@ of a class per terrain. One job runs one batch — one terrain, one class,
 ActS off or on — so that a terrain and its paths are made once per job, not
 per drive; its row holds every drive's outcome in ``stats["drives"]``. A
 terrain is D_init from :func:`flexrr.terrain.dem.generate_nominal` with 20
-random sites (more when it has too few missions of a class), and a real
+random sites (15 more, twice, when it has too few missions of a class; then
+the next map of a derived seed), and a real
 map D_init + correlated noise of the job's degree; ActS off and on drive
 the same real map with the same sensor noise, so the comparison is paired.
 
@@ -86,19 +87,19 @@ def campaign_terrain(seed: int, per: int) -> tuple[Terrain, tuple[Mission, ...],
     from flexrr.acts.knowledge import load_knowledge
 
     cruise = speed_of(load_knowledge("rover"), "drive", "cruise")
-    nominal = generate_nominal(seed, SIZE)
-    planner = PathPlanner(nominal, 1.0)
-    rng = np.random.default_rng(seed)
-    sites = random_sites(nominal.shape, SITES, rng)
-    missions: list[Mission] = []
-    for _ in range(4):
-        terrain = Terrain(nominal, 1.0, sites)
-        missions = find_missions(terrain, cruise, dict.fromkeys(CLASSES, per), planner=planner)
-        if all(sum(m.kind == k for m in missions) >= per for k in CLASSES):
-            break
-        extra = random_sites(nominal.shape, len(sites) + 10, rng)
-        sites = {**sites, **{f"s{len(sites) + i}": v for i, v in enumerate(extra.values()) if i < 10}}
-    return Terrain(nominal, 1.0, sites), tuple(missions), planner
+    for variant in range(4):  # a map too gentle (or too rough) for enough missions of a class: the next one
+        nominal = generate_nominal(seed + 100_000 * variant, SIZE)
+        planner = PathPlanner(nominal, 1.0)
+        rng = np.random.default_rng(seed + 100_000 * variant)
+        sites = random_sites(nominal.shape, SITES, rng)
+        for _ in range(3):
+            terrain = Terrain(nominal, 1.0, sites)
+            missions = find_missions(terrain, cruise, dict.fromkeys(CLASSES, per), planner=planner)
+            if all(sum(m.kind == k for m in missions) >= per for k in CLASSES):
+                return terrain, tuple(missions), planner
+            extra = random_sites(nominal.shape, 15, rng).values()
+            sites = {**sites, **{f"s{len(sites) + i}": v for i, v in enumerate(extra)}}
+    return terrain, tuple(missions), planner
 
 
 def drive_missions(
