@@ -126,7 +126,17 @@ def test_fig_9_7_in_kind() -> None:
     assert on.switches[0][1:] == ("cruise", "safe") and on.switches[0][0] == hazards[0][0]
     assert max(abs(s.droll) for s in on.samples) <= 5.0
     doc = on.as_json(0)
-    assert {"kind", "step", "action", "limit", "samples", "chronicles", "switches", "outcome", "progress"} <= set(doc)
+    assert {
+        "kind",
+        "step",
+        "action",
+        "limit",
+        "samples",
+        "chronicles",
+        "switches",
+        "outcome",
+        "progress",
+    } <= set(doc)
     assert doc["kind"] == "acts" and doc["limit"] == {"pitch-derivative": 5.0, "roll-derivative": 5.0}
     assert set(doc["samples"][0]) == {"t", "pitch", "roll", "dpitch", "droll", "modality"}
 
@@ -137,7 +147,19 @@ def test_fig_9_7_in_kind() -> None:
 def _run(tmp_path: Path, situation: str) -> tuple[int, list[dict[str, object]]]:
     log = tmp_path / f"{situation}.jsonl"
     code = main(
-        ["run", "rover-acts", "fig9-6", "fig9-6", "--acts", "--terrain", situation, "--reserve", "0", "--log", str(log)]
+        [
+            "run",
+            "rover-acts",
+            "fig9-6",
+            "fig9-6",
+            "--acts",
+            "--terrain",
+            situation,
+            "--reserve",
+            "0",
+            "--log",
+            str(log),
+        ]
     )
     return code, [json.loads(line) for line in log.read_text().splitlines()]
 
@@ -178,13 +200,25 @@ def test_situation_b_no_reconfiguration_then_replan(tmp_path: Path) -> None:
 
 def test_terrain_generate_and_acts_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "terrain"
-    assert main(["terrain", "generate", "--seed", "3", "--size", "128", "--missions", "2", "-o", str(out)]) == 0
+    assert (
+        main(["terrain", "generate", "--seed", "3", "--size", "128", "--missions", "2", "-o", str(out)]) == 0
+    )
     assert (out / "preview.png").stat().st_size > 1000
     _, missions, _ = store.load(out)
     assert missions
     m = missions[0]
     capsys.readouterr()
-    code = main(["acts", "rover-acts", str(out / f"{m.name}.pddl"), str(out / f"{m.name}.plan"), "--terrain", str(out), "--json"])
+    code = main(
+        [
+            "acts",
+            "rover-acts",
+            str(out / f"{m.name}.pddl"),
+            str(out / f"{m.name}.plan"),
+            "--terrain",
+            str(out),
+            "--json",
+        ]
+    )
     doc = json.loads(capsys.readouterr().out)
     assert code == (0 if doc["outcome"] == "success" else 1)
     assert doc["drives"] == 1 and 0 <= doc["progress"] <= 1 and 0 <= doc["slowed"] <= 1
@@ -195,7 +229,11 @@ def test_campaign_jobs_and_summary() -> None:
     jobs = acts_jobs(Selection(smoke=False))
     assert len(jobs) == 6 * 8 * 2 * 2 and sum(int(j.params["drives"]) for j in jobs) == 3840
     assert len({j.key for j in jobs}) == len(jobs)
-    smoke = [j for j in acts_jobs(Selection(smoke=True, limit=2)) if j.noise_level == 0.15 and j.variant == "difficult"]
+    smoke = [
+        j
+        for j in acts_jobs(Selection(smoke=True, limit=2))
+        if j.noise_level == 0.15 and j.variant == "difficult"
+    ]
     rows = [acts_job(j) for j in smoke]
     assert [len(r["stats"]["drives"]) for r in rows] == [2, 2]
     off, on = (r["stats"]["drives"] for r in rows)
@@ -203,3 +241,18 @@ def test_campaign_jobs_and_summary() -> None:
     assert all(d["slowed"] == 0 for d in off)
     (table, claims) = acts_summary(rows)["tables"]
     assert {r["config"] for r in table["rows"]} == {"acts-off", "acts-on"} and len(claims["rows"]) == 1
+
+
+def test_fig_9_8_from_the_database(tmp_path: Path) -> None:
+    from flexrr.experiment.store import Store
+    from flexrr.figures.acts import draw
+
+    db = tmp_path / "r.sqlite"
+    with Store(db) as s:
+        for job in acts_jobs(Selection(smoke=True)):
+            ok = job.config == "acts-on" or job.variant == "easy"
+            drive = {"completed": ok, "progress": 1.0 if ok else 0.5, "slowed": 0.1 if job.config == "acts-on" else 0}
+            s.write_run({**job.base_row(), "outcome": "done", "stats": {"drives": [drive] * 5}})
+    files, skipped = draw(db, tmp_path)
+    assert [f.name for f in files] == ["fig9-7.png", "fig9-8.png"] and not skipped
+    assert (tmp_path / "fig9-8.png").read_bytes().startswith(b"\x89PNG")

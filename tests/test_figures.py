@@ -227,12 +227,12 @@ def full(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, Any]:
 
 def test_every_figure_is_a_png(full: tuple[Path, Path, Any]) -> None:
     _, out, result = full
-    assert result.skipped == ()
+    assert result.skipped == (("Fig. 9.8", "the 'acts' campaign is not in the database"),)  # Ch. 9 not in it
     for name in EXPECTED_PNGS:
         data = (out / name).read_bytes()
         assert data.startswith(PNG_MAGIC), name
         assert len(data) > 10_000, f"{name} is only {len(data)} bytes"
-    assert {p.name for p in result.files} == {*EXPECTED_PNGS, "index.html"}
+    assert {p.name for p in result.files} == {*EXPECTED_PNGS, "fig9-7.png", "index.html"}
 
 
 def test_index_references_every_figure(full: tuple[Path, Path, Any]) -> None:
@@ -317,8 +317,9 @@ def test_json_lists_the_files(tmp_path: Path) -> None:
     assert code == 0
     doc = json.loads(stdout)
     names = [Path(f).name for f in doc["files"]]
-    assert names == ["fig8-1.png", "fig8-2.png", "fig8-3.png", "fig8-4.png", "index.html"]
-    assert {s["figure"] for s in doc["skipped"]} == {f"Fig. 7.{k}" for k in range(2, 12)} | {"Table 7.1"}
+    assert names == ["fig8-1.png", "fig8-2.png", "fig8-3.png", "fig8-4.png", "fig9-7.png", "index.html"]
+    skipped = {s["figure"] for s in doc["skipped"]}
+    assert skipped == {f"Fig. 7.{k}" for k in range(2, 12)} | {"Table 7.1", "Fig. 9.8"}
     assert doc["campaigns"] == {"kernel-replanning": "full"}
 
 

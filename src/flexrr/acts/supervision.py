@@ -47,7 +47,7 @@ from flexrr.task.stateio import observation_of
 from flexrr.task.task import GroundAction, State, Task
 from flexrr.terrain.dem import Grid, Terrain
 from flexrr.terrain.paths import PathPlanner
-from flexrr.terrain.rover import Drive, Profile, Rover
+from flexrr.terrain.rover import DEFAULT_ROVER, Drive, Profile, Rover
 
 DEFAULT_PERIOD_S = 1.0
 #: The quantities the Fig. 9.1 invariant bounds by a derivative, as logged (degrees per second).
@@ -188,7 +188,7 @@ class TerrainSetup:
     terrain: Terrain
     real: Grid
     speeds: Mapping[str, float]
-    rover: Rover = Rover()
+    rover: Rover = DEFAULT_ROVER
     seed: int = 0
     period_s: float = DEFAULT_PERIOD_S
     kb: KnowledgeBase | None = None
@@ -301,9 +301,11 @@ def derivative_limits(action: GroundAction, task: Task) -> dict[str, float]:
     schema = task.domain.action(action.schema)
     out: dict[str, float] = {}
     for c in schema.over_all if schema is not None else ():
-        if isinstance(c, m.Comparison) and isinstance(c.lhs, m.FluentTerm) and isinstance(c.rhs, m.Number):
-            if c.lhs.function in DERIVATIVE_LIMITS and c.op in ("<", "<="):
-                out[c.lhs.function] = min(out.get(c.lhs.function, math.inf), c.rhs.value)
+        bounded = (
+            isinstance(c, m.Comparison) and isinstance(c.lhs, m.FluentTerm) and isinstance(c.rhs, m.Number)
+        )
+        if bounded and c.lhs.function in DERIVATIVE_LIMITS and c.op in ("<", "<="):  # type: ignore[union-attr]
+            out[c.lhs.function] = min(out.get(c.lhs.function, math.inf), c.rhs.value)  # type: ignore[union-attr]
     return out
 
 
@@ -352,7 +354,12 @@ def supervise_run(
             found = acts.invariant(st)
         samples.append(
             SampleRecord(
-                st.time, st.value("pitch"), st.value("roll"), st.derivative("pitch"), st.derivative("roll"), run.modality
+                st.time,
+                st.value("pitch"),
+                st.value("roll"),
+                st.derivative("pitch"),
+                st.derivative("roll"),
+                run.modality,
             )
         )
         if found is not None:

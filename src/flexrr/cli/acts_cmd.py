@@ -28,8 +28,12 @@ from flexrr.task.task import Task
 
 def add_run_options(p: argparse.ArgumentParser) -> None:
     """The options of ``flexrr run`` that put the durative steps under ActS on a terrain."""
-    p.add_argument("--acts", action="store_true", help="supervise every durative step with ActS (Ch. 9) on --terrain")
-    p.add_argument("--terrain", metavar="DIR", help="terrain folder (flexrr terrain generate), or a shipped one's name")
+    p.add_argument(
+        "--acts", action="store_true", help="supervise every durative step with ActS (Ch. 9) on --terrain"
+    )
+    p.add_argument(
+        "--terrain", metavar="DIR", help="terrain folder (flexrr terrain generate), or a shipped one's name"
+    )
     p.add_argument(
         "--noise-cm", type=float, default=None, metavar="CM", help="DEM error per cell, cm (default: none)"
     )
@@ -54,7 +58,9 @@ def terrain_folder(domain_arg: str, terrain_arg: str | None) -> Path:
     raise UsageError(f"{terrain_arg}: no such terrain folder")
 
 
-def terrain_environment(task: Task, domain_arg: str, args: argparse.Namespace, noise: Any, events: Any) -> Any:
+def terrain_environment(
+    task: Task, domain_arg: str, args: argparse.Namespace, noise: Any, events: Any
+) -> Any:
     """The durative environment of ``flexrr run --acts`` / ``flexrr acts``."""
     from flexrr.acts.acts import speed_of
     from flexrr.acts.knowledge import knowledge_path, load_knowledge
@@ -87,7 +93,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("problem", help="problem file (or shipped problem name)")
     p.add_argument("plan", help="plan file (or shipped plan name)")
     p.add_argument("--terrain", required=True, metavar="DIR", help="terrain folder, or a shipped one's name")
-    p.add_argument("--noise-cm", type=float, default=12.0, metavar="CM", help="DEM error per cell (default 12)")
+    p.add_argument(
+        "--noise-cm", type=float, default=12.0, metavar="CM", help="DEM error per cell (default 12)"
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the DEM error and the sensors (default 0)")
     p.add_argument("--no-acts", action="store_true", help="ActS off: invariants abort, no modality change")
     p.add_argument(
@@ -109,12 +117,16 @@ class ActsNarrator:
             return
         c = self.console
         c.print(f"[bold]{event['action']}[/] under ActS{'' if event['acts'] else ' (off)'}:")
-        happenings = [(x["t"], f"chronicle [cyan]{x['name']}[/] → {x['direction']}") for x in event["chronicles"]]
+        happenings = [
+            (x["t"], f"chronicle [cyan]{x['name']}[/] → {x['direction']}") for x in event["chronicles"]
+        ]
         happenings += [(x["t"], f"modality [yellow]{x['from']} → {x['to']}[/]") for x in event["switches"]]
         for t, text in sorted(happenings, key=lambda h: h[0]):
             c.print(f"   t = {t:6.1f} s  {text}")
         if event["outcome"] == "aborted":
-            c.print(f"   [red]aborted[/]: {event['violation']} violated, {100 * event['progress']:.1f} % of the way")
+            c.print(
+                f"   [red]aborted[/]: {event['violation']} violated, {100 * event['progress']:.1f} % of the way"
+            )
         else:
             c.print(f"   [green]completed[/] in {event['duration']:.1f} s")
 

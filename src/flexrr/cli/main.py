@@ -18,8 +18,17 @@ from rich.table import Table
 
 from flexrr import domains
 from flexrr import loading as front_door
-from flexrr.cli import bench_cmd, figures_cmd, generate_cmd, kernel_cmd, plan_cmd, recon_cmd, run_cmd
-from flexrr.cli import acts_cmd, terrain_cmd
+from flexrr.cli import (
+    acts_cmd,
+    bench_cmd,
+    figures_cmd,
+    generate_cmd,
+    kernel_cmd,
+    plan_cmd,
+    recon_cmd,
+    run_cmd,
+    terrain_cmd,
+)
 from flexrr.errors import FlexrrError, InputError, UsageError
 from flexrr.lang.flatten import compact, flatten
 from flexrr.lang.load import load_domain

@@ -37,7 +37,9 @@ def add_parser(sub: Any) -> None:
         "Exit 0, or 2 on bad usage.",
     )
     g.add_argument("--seed", type=int, default=0, help="seed of the map and the sites (default 0)")
-    g.add_argument("--size", type=int, default=256, metavar="N", help="cells per side, 1 m each (default 256)")
+    g.add_argument(
+        "--size", type=int, default=256, metavar="N", help="cells per side, 1 m each (default 256)"
+    )
     g.add_argument("--sites", type=int, default=20, metavar="K", help="sites to place (default 20)")
     g.add_argument("--missions", type=int, default=5, metavar="M", help="missions per class (default 5)")
     g.add_argument("-o", "--output", required=True, metavar="DIR", help="folder to write")
@@ -90,7 +92,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
         plan = out / f"{m.name}.plan"
         try:
             problem.write_text(mission_problem(m.name, m.start, m.end, m.length_m, speeds), encoding="utf-8")
-            plan.write_text(f"; {m.kind} mission, hazard {m.hazard:.2f}\n(drive r1 {m.start} {m.end}) @cruise\n")
+            plan.write_text(
+                f"; {m.kind} mission, hazard {m.hazard:.2f}\n(drive r1 {m.start} {m.end}) @cruise\n"
+            )
         except OSError as exc:
             raise UsageError(f"cannot write {exc.filename}: {exc.strerror}") from None
         files += [problem, plan]
@@ -100,8 +104,10 @@ def cmd_generate(args: argparse.Namespace) -> int:
         sys.stdout.write(json.dumps(doc, indent=2) + "\n")
     else:
         console = Console(highlight=False)
-        console.print(f"terrain {args.size}×{args.size} m (seed {args.seed}) in {out}: {len(terrain.sites)} sites, "
-                      f"{counts['easy']} easy and {counts['difficult']} difficult missions")
+        console.print(
+            f"terrain {args.size}×{args.size} m (seed {args.seed}) in {out}: {len(terrain.sites)} sites, "
+            f"{counts['easy']} easy and {counts['difficult']} difficult missions"
+        )
         for m in missions:
             console.print(f"   {m.name:10} {m.kind:9} {m.length_m:6.1f} m  hazard {m.hazard:.2f}")
         console.print(f"preview: {out / store.PREVIEW}")

@@ -200,8 +200,11 @@ def claim_checks(table: dict[tuple[float, str, str], dict[str, Any]]) -> list[di
     degrees = sorted({k[0] for k in table})
     checks = []
     for kind in CLASSES:
-        pairs = [(table.get((d, kind, "acts-off")), table.get((d, kind, "acts-on"))) for d in degrees]
-        pairs = [(a, b) for a, b in pairs if a and b]
+        pairs = [
+            (table[(d, kind, "acts-off")], table[(d, kind, "acts-on")])
+            for d in degrees
+            if (d, kind, "acts-off") in table and (d, kind, "acts-on") in table
+        ]
         if not pairs:
             continue
         gains = [b["success"] - a["success"] for a, b in pairs]
@@ -253,10 +256,15 @@ def acts_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 #: Fig. 9.7's drive: navigate(A, B) of the running example (§9.5), on the Situation B terrain with 5 cm of
 #: DEM error, seed 1 — ActS off aborts on the roll derivative, ActS on slows down and completes.
-FIG_9_7 = {"terrain": "situation-b", "noise_cm": 5.0, "seed": 1}
+FIG_9_7_TERRAIN, FIG_9_7_NOISE_CM, FIG_9_7_SEED = "situation-b", 5.0, 1
 
 
-def example_drive(acts_on: bool, terrain: str = "situation-b", noise_cm: float = 5.0, seed: int = 1) -> Any:
+def example_drive(
+    acts_on: bool,
+    terrain: str = FIG_9_7_TERRAIN,
+    noise_cm: float = FIG_9_7_NOISE_CM,
+    seed: int = FIG_9_7_SEED,
+) -> Any:
     """The drive of the running example (rover-acts fig9-6, step 0) under ActS on or off: its ActsRecord."""
     from flexrr import domains
     from flexrr.acts.acts import speed_of
@@ -279,7 +287,9 @@ def example_drive(acts_on: bool, terrain: str = "situation-b", noise_cm: float =
     base = land.real if land.real is not None else land.nominal
     kb = load_knowledge("rover")
     speeds = {m.name: speed_of(kb, "drive", m.name) for m in kb.action("drive").modalities}
-    env = TerrainEnvironment(task, TerrainSetup(land, real_map(base, noise_cm / 100, seed), speeds, seed=seed, kb=kb))
+    env = TerrainEnvironment(
+        task, TerrainSetup(land, real_map(base, noise_cm / 100, seed), speeds, seed=seed, kb=kb)
+    )
     step = plan[0]
     options = ActsOptions(enabled=acts_on)
     acts = make_acts(kb, task, step.action, options)

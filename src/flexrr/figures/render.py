@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from flexrr.errors import UsageError
+from flexrr.figures import acts as acts_figures
 from flexrr.figures import plots, query, summary
 from flexrr.figures.compare import StatedCheck, ordering_checks, stated_checks
 from flexrr.figures.query import CampaignData
@@ -101,6 +102,8 @@ def render(db: str | Path, out_dir: str | Path, *, smoke: bool = False) -> Resul
         table_png = TABLE_7_1_PNG
     else:
         skipped.append(("Table 7.1", "the 'competence' campaign is not in the database"))
+    chapter_9 = acts_figures.draw(db, out, smoke=smoke)  # Figs. 9.7, 9.8 (flexrr.figures.acts)
+    files, skipped = files + chapter_9[0], skipped + chapter_9[1]
     orderings = ordering_checks(metrics, backends)
     index = out / INDEX
     _write(lambda: _write_text(index, index_html(str(db), data, rendered, orderings, table_png)))

@@ -406,9 +406,9 @@ class Supervisor:
                     if cfg.acts and _durative(self.env, step):
                         from flexrr.acts.supervision import supervise_step
 
-                        record = supervise_step(self, state, i, step)
-                        event["acts"] = record.outcome
-                        if not record.completed:  # an abort is a failure that goes to replanning (§9.4)
+                        durative = supervise_step(self, state, i, step)
+                        event["acts"] = durative.outcome
+                        if not durative.completed:  # an abort is a failure that goes to replanning (§9.4)
                             event["execute"] = step.text()
                             self.log.write(event)
                             continue

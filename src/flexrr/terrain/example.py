@@ -34,7 +34,9 @@ def corridor(stretch_m: float) -> Terrain:
     nominal = 0.01 * cols + 0.005 * rows
     x0 = START[1] + 30.0
     x = cols - x0
-    envelope = np.clip(np.minimum(x, stretch_m + 2 * RAMP_M - x) / RAMP_M, 0.0, 1.0) if stretch_m > 0 else 0 * x
+    envelope = (
+        np.clip(np.minimum(x, stretch_m + 2 * RAMP_M - x) / RAMP_M, 0.0, 1.0) if stretch_m > 0 else 0 * x
+    )
     lateral = (rows - START[0]) * math.tan(math.radians(ROLL_DEG))
     real = nominal + envelope * lateral * np.sin(2 * math.pi * x / WAVELENGTH_M)
     return Terrain(nominal, 1.0, {"a": START, "b": END}, np.asarray(real))

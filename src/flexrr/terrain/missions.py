@@ -21,7 +21,7 @@ import numpy as np
 
 from flexrr.terrain.dem import Terrain
 from flexrr.terrain.paths import PathCheck, PathPlanner
-from flexrr.terrain.rover import Rover
+from flexrr.terrain.rover import DEFAULT_ROVER, Rover
 
 CLASSES = ("easy", "difficult")
 EASY_BELOW = 0.45
@@ -77,7 +77,11 @@ def random_sites(shape: tuple[int, int], count: int, rng: np.random.Generator) -
 
 
 def find_missions(
-    terrain: Terrain, speed: float, wanted: dict[str, int], rover: Rover = Rover(), planner: PathPlanner | None = None
+    terrain: Terrain,
+    speed: float,
+    wanted: dict[str, int],
+    rover: Rover = DEFAULT_ROVER,
+    planner: PathPlanner | None = None,
 ) -> list[Mission]:
     """Up to ``wanted[class]`` missions of each class between the terrain's sites (in site order)."""
     planner = planner or PathPlanner(terrain.nominal, terrain.cell_m, rover)

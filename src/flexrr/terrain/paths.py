@@ -22,13 +22,26 @@ import numpy as np
 from skimage.graph import MCP_Geometric
 
 from flexrr.terrain.dem import Grid
-from flexrr.terrain.rover import Array, Profile, Rover, attitude_profile, nominal_samples, polyline
+from flexrr.terrain.rover import (
+    DEFAULT_ROVER,
+    Array,
+    Profile,
+    Rover,
+    attitude_profile,
+    nominal_samples,
+    polyline,
+)
 
 SLOPE_WEIGHT = 20.0
 MAX_SLOPE_DEG = 25.0
 
 #: Fig. 9.1's invariant: |pitch|, |roll| ≤ 30°, |d pitch|, |d roll| ≤ 5°/s.
-DEFAULT_LIMITS: Mapping[str, float] = {"pitch": 30.0, "roll": 30.0, "pitch-derivative": 5.0, "roll-derivative": 5.0}
+DEFAULT_LIMITS: Mapping[str, float] = {
+    "pitch": 30.0,
+    "roll": 30.0,
+    "pitch-derivative": 5.0,
+    "roll-derivative": 5.0,
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,13 +57,15 @@ class PathCheck:
     @property
     def hazard(self) -> float:
         """The largest ratio of a derivative peak to its limit (0 … 1 when the invariant holds)."""
-        return max(self.peaks.get("pitch-derivative", 0.0) / 5.0, self.peaks.get("roll-derivative", 0.0) / 5.0)
+        return max(
+            self.peaks.get("pitch-derivative", 0.0) / 5.0, self.peaks.get("roll-derivative", 0.0) / 5.0
+        )
 
 
 def cell_costs(nominal: Grid, cell_m: float) -> Grid:
     dy, dx = np.gradient(nominal, cell_m)
     tan2 = dx * dx + dy * dy
-    costs = 1.0 + SLOPE_WEIGHT * tan2
+    costs: Grid = np.asarray(1.0 + SLOPE_WEIGHT * tan2, dtype=np.float64)
     costs[tan2 > math.tan(math.radians(MAX_SLOPE_DEG)) ** 2] = np.inf
     return np.asarray(costs, dtype=np.float64)
 
@@ -67,7 +82,7 @@ def peaks(profile: Profile, speed: float, period_s: float = 1.0) -> dict[str, fl
 class PathPlanner:
     """Shortest paths over one nominal map; one MCP run per start site serves every destination."""
 
-    def __init__(self, nominal: Grid, cell_m: float, rover: Rover = Rover()) -> None:
+    def __init__(self, nominal: Grid, cell_m: float, rover: Rover = DEFAULT_ROVER) -> None:
         self.nominal = nominal
         self.cell_m = cell_m
         self.rover = rover

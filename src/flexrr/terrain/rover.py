@@ -46,6 +46,9 @@ class Rover:
             raise ValueError("wheelbase and track must be positive")
 
 
+DEFAULT_ROVER = Rover()
+
+
 @dataclass(frozen=True, slots=True)
 class Profile:
     """Pitch and roll (degrees) at arc lengths ``s`` (metres, spaced by ``step``) along a path."""
@@ -91,7 +94,7 @@ def resample(points: Array, step: float) -> tuple[Array, Array]:
 
 
 def attitude_profile(
-    grid: Grid, cell_m: float, points: Array, rover: Rover = Rover(), step: float = PROFILE_STEP_M
+    grid: Grid, cell_m: float, points: Array, rover: Rover = DEFAULT_ROVER, step: float = PROFILE_STEP_M
 ) -> Profile:
     """Pitch and roll of ``rover`` every ``step`` metres along ``points`` (metres) on the height ``grid``."""
     xy, s = resample(points, step)
@@ -120,7 +123,7 @@ def nominal_samples(profile: Profile, speed: float, period_s: float = 1.0) -> tu
     n = max(1, math.ceil(profile.length / (speed * period_s)))
     t = np.arange(n + 1) * period_s
     pitch, roll = profile.at(np.minimum(t * speed, profile.length))
-    return t, pitch, roll
+    return np.asarray(t, dtype=np.float64), pitch, roll
 
 
 class Drive:

@@ -32,7 +32,9 @@ PREVIEW = "preview.png"
 FORMAT = "flexrr-terrain"
 
 
-def save(folder: str | Path, terrain: Terrain, missions: list[Mission], meta: dict[str, Any] | None = None) -> None:
+def save(
+    folder: str | Path, terrain: Terrain, missions: list[Mission], meta: dict[str, Any] | None = None
+) -> None:
     """Write the maps and the missions of ``terrain`` into ``folder`` (created)."""
     out = Path(folder)
     try:
@@ -40,7 +42,7 @@ def save(folder: str | Path, terrain: Terrain, missions: list[Mission], meta: di
         arrays = {"nominal": terrain.nominal}
         if terrain.real is not None:
             arrays["real"] = terrain.real
-        np.savez_compressed(out / MAPS, **arrays)
+        np.savez_compressed(out / MAPS, **arrays)  # type: ignore[arg-type]
         doc = {
             "format": FORMAT,
             "version": 1,
@@ -79,10 +81,18 @@ def _mission(path: Path, doc: Any, sites: dict[str, tuple[int, int]]) -> Mission
         start, end = str(doc["from"]), str(doc["to"])
         cells = tuple((int(r), int(c)) for r, c in doc.get("path", []))
         mission = Mission(
-            str(doc["name"]), start, end, str(doc["class"]), float(doc["length_m"]), float(doc["hazard"]), cells
+            str(doc["name"]),
+            start,
+            end,
+            str(doc["class"]),
+            float(doc["length_m"]),
+            float(doc["hazard"]),
+            cells,
         )
     except (KeyError, TypeError, ValueError) as exc:
-        raise UsageError(f"{path}: a mission must have name, from, to, class, length_m, hazard ({exc})") from None
+        raise UsageError(
+            f"{path}: a mission must have name, from, to, class, length_m, hazard ({exc})"
+        ) from None
     for site in (start, end):
         if site not in sites:
             raise UsageError(f"{path}: mission {mission.name} names the unknown site {site}")
@@ -103,7 +113,7 @@ def load(folder: str | Path) -> tuple[Terrain, list[Mission], dict[str, Any]]:
     except (OSError, ValueError) as exc:
         raise UsageError(f"{path}: not valid JSON ({exc})") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise UsageError(f"{path}: not a flexrr terrain description (no \"format\": \"{FORMAT}\")")
+        raise UsageError(f'{path}: not a flexrr terrain description (no "format": "{FORMAT}")')
     raw_sites = doc.get("sites", {})
     if not isinstance(raw_sites, dict):
         raise UsageError(f"{path}: 'sites' must map names to [row, column]")
@@ -133,10 +143,18 @@ def preview(path: str | Path, terrain: Terrain, missions: list[Mission]) -> Path
     for m in missions:
         cells = np.asarray(m.cells, dtype=float) * terrain.cell_m
         if len(cells):
-            ax.plot(cells[:, 1], cells[:, 0], color="tab:red" if m.kind == "difficult" else "tab:blue", lw=1.2)
+            ax.plot(
+                cells[:, 1], cells[:, 0], color="tab:red" if m.kind == "difficult" else "tab:blue", lw=1.2
+            )
     for name, (r, c) in terrain.sites.items():
         ax.plot(c * terrain.cell_m, r * terrain.cell_m, "o", color="gold", ms=4, mec="black")
-        ax.annotate(name, (c * terrain.cell_m, r * terrain.cell_m), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.annotate(
+            name,
+            (c * terrain.cell_m, r * terrain.cell_m),
+            fontsize=7,
+            xytext=(3, 3),
+            textcoords="offset points",
+        )
     ax.set_title("Nominal map D_init (hill-shade); paths: easy blue, difficult red")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
