@@ -95,7 +95,7 @@ def modalities(case: Case) -> tuple[str, ...]:
 
 
 def test_three_domains_are_shipped_with_their_files() -> None:
-    assert domains.shipped() == ["driverlog", "rover", "zenotravel"]
+    assert domains.shipped() == ["driverlog", "rover", "rover-acts", "zenotravel"]  # rover-acts: Ch. 9
     names = {d: sorted(p.name for p in domains.files(d)) for d in domains.shipped()}
     assert names["rover"] == [
         "demo.events.json",
@@ -458,5 +458,5 @@ def test_cli_flatten_and_domains(name: str, capsys: pytest.CaptureFixture[str]) 
             assert f"(:action {flat_name}\n" in flat
     assert main(["domains", "--json"]) == 0
     listing = json.loads(capsys.readouterr().out)
-    assert sorted(listing) == ["driverlog", "rover", "zenotravel"]
+    assert sorted(listing) == ["driverlog", "rover", "rover-acts", "zenotravel"]
     assert len(listing[name]["files"]) == len(domains.files(name))
