@@ -21,7 +21,7 @@ SHIPPED = domains.shipped()
 
 
 def test_three_shipped_domains() -> None:
-    assert SHIPPED == ["driverlog", "rover", "zenotravel"]
+    assert SHIPPED == ["driverlog", "rover", "rover-acts", "zenotravel"]
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -33,8 +33,9 @@ def test_flatten_compact_flatten_is_the_identity(name: str) -> None:
     assert write_pddl_domain(again) == text
     # and compacting gives back the MMA domain itself
     assert write_mma_domain(compact(flat)) == write_mma_domain(domain)
-    # the written forms parse back to the same model
-    assert domain_from_text(text, "flat.pddl") == flat
+    # the written forms parse back to the same model (plain PDDL keeps over-all conditions as comments only)
+    if not any(a.over_all for a in flat.actions):
+        assert domain_from_text(text, "flat.pddl") == flat
     assert domain_from_text(write_mma_domain(domain), "mma.pddl") == domain
 
 
