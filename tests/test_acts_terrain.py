@@ -251,8 +251,20 @@ def test_fig_9_8_from_the_database(tmp_path: Path) -> None:
     with Store(db) as s:
         for job in acts_jobs(Selection(smoke=True)):
             ok = job.config == "acts-on" or job.variant == "easy"
-            drive = {"completed": ok, "progress": 1.0 if ok else 0.5, "slowed": 0.1 if job.config == "acts-on" else 0}
+            drive = {
+                "completed": ok,
+                "progress": 1.0 if ok else 0.5,
+                "slowed": 0.1 if job.config == "acts-on" else 0,
+            }
             s.write_run({**job.base_row(), "outcome": "done", "stats": {"drives": [drive] * 5}})
     files, skipped = draw(db, tmp_path)
     assert [f.name for f in files] == ["fig9-7.png", "fig9-8.png"] and not skipped
     assert (tmp_path / "fig9-8.png").read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.parametrize("heuristic", ["most-room", "closest"])
+def test_heuristics_of_section_9_4_2_run(heuristic: str, capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["acts", "rover-acts", "fig9-6", "fig9-6", "--terrain", "situation-a", "--noise-cm", "0"]
+    assert main([*args, "--heuristic", heuristic, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["switches"] == 2 and doc["final_state"]["fluents"]["(time)"] < 107

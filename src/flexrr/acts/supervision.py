@@ -39,11 +39,18 @@ from typing import Any
 from flexrr.acts.acts import ActS, Heuristic, invariant_from_action
 from flexrr.acts.knowledge import Direction, KnowledgeBase
 from flexrr.errors import UsageError
-from flexrr.supervise.environment import NO_NOISE, ExecutionError, Sample, SimulatedEnvironment
+from flexrr.simulate.apply import apply, propositional_violation
+from flexrr.supervise.environment import (
+    NO_NOISE,
+    ExecutionError,
+    Sample,
+    SimulatedEnvironment,
+    bind_observation,
+)
 from flexrr.supervise.events import Event
 from flexrr.supervise.noise import NoiseModel
 from flexrr.task.plan import Step
-from flexrr.task.stateio import observation_of
+from flexrr.task.stateio import Observation, observation_of
 from flexrr.task.task import GroundAction, State, Task
 from flexrr.terrain.dem import Grid, Terrain
 from flexrr.terrain.paths import PathPlanner
@@ -212,7 +219,7 @@ class TerrainEnvironment:
         self.drives = 0
         self.records: list[ActsRecord] = []
 
-    def observe(self) -> Any:
+    def observe(self) -> Observation:
         return self.base.observe()
 
     def execute(self, step: Step) -> None:
@@ -248,11 +255,7 @@ class TerrainEnvironment:
 
     def start(self, step: Step) -> TerrainRun:
         """Submit a drive to the functional layer in the step's modality (Alg. 10 line 1)."""
-        from flexrr.supervise.environment import bind_observation
-
         task, state = bind_observation(self.task, self.base.observe())
-        from flexrr.simulate.apply import propositional_violation
-
         violation = propositional_violation(task, state, step.action)
         if violation is not None:
             raise ExecutionError(f"{step.text()} cannot run: {violation.condition} does not hold")
@@ -273,8 +276,6 @@ class TerrainEnvironment:
             modality = action.modality(name)
             if modality is None or length <= 0:
                 continue
-            from flexrr.simulate.apply import apply
-
             after = apply(state, action, modality).values
             share = metres / length
             for f, (old, new) in enumerate(zip(state.values, after, strict=True)):
@@ -414,6 +415,34 @@ def _safe_names(task: Task, plan: Any, state: State, i: int) -> tuple[str, ...]:
         return tuple(m.name for m in plan[i].action.modalities)
 
 
+def _room_of(task: Task, plan: Any, state: State, i: int) -> Any:
+    """§9.4.2's domain-independent heuristic: the room modality m leaves in K^(i+1) after step ``i``.
+
+    The room is the smallest margin of K^(i+1)'s numeric comparisons in the
+    state the model predicts after the step in m (``expr >= 0``: expr;
+    ``expr <= 0``: -expr; ``=``: -|expr|); -inf when m is not applicable.
+    """
+    from flexrr.kernel.regress import compute_kernels
+    from flexrr.simulate.apply import is_applicable
+
+    kernels = compute_kernels(task, plan)
+    comparisons = kernels.kernels[i + 1].num.comparisons
+    action = plan[i].action
+
+    def room(name: str) -> float:
+        modality = action.modality(name)
+        if modality is None or not is_applicable(task, state, action, modality):
+            return -math.inf
+        values = apply(state, action, modality).values
+        margins = []
+        for c in comparisons:
+            v = c.expr.evaluate(values)
+            margins.append(v if c.op in (">", ">=") else -v if c.op in ("<", "<=") else -abs(v))
+        return min(margins, default=0.0)
+
+    return room
+
+
 def supervise_step(supervisor: Any, state: State, i: int, step: Step) -> ActsRecord:
     """Run step ``i`` of FLEX-RR's plan under ActS in its durative environment, and log the ``acts`` record.
 
@@ -425,7 +454,10 @@ def supervise_step(supervisor: Any, state: State, i: int, step: Step) -> ActsRec
     kb = setup.kb if setup is not None and setup.kb is not None else _default_kb()
     task, plan = supervisor.task, supervisor.plan
     options = ActsOptions(supervisor.config.acts_control, Heuristic(supervisor.config.acts_heuristic))
-    acts = make_acts(kb, task, step.action, options, safe=lambda: _safe_names(task, plan, state, i))
+    room = _room_of(task, plan, state, i) if options.heuristic is Heuristic.MOST_ROOM else None
+    acts = make_acts(
+        kb, task, step.action, options, safe=lambda: _safe_names(task, plan, state, i), room=room
+    )
     run = env.start(step)
     record = supervise_run(run, acts, step.text(), derivative_limits(step.action, task), options)
     supervisor.log.write(record.as_json(i))

@@ -108,7 +108,7 @@ def drive_missions(
     """Drive each mission on ``real`` at cruise under ActS on or off; one result per drive."""
     from flexrr.acts.acts import ActS, speed_of
     from flexrr.acts.knowledge import load_knowledge
-    from flexrr.acts.supervision import ActsOptions, TerrainRun, supervise_run
+    from flexrr.acts.supervision import ActsOptions, TerrainRun, slow_modalities, supervise_run
     from flexrr.terrain.rover import Drive
 
     kb = load_knowledge("rover")
@@ -128,7 +128,7 @@ def drive_missions(
                 "hazard": round(mission.hazard, 3),
                 "completed": record.completed,
                 "progress": round(record.progress, 4),
-                "slowed": round(record.slowed_fraction(("safe",)), 4),
+                "slowed": round(record.slowed_fraction(slow_modalities(acts, "cruise")), 4),
                 "violation": record.violation,
                 "duration_s": round(record.duration_s, 2),
                 "switches": len(record.switches),
