@@ -50,30 +50,46 @@ What is generated, for ``size`` = N locations and a seed:
   and a ``boardtruck``: plans are about 4·N steps, twice what the thesis'
   75 steps at N = 30 suggest (IPC DriverLog has no such precondition). The
   §7.3 suite therefore uses N = 2–16 (plans of 5–75 steps).
+
+The stages, in the order they draw from the case's random generator (which
+fixes the text): :func:`_draw_map`, :func:`_draw_objects`,
+:func:`_build_plan` (one :class:`_Tour` per truck), then, from the witness's
+own generator, :func:`_draw_witness` and :func:`_draw_goals`;
+:func:`_problem` writes the text.
 """
 
 from __future__ import annotations
 
 import math
+import random
+from dataclasses import dataclass
 
 from flexrr.generate._base import (
+    Case,
+    Edge,
     Generated,
+    Goal,
+    PlanBuilder,
     Step,
+    Target,
     adjacency,
-    bound,
-    case_name,
+    assign,
     connected_graph,
-    draw_toward,
-    draw_witness,
+    draw_better_witness,
+    edge,
     euclid,
-    nearest,
+    lengths,
     num,
-    path_to,
-    plan_text,
+    numbered,
     problem_document,
-    rng_for,
+    route,
     scatter,
+    set_bounds,
     shortest_paths,
+    symmetric_init,
+    tightness_notes,
+    toward_witness,
+    typed_objects,
 )
 
 DOMAIN = "driverlog"
@@ -84,40 +100,27 @@ SCALING_SEEDS = 15
 #: Plans of about 100, 150 and 200 steps.
 EXTENDED_SIZES = (24, 34, 44)
 
-
-class _Plan:
-    """The plan being built; for each step, the time and fuel each modality would cost (the domain's model).
-
-    Loading changes the fuel rates by the load, which no modality changes, so
-    every step's cost is known once the plan is: any modality assignment's
-    time and fuel are sums.
-    """
-
-    def __init__(self) -> None:
-        self.steps: list[Step] = []
-        self.cost: list[dict[str | None, tuple[float, float]]] = []
-
-    def add(self, step: Step, cost: dict[str | None, tuple[float, float]]) -> None:
-        self.steps.append(step)
-        self.cost.append(cost)
-
-    def values(self, modalities: list[str | None]) -> tuple[float, float]:
-        time = sum(c[m][0] for c, m in zip(self.cost, modalities, strict=True))
-        fuel = sum(c[m][1] for c, m in zip(self.cost, modalities, strict=True))
-        return time, fuel
+Adjacency = list[list[tuple[int, float]]]
+Cost = dict[str | None, tuple[float, float]]  # modality -> (time, fuel) of one step
 
 
-def generate(size: int, seed: int, *, hard: bool = False, tightness: float | None = None) -> Generated:
-    """A DriverLog problem with ``size`` locations and its plan (see the module's docstring)."""
-    if size < 2:
-        raise ValueError("driverlog: size (number of locations) must be at least 2")
-    rng = rng_for(DOMAIN, size, seed)
-    n = size
-    locs = [f"s{i + 1}" for i in range(n)]
+@dataclass(frozen=True, slots=True)
+class _Map:
+    """The locations, the roads (``link``) and footpaths (``path``) with their times, both ways."""
+
+    locs: tuple[str, ...]
+    normal: dict[Edge, int]  # time-to-drive-normal of each road, in edge order
+    fast: dict[Edge, int]  # time-to-drive-fast
+    walk: dict[Edge, int]  # time-to-walk of each footpath, in edge order
+    road: Adjacency  # weighted by the normal drive
+    foot: Adjacency  # weighted by the walk
+
+
+def _draw_map(rng: random.Random, n: int) -> _Map:
     points = scatter(rng, n, 25 * math.sqrt(n) + 20)
     links = connected_graph(rng, points, rng.uniform(0.2, 0.5))
     paths = connected_graph(rng, points, rng.uniform(0.1, 0.3))
-    normal = {e: max(2, round(euclid(points[e[0]], points[e[1]]) / 2)) for e in sorted(links)}
+    normal = lengths(points, links, per=2, least=2)
     fast = {e: max(1, min(t - 1, round(t * rng.uniform(0.5, 0.75)))) for e, t in normal.items()}
     walk = {
         e: max(2, round(max(1.0, euclid(points[e[0]], points[e[1]]) / 2) * rng.uniform(2, 3)))
@@ -125,152 +128,221 @@ def generate(size: int, seed: int, *, hard: bool = False, tightness: float | Non
     }
     road = adjacency(n, links, {e: float(t) for e, t in normal.items()})
     foot = adjacency(n, paths, {e: float(t) for e, t in walk.items()})
+    return _Map(tuple(numbered("s", n)), normal, fast, walk, road, foot)
 
+
+@dataclass(frozen=True, slots=True)
+class _Objects:
+    """Packages (origin, destination) and, per truck, where it and its driver start, its capacity and fuel rates."""
+
+    origin: tuple[int, ...]
+    dest: tuple[int, ...]
+    truck_at: tuple[int, ...]
+    driver_at: tuple[int, ...]
+    capacity: tuple[int, ...]
+    rate_normal: tuple[int, ...]  # fuel-per-minute-normal of the empty truck
+    rate_fast: tuple[int, ...]
+
+
+def _draw_objects(rng: random.Random, n: int) -> _Objects:
     n_packages = max(1, n // 2)
     n_trucks = 1 + n // 12
-    origin = [rng.randrange(n) for _ in range(n_packages)]
-    dest = [rng.choice([j for j in range(n) if j != o]) for o in origin]
-    truck_at = [rng.randrange(n) for _ in range(n_trucks)]
-    driver_at = [rng.randrange(n) for _ in range(n_trucks)]
-    capacity = [rng.randint(2, 4) for _ in range(n_trucks)]
-    rate_normal = [rng.randint(1, 3) for _ in range(n_trucks)]
-    rate_fast = [r + rng.randint(2, 4) for r in rate_normal]
+    origin = tuple(rng.randrange(n) for _ in range(n_packages))
+    dest = tuple(rng.choice([j for j in range(n) if j != o]) for o in origin)
+    truck_at = tuple(rng.randrange(n) for _ in range(n_trucks))
+    driver_at = tuple(rng.randrange(n) for _ in range(n_trucks))
+    capacity = tuple(rng.randint(2, 4) for _ in range(n_trucks))
+    rate_normal = tuple(rng.randint(1, 3) for _ in range(n_trucks))
+    rate_fast = tuple(r + rng.randint(2, 4) for r in rate_normal)
+    return _Objects(origin, dest, truck_at, driver_at, capacity, rate_normal, rate_fast)
 
-    from_truck = [shortest_paths(road, truck_at[k])[0] for k in range(n_trucks)]
-    assigned: list[list[int]] = [[] for _ in range(n_trucks)]
-    for p in range(n_packages):
-        k = min(range(n_trucks), key=lambda k: (from_truck[k][origin[p]], len(assigned[k]), k))
-        assigned[k].append(p)
 
+class _Plan(PlanBuilder[Cost]):
+    """The plan being built; for each step, the time and fuel each modality would cost (the domain's model).
+
+    Loading changes the fuel rates by the load, which no modality changes, so
+    every step's cost is known once the plan is: any modality assignment's
+    time and fuel are sums.
+    """
+
+    def values(self, modalities: list[str | None]) -> tuple[float, float]:
+        time = sum(c[m][0] for c, m in zip(self.model, modalities, strict=True))
+        fuel = sum(c[m][1] for c, m in zip(self.model, modalities, strict=True))
+        return time, fuel
+
+
+class _Tour:
+    """One truck's part of the plan while it is built: where the truck is, whether its driver is aboard, its load."""
+
+    def __init__(self, plan: _Plan, roads: _Map, objects: _Objects, k: int, packages: list[int]) -> None:
+        self.plan, self.map, self.objects, self.k = plan, roads, objects, k
+        self.truck, self.driver = f"t{k + 1}", f"d{k + 1}"
+        self.here = objects.driver_at[k]
+        self.aboard = False
+        self.load = 0
+        self.carried: list[int] = []
+        self.waiting = sorted(packages)
+
+    @property
+    def done(self) -> bool:
+        return not self.carried and not self.waiting
+
+    def walk_to_truck(self) -> None:
+        """The driver walks to the truck along the quickest footpaths."""
+        locs = self.map.locs
+        for node in route(self.map.foot, self.here, [self.objects.truck_at[self.k]]):
+            t = self.map.walk[edge(self.here, node)]
+            self.plan.add(Step(f"(walk {self.driver} {locs[self.here]} {locs[node]})"), {None: (t, 0.0)})
+            self.here = node
+
+    def stop(self, rng: random.Random) -> None:
+        """Where something is to be unloaded or loaded: get off, unload, load (up to the capacity)."""
+        o, here, at = self.objects, self.here, f"{self.truck} {self.map.locs[self.here]}"
+        drops = [p for p in self.carried if o.dest[p] == here]
+        room = o.capacity[self.k] - (len(self.carried) - len(drops))
+        picks = [p for p in self.waiting if o.origin[p] == here][: max(0, room)]
+        if not drops and not picks:
+            return
+        if self.aboard:
+            self.plan.add(Step(f"(disembarktruck {self.driver} {at})"), {None: (1, 0.0)})
+            self.aboard = False
+        for p in drops:
+            self.plan.add(Step(f"(unloadtruck o{p + 1} {at})"), {None: (2, 0.0)})
+            self.carried.remove(p)
+            self.load -= 1
+        for p in picks:
+            allowed = self.load < o.capacity[self.k] / 2  # loadtruck @normal's precondition
+            modality = "normal" if allowed and rng.random() < 0.7 else "safe"
+            options = ("safe", "normal") if allowed else ("safe",)
+            self.plan.add(
+                Step(f"(loadtruck o{p + 1} {at})", modality, options), {"safe": (4, 0.0), "normal": (2, 0.0)}
+            )
+            self.waiting.remove(p)
+            self.carried.append(p)
+            self.load += 1
+
+    def drive(self, rng: random.Random) -> None:
+        """Board if need be and drive along the quickest roads to the nearest place to deliver or (with room) collect."""
+        o, locs, k = self.objects, self.map.locs, self.k
+        if not self.aboard:
+            self.plan.add(
+                Step(f"(boardtruck {self.driver} {self.truck} {locs[self.here]})"), {None: (1, 0.0)}
+            )
+            self.aboard = True
+        stops = {o.dest[p] for p in self.carried}
+        if len(self.carried) < o.capacity[k]:
+            stops |= {o.origin[p] for p in self.waiting}
+        for node in route(self.map.road, self.here, stops):
+            e = edge(self.here, node)
+            extra = self.load * (self.load + 1) / 2  # what loading has added to both rates
+            modality = "normal" if rng.random() < 0.6 else "fast"
+            action = f"(drivetruck {self.truck} {locs[self.here]} {locs[node]} {self.driver})"
+            normal, fast = self.map.normal[e], self.map.fast[e]
+            cost: Cost = {
+                "normal": (normal, (o.rate_normal[k] + extra) * normal),
+                "fast": (fast, (o.rate_fast[k] + extra) * fast),
+            }
+            self.plan.add(Step(action, modality, ("normal", "fast")), cost)
+            self.here = node
+
+
+def _build_plan(rng: random.Random, roads: _Map, objects: _Objects) -> _Plan:
+    """Each package to the truck nearest by road; then each truck's tour in turn (see :class:`_Tour`)."""
+    from_truck = [shortest_paths(roads.road, at)[0] for at in objects.truck_at]
+    assigned = assign(
+        len(objects.origin), len(objects.truck_at), lambda k, p: from_truck[k][objects.origin[p]]
+    )
     plan = _Plan()
-    for k in range(n_trucks):
-        if not assigned[k]:
+    for k, packages in enumerate(assigned):
+        if not packages:
             continue
-        truck, driver = f"t{k + 1}", f"d{k + 1}"
-        here = driver_at[k]
-        _, prev = shortest_paths(foot, here)
-        for node in path_to(prev, here, truck_at[k]):
-            t = walk[(min(here, node), max(here, node))]
-            plan.add(Step(f"(walk {driver} {locs[here]} {locs[node]})"), {None: (t, 0.0)})
-            here = node
-        aboard = False
-        load = 0
-        carried: list[int] = []
-        waiting = sorted(assigned[k])
-        while True:
-            drops = [p for p in carried if dest[p] == here]
-            room = capacity[k] - (len(carried) - len(drops))
-            picks = [p for p in waiting if origin[p] == here][: max(0, room)]
-            if drops or picks:
-                if aboard:
-                    plan.add(Step(f"(disembarktruck {driver} {truck} {locs[here]})"), {None: (1, 0.0)})
-                    aboard = False
-                for p in drops:
-                    plan.add(Step(f"(unloadtruck o{p + 1} {truck} {locs[here]})"), {None: (2, 0.0)})
-                    carried.remove(p)
-                    load -= 1
-                for p in picks:
-                    allowed = load < capacity[k] / 2  # loadtruck @normal's precondition
-                    modality = "normal" if allowed and rng.random() < 0.7 else "safe"
-                    options = ("safe", "normal") if allowed else ("safe",)
-                    step = Step(f"(loadtruck o{p + 1} {truck} {locs[here]})", modality, options)
-                    plan.add(step, {"safe": (4, 0.0), "normal": (2, 0.0)})
-                    waiting.remove(p)
-                    carried.append(p)
-                    load += 1
-            if not carried and not waiting:
-                break
-            if not aboard:
-                plan.add(Step(f"(boardtruck {driver} {truck} {locs[here]})"), {None: (1, 0.0)})
-                aboard = True
-            dist, prev = shortest_paths(road, here)
-            stops = {dest[p] for p in carried}
-            if len(carried) < capacity[k]:
-                stops |= {origin[p] for p in waiting}
-            for node in path_to(prev, here, nearest(dist, stops)):
-                e = (min(here, node), max(here, node))
-                extra = load * (load + 1) / 2  # what loading has added to both rates
-                modality = "normal" if rng.random() < 0.6 else "fast"
-                step = Step(
-                    f"(drivetruck {truck} {locs[here]} {locs[node]} {driver})", modality, ("normal", "fast")
-                )
-                plan.add(
-                    step,
-                    {
-                        "normal": (normal[e], (rate_normal[k] + extra) * normal[e]),
-                        "fast": (fast[e], (rate_fast[k] + extra) * fast[e]),
-                    },
-                )
-                here = node
+        tour = _Tour(plan, roads, objects, k, packages)
+        tour.walk_to_truck()
+        tour.stop(rng)
+        while not tour.done:
+            tour.drive(rng)
+            tour.stop(rng)
+    return plan
 
-    own = [s.modality for s in plan.steps]
-    time, fuel = plan.values(own)
-    wrng = rng_for(DOMAIN, size, seed, "witness")
-    rate = wrng.uniform(0.15, 0.5)
-    while True:  # a witness better than the plan on time or fuel (one changed drive always is)
-        witness = draw_witness(wrng, plan.steps, rate)
+
+def _draw_witness(rng: random.Random, plan: _Plan) -> list[str | None]:
+    """The plan with other modalities, quicker or more frugal than the plan (one changed drive always is)."""
+    time, fuel = plan.values([s.modality for s in plan.steps])
+
+    def better(witness: list[str | None]) -> bool:
         w_time, w_fuel = plan.values(witness)
-        if w_time < time - 0.05 or w_fuel < fuel - 0.05:
-            break
-    beyond = 0.35 if hard else 0.1
-    u_time = draw_toward(wrng, tightness, beyond)
-    u_fuel = draw_toward(wrng, tightness, beyond)
-    time_bound = bound(time, w_time, u_time, upper=True)
-    fuel_bound = bound(fuel, w_fuel, u_fuel, upper=True)
-    witness_ok = time_bound > w_time + 1e-6 and fuel_bound > w_fuel + 1e-6
+        return w_time < time - 0.05 or w_fuel < fuel - 0.05
 
-    name = case_name(DOMAIN, size, seed, hard)
-    init: list[str] = []
-    for k in range(n_trucks):
-        init.append(
-            f"(pos t{k + 1} {locs[truck_at[k]]}) (empty t{k + 1}) (pos d{k + 1} {locs[driver_at[k]]})"
-        )
-    for p in range(n_packages):
-        init.append(f"(pos o{p + 1} {locs[origin[p]]})")
-    for i, j in sorted(links):
-        a, b = locs[i], locs[j]
-        init.append(f"(link {a} {b}) (link {b} {a})")
-        init.append(
-            f"(= (time-to-drive-normal {a} {b}) {normal[(i, j)]}) (= (time-to-drive-normal {b} {a}) {normal[(i, j)]})"
-        )
-        init.append(
-            f"(= (time-to-drive-fast {a} {b}) {fast[(i, j)]}) (= (time-to-drive-fast {b} {a}) {fast[(i, j)]})"
-        )
-    for i, j in sorted(paths):
-        a, b = locs[i], locs[j]
-        init.append(f"(path {a} {b}) (path {b} {a})")
-        init.append(f"(= (time-to-walk {a} {b}) {walk[(i, j)]}) (= (time-to-walk {b} {a}) {walk[(i, j)]})")
-    for k in range(n_trucks):
+    witness = draw_better_witness(rng, plan.steps, better)
+    assert witness is not None  # drawn until found
+    return witness
+
+
+def _draw_goals(
+    rng: random.Random, plan: _Plan, witness: list[str | None], case: Case, tightness: float | None
+) -> list[Goal]:
+    """The time and fuel goals, each a tightness of the way from the plan's value to the witness's."""
+    (time, fuel), (w_time, w_fuel) = plan.values([s.modality for s in plan.steps]), plan.values(witness)
+    targets = [
+        Target("time", "(time-spent)", time, w_time, upper=True),
+        Target("fuel", "(fuel-used)", fuel, w_fuel, upper=True),
+    ]
+    return set_bounds(targets, toward_witness(rng, tightness, case.hard))
+
+
+def _init(roads: _Map, objects: _Objects) -> list[str]:
+    locs = roads.locs
+    init = [
+        f"(pos t{k + 1} {locs[truck]}) (empty t{k + 1}) (pos d{k + 1} {locs[driver]})"
+        for k, (truck, driver) in enumerate(zip(objects.truck_at, objects.driver_at, strict=True))
+    ]
+    init += [f"(pos o{p + 1} {locs[at]})" for p, at in enumerate(objects.origin)]
+    drives = [("time-to-drive-normal", roads.normal), ("time-to-drive-fast", roads.fast)]
+    init += symmetric_init(locs, roads.normal, "link", drives)
+    init += symmetric_init(locs, roads.walk, "path", [("time-to-walk", roads.walk)])
+    for k, (normal, fast, capacity) in enumerate(
+        zip(objects.rate_normal, objects.rate_fast, objects.capacity, strict=True)
+    ):
         tk = f"t{k + 1}"
         init.append(
-            f"(= (fuel-per-minute-normal {tk}) {rate_normal[k]}) (= (fuel-per-minute-fast {tk}) {rate_fast[k]})"
-            f" (= (load {tk}) 0) (= (capacity {tk}) {capacity[k]})"
+            f"(= (fuel-per-minute-normal {tk}) {normal}) (= (fuel-per-minute-fast {tk}) {fast})"
+            f" (= (load {tk}) 0) (= (capacity {tk}) {capacity})"
         )
-    init += ["(= (fuel-used) 0)", "(= (time-spent) 0)"]
-    goals = [f"(pos o{p + 1} {locs[dest[p]]})" for p in range(n_packages)]
-    goals += [f"(< (time-spent) {num(time_bound)})", f"(< (fuel-used) {num(fuel_bound)})"]
-    objects = (
-        f"{' '.join(locs)} - location\n"
-        f"            {' '.join(f'd{k + 1}' for k in range(n_trucks))} - driver\n"
-        f"            {' '.join(f't{k + 1}' for k in range(n_trucks))} - truck\n"
-        f"            {' '.join(f'o{p + 1}' for p in range(n_packages))} - obj"
-    )
+    return [*init, "(= (fuel-used) 0)", "(= (time-spent) 0)"]
+
+
+def _problem(case: Case, roads: _Map, objects: _Objects, goals: list[Goal]) -> str:
+    locs, n_packages, n_trucks = roads.locs, len(objects.origin), len(objects.truck_at)
+    time, fuel = goals
     comments = (
-        f"; Generated by flexrr.generate.driverlog: {n} locations, {n_packages} package(s),"
-        f" {n_trucks} truck(s), seed {seed}{', hard' if hard else ''}.\n",
-        f"; The plan predicts time-spent {num(round(time, 4))}, fuel-used {num(round(fuel, 4))};"
-        f" the witness {num(round(w_time, 4))}, {num(round(w_fuel, 4))}.\n",
-        f"; Tightness (of the way to the witness): time {u_time:.3f}, fuel {u_fuel:.3f}.\n",
+        case.generated_by(f"{len(locs)} locations, {n_packages} package(s), {n_trucks} truck(s)"),
+        f"; The plan predicts time-spent {num(round(time.target.value, 4))}, fuel-used"
+        f" {num(round(fuel.target.value, 4))}; the witness {num(round(time.target.reference, 4))},"
+        f" {num(round(fuel.target.reference, 4))}.\n",
+        f"; Tightness (of the way to the witness): {tightness_notes(goals)}.\n",
     )
-    problem = problem_document(comments, name, "driverlog", objects, init, goals)
-    header = f"{name}: {len(plan.steps)} step(s)"
-    return Generated(
-        name,
-        DOMAIN,
-        problem,
-        plan_text(header, plan.steps),
-        size,
-        seed,
-        hard,
-        plan_text(f"{header}, witness", plan.steps, witness) if witness_ok else None,
+    objects_text = typed_objects(
+        [
+            (locs, "location"),
+            (numbered("d", n_trucks), "driver"),
+            (numbered("t", n_trucks), "truck"),
+            (numbered("o", n_packages), "obj"),
+        ]
     )
+    packages = [f"(pos o{p + 1} {locs[d]})" for p, d in enumerate(objects.dest)]
+    text_goals = packages + [g.text for g in goals]
+    return problem_document(comments, case.name, "driverlog", objects_text, _init(roads, objects), text_goals)
+
+
+def generate(size: int, seed: int, *, hard: bool = False, tightness: float | None = None) -> Generated:
+    """A DriverLog problem with ``size`` locations and its plan (see the module's docstring)."""
+    case = Case.checked(DOMAIN, size, seed, hard, least=2, counted="locations")
+    rng = case.rng()
+    roads = _draw_map(rng, size)
+    objects = _draw_objects(rng, size)
+    plan = _build_plan(rng, roads, objects)
+    wrng = case.rng("witness")
+    witness = _draw_witness(wrng, plan)
+    goals = _draw_goals(wrng, plan, witness, case, tightness)
+    kept = witness if all(g.reference_meets for g in goals) else None
+    return case.result(_problem(case, roads, objects, goals), plan.steps, witness=kept)

@@ -43,27 +43,41 @@ What is generated, for ``size`` = N sites and a seed:
   a few ``hr → lr`` switches (the plan's loss plus 2·j, j in 0..⌈pictures/4⌉):
   the cheap repairs are rationed, so more cases need drive changes or have
   no reconfiguration at all.
+
+The stages, in the order they draw from the case's random generator (which
+fixes the text): :func:`_draw_world` (map, mission), :func:`_build_plan`,
+:func:`_draw_bounds` (initial power, tightness, hard goals from a generator
+of their own), :func:`_problem` (the text).
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import random
+from dataclasses import dataclass
 
 from flexrr.generate._base import (
+    Case,
+    Edge,
     Generated,
+    Goal,
+    Step,
+    Target,
     adjacency,
-    bound,
-    case_name,
     connected_graph,
     draw_tightness,
-    euclid,
-    nearest,
+    edge,
+    lengths,
     num,
-    path_to,
+    numbered,
     problem_document,
-    rng_for,
+    route,
     scatter,
-    shortest_paths,
+    set_bounds,
+    symmetric_init,
+    tightness_notes,
+    typed_objects,
 )
 
 DOMAIN = "rover"
@@ -82,11 +96,36 @@ NEIGHBOURS = 44
 EXTENDED_SIZES = (88, 132, 172)
 
 
+@dataclass(frozen=True, slots=True)
+class _World:
+    """What is drawn before the plan: the map and the mission."""
+
+    sites: tuple[str, ...]
+    distance: dict[Edge, int]  # the road's length, both ways
+    roads: list[list[tuple[int, float]]]  # adjacency, weighted by distance
+    start: int
+    targets: tuple[int, ...]
+    memory: int  # M, the memory when empty
+    stored: int  # data aboard at the start (2 units when there is no target)
+
+
+def _draw_world(rng: random.Random, n: int) -> _World:
+    """The map (sites, roads, distances) and the mission (start, targets, memory)."""
+    points = scatter(rng, n, 15 * math.sqrt(n) + 20)
+    edges = connected_graph(rng, points, rng.uniform(0.6, 0.95), NEIGHBOURS)
+    distance = lengths(points, edges)
+    roads = adjacency(n, edges, {e: float(d) for e, d in distance.items()})
+    start = rng.randrange(n)
+    targets = tuple(sorted(rng.sample(range(n), n // 2)))
+    memory = 2 * rng.randint(4, 9)
+    return _World(tuple(numbered("s", n)), distance, roads, start, targets, memory, 0 if targets else 2)
+
+
 class _Plan:
     """The plan being built, with the values its own modalities give (the domain's model)."""
 
     def __init__(self, memory: int, stored: int) -> None:
-        self.lines: list[str] = []
+        self.steps: list[Step] = []
         self.memory = memory - stored
         self.stored = stored
         self.time = 0.0
@@ -94,103 +133,100 @@ class _Plan:
         self.comm_cost = 0
         self.infoloss = 0
         self.pictures: list[str] = []
+        self.relaxed_time = 0.0  # time and power used before the final comm
+        self.relaxed_power = 0.0
 
     def drive(self, a: str, b: str, distance: int, modality: str) -> None:
         speed, cons = DRIVE[modality]
-        self.lines.append(f"(drive r1 {a} {b}) @{modality}")
+        self.steps.append(Step(f"(drive r1 {a} {b})", modality))
         self.time += distance / speed
         self.power += cons * (distance / speed)
 
     def picture(self, site: str, modality: str) -> None:
         used, loss = PICTURE[modality]
-        self.lines.append(f"(tp r1 {site}) @{modality}")
+        self.steps.append(Step(f"(tp r1 {site})", modality))
         self.memory -= used
         self.stored += used
         self.infoloss += loss
         self.time += 1
         self.pictures.append(modality)
 
-    def comm(self, site: str) -> tuple[float, float]:
-        """A ``ch1`` transmission of everything stored; returns its (time, energy)."""
+    def comm(self, site: str) -> None:
+        """A ``ch1`` transmission of everything stored."""
         bandwidth, cons, cost = CHANNEL["ch1"]
-        self.lines.append(f"(comm r1 {site}) @ch1")
+        self.steps.append(Step(f"(comm r1 {site})", "ch1"))
         duration = self.stored / bandwidth
         self.time += duration
         self.power += cons * duration
         self.comm_cost += cost
         self.memory += self.stored
         self.stored = 0
-        return duration, cons * duration
+
+    def final_comm(self, site: str) -> None:
+        """The mandatory last transmission; what the plan used before it is the relaxed plan's."""
+        self.relaxed_time, self.relaxed_power = self.time, self.power
+        self.comm(site)
 
 
-def generate(size: int, seed: int, *, hard: bool = False, tightness: float | None = None) -> Generated:
-    """A rover problem with ``size`` sites and its plan (see the module's docstring)."""
-    if size < 1:
-        raise ValueError("rover: size (number of sites) must be at least 1")
-    rng = rng_for(DOMAIN, size, seed)
-    n = size
-    sites = [f"s{i + 1}" for i in range(n)]
-    points = scatter(rng, n, 15 * math.sqrt(n) + 20)
-    edges = connected_graph(rng, points, rng.uniform(0.6, 0.95), NEIGHBOURS)
-    dist = {e: max(1, round(euclid(points[e[0]], points[e[1]]))) for e in edges}
-    adj = adjacency(n, edges, {e: float(d) for e, d in dist.items()})
-    start = rng.randrange(n)
-    targets = sorted(rng.sample(range(n), n // 2))
-    memory = 2 * rng.randint(4, 9)
-    stored = 2 if not targets else 0
-
-    plan = _Plan(memory, stored)
-    here = start
-    todo = set(targets)
+def _build_plan(rng: random.Random, world: _World) -> _Plan:
+    """Nearest target first along shortest roads, a picture there (a comm first when memory is short), a final comm."""
+    plan = _Plan(world.memory, world.stored)
+    sites = world.sites
+    here = world.start
+    todo = set(world.targets)
     while todo:
-        d, prev = shortest_paths(adj, here)
-        goal = nearest(d, todo)
-        for node in path_to(prev, here, goal):
-            edge = (min(here, node), max(here, node))
+        for node in route(world.roads, here, todo):
             modality = rng.choices(("cruise", "safe", "agile"), (0.6, 0.2, 0.2))[0]
-            plan.drive(sites[here], sites[node], dist[edge], modality)
+            plan.drive(sites[here], sites[node], world.distance[edge(here, node)], modality)
             here = node
-        todo.discard(goal)
+        todo.discard(here)
         picture = "hr" if rng.random() < 0.75 else "lr"
         if plan.memory < PICTURE[picture][0]:
             plan.comm(sites[here])
         plan.picture(sites[here], picture)
-    relaxed_time, relaxed_power = plan.time, plan.power
-    plan.comm(sites[here])
+    plan.final_comm(sites[here])
+    return plan
 
+
+@dataclass(frozen=True, slots=True)
+class _Bounds:
+    """The initial power and the numeric goals: time and power (§7.2 medium), and the hard ones."""
+
+    power0: int
+    goals: list[Goal]  # time, power
+    hard_goals: list[str]
+    hard_note: str  # a comment line, or ""
+
+
+def _draw_bounds(case: Case, rng: random.Random, plan: _Plan, tightness: float | None) -> _Bounds:
+    """Power 1.3–2 × the plan's need; time and power bounds short of the final comm; hard: rationed repairs."""
     power0 = 10 * math.ceil(plan.power * rng.uniform(1.3, 2.0) / 10) + 50
-    u_time = draw_tightness(rng, tightness, -0.1, 0.95)
-    u_power = draw_tightness(rng, tightness, -0.1, 0.95)
-    time_bound = bound(plan.time, relaxed_time, u_time, upper=True)
-    power_bound = bound(power0 - plan.power, power0 - relaxed_power, u_power, upper=False)
-    goals = [f"(info r1 {sites[t]})" for t in targets]
-    goals += [
-        f"(> (power r1) {num(power_bound)})",
-        f"(< (time) {num(time_bound)})",
-        f"(= (memory r1) {memory})",
+    targets = [
+        Target("time", "(time)", plan.time, plan.relaxed_time, upper=True),
+        Target("power", "(power r1)", power0 - plan.power, power0 - plan.relaxed_power, upper=False),
     ]
-    hard_note = ""
-    if hard:
-        hrng = rng_for(DOMAIN, size, seed, "hard")
-        switches = hrng.randint(0, 1)
-        degrade = hrng.randint(0, math.ceil(len(plan.pictures) / 4))
-        goals += [
-            f"(<= (comm_cost) {plan.comm_cost + 2 * switches})",
-            f"(<= (infoloss) {plan.infoloss + 2 * degrade})",
-        ]
-        hard_note = f"; hard: at most {switches} ch1->ch2 switch(es), {degrade} hr->lr picture(s)\n"
+    goals = set_bounds(targets, functools.partial(draw_tightness, rng, tightness, -0.1, 0.95))
+    if not case.hard:
+        return _Bounds(power0, goals, [], "")
+    hrng = case.rng("hard")
+    switches = hrng.randint(0, 1)
+    degrade = hrng.randint(0, math.ceil(len(plan.pictures) / 4))
+    hard_goals = [
+        f"(<= (comm_cost) {plan.comm_cost + 2 * switches})",
+        f"(<= (infoloss) {plan.infoloss + 2 * degrade})",
+    ]
+    note = f"; hard: at most {switches} ch1->ch2 switch(es), {degrade} hr->lr picture(s)\n"
+    return _Bounds(power0, goals, hard_goals, note)
 
-    name = case_name(DOMAIN, size, seed, hard)
-    init = [f"(in r1 {sites[start]})"]
-    for (i, j), d_ij in sorted(dist.items()):
-        init.append(f"(road {sites[i]} {sites[j]}) (road {sites[j]} {sites[i]})")
-        init.append(
-            f"(= (distance {sites[i]} {sites[j]}) {d_ij}) (= (distance {sites[j]} {sites[i]}) {d_ij})"
-        )
+
+def _init(world: _World, power0: int) -> list[str]:
+    sites = world.sites
+    init = [f"(in r1 {sites[world.start]})"]
+    init += symmetric_init(sites, world.distance, "road", [("distance", world.distance)])
     init += [
         f"(= (power r1) {power0})",
-        f"(= (memory r1) {memory - stored})",
-        f"(= (memoryc r1) {stored})",
+        f"(= (memory r1) {world.memory - world.stored})",
+        f"(= (memoryc r1) {world.stored})",
         "(= (powerc r1) 0)",
         "(= (time) 0)",
         "(= (infoloss) 0)",
@@ -200,18 +236,32 @@ def generate(size: int, seed: int, *, hard: bool = False, tightness: float | Non
         init.append(f"(= ({modality}_speed r1) {num(speed)}) (= ({modality}_cons r1) {num(cons)})")
     for channel, (bandwidth, cons, _cost) in CHANNEL.items():
         init.append(f"(= (bandwidth-{channel} r1) {num(bandwidth)}) (= ({channel}-cons r1) {num(cons)})")
+    return init
+
+
+def _problem(case: Case, world: _World, plan: _Plan, bounds: _Bounds) -> str:
+    time_goal, power_goal = bounds.goals
+    goals = [f"(info r1 {world.sites[t]})" for t in world.targets]
+    goals += [power_goal.text, time_goal.text, f"(= (memory r1) {world.memory})", *bounds.hard_goals]
     comments = (
-        f"; Generated by flexrr.generate.rover: {n} site(s), {len(targets)} target(s), seed {seed}"
-        f"{', hard' if hard else ''}.\n",
+        case.generated_by(f"{len(world.sites)} site(s), {len(world.targets)} target(s)"),
         f"; The plan predicts time {num(round(plan.time, 4))}, power used {num(round(plan.power, 4))};"
-        f" without its final comm {num(round(relaxed_time, 4))}, {num(round(relaxed_power, 4))}.\n",
-        f"; Tightness: time {u_time:.3f}, power {u_power:.3f} (of the final comm's time and energy).\n",
-        hard_note,
+        f" without its final comm {num(round(plan.relaxed_time, 4))}, {num(round(plan.relaxed_power, 4))}.\n",
+        f"; Tightness: {tightness_notes(bounds.goals)} (of the final comm's time and energy).\n",
+        bounds.hard_note,
     )
-    objects = f"r1 - robot {' '.join(sites)} - site"
-    problem = problem_document(comments, name, "planetary-rover", objects, init, goals)
-    plan_text = (
-        f"; {name}: {len(plan.lines)} step(s), visiting the targets in nearest-neighbour order\n"
-        + "".join(line + "\n" for line in plan.lines)
+    objects = typed_objects([(["r1"], "robot"), (world.sites, "site")], " ")
+    init = _init(world, bounds.power0)
+    return problem_document(comments, case.name, "planetary-rover", objects, init, goals)
+
+
+def generate(size: int, seed: int, *, hard: bool = False, tightness: float | None = None) -> Generated:
+    """A rover problem with ``size`` sites and its plan (see the module's docstring)."""
+    case = Case.checked(DOMAIN, size, seed, hard, least=1, counted="sites")
+    rng = case.rng()
+    world = _draw_world(rng, size)
+    plan = _build_plan(rng, world)
+    bounds = _draw_bounds(case, rng, plan, tightness)
+    return case.result(
+        _problem(case, world, plan, bounds), plan.steps, ", visiting the targets in nearest-neighbour order"
     )
-    return Generated(name, DOMAIN, problem, plan_text, size, seed, hard)

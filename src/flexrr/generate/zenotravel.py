@@ -39,25 +39,40 @@ plans of 12–39 steps):
   exist (time pulls against both fuel goals, and a zoom may leave too little
   fuel for a later flight). A ``tightness`` given is used for every goal
   (``<= 0``: the plan is valid).
+
+The stages, in the order they draw from the case's random generator (which
+fixes the text): :func:`_draw_world` (cities, aircraft, persons),
+:func:`_build_plan` (:func:`_fly_aircraft` for each aircraft in turn), then,
+from the witness's own generator, :func:`_draw_witness` and
+:func:`_draw_goals`; :func:`_values` is the action model both are judged by
+and :func:`_problem` writes the text.
 """
 
 from __future__ import annotations
 
 import math
+import random
+from dataclasses import dataclass
 
 from flexrr.generate._base import (
+    Case,
     Generated,
+    Goal,
+    PlanBuilder,
     Step,
-    bound,
-    case_name,
-    draw_toward,
-    draw_witness,
+    Target,
+    assign,
+    draw_better_witness,
     euclid,
     num,
-    plan_text,
+    numbered,
     problem_document,
-    rng_for,
     scatter,
+    set_bounds,
+    symmetric_init,
+    tightness_notes,
+    toward_witness,
+    typed_objects,
 )
 
 DOMAIN = "zenotravel"
@@ -68,195 +83,246 @@ COMPETENCE_SIZES = tuple(range(4, 13))
 EXTENDED_SIZES = (34, 52, 70)
 
 BOARD = {"normal": (240, 1), "express": (120, 4)}  # time, cost
+REFUEL_TIME = 900
 
 
 def _aircraft_count(passengers: int) -> int:
     return 1 + (passengers >= 7) + (passengers >= 20) + (passengers >= 40)
 
 
-def generate(size: int, seed: int, *, hard: bool = False, tightness: float | None = None) -> Generated:
-    """A ZenoTravel problem with ``size`` passengers and its plan (see the module's docstring)."""
-    if size < 1:
-        raise ValueError("zenotravel: size (number of passengers) must be at least 1")
-    rng = rng_for(DOMAIN, size, seed)
-    n_persons = size
+@dataclass(frozen=True, slots=True)
+class _Aircraft:
+    """One aircraft: where it starts and its numbers (burn per distance, inverse speeds, fuel)."""
+
+    at: int
+    cruise_burn: int
+    zoom_burn: int
+    inv_cruise: int
+    inv_zoom: int
+    capacity: int
+    fuel0: int
+
+    def burn(self, modality: str | None, distance: int) -> int:
+        return distance * (self.cruise_burn if modality == "cruise" else self.zoom_burn)
+
+    def flight_time(self, modality: str | None, distance: int) -> int:
+        return distance * (self.inv_cruise if modality == "cruise" else self.inv_zoom)
+
+
+@dataclass(frozen=True, slots=True)
+class _World:
+    """The cities and their distances, the aircraft, and each person's origin and destination."""
+
+    cities: tuple[str, ...]
+    dist: tuple[tuple[int, ...], ...]
+    planes: tuple[_Aircraft, ...]
+    origin: tuple[int, ...]
+    dest: tuple[int, ...]
+
+
+def _draw_world(rng: random.Random, n_persons: int) -> _World:
     n_cities = rng.randint(4, max(10, n_persons // 2))
     n_planes = _aircraft_count(n_persons)
-    cities = [f"c{i + 1}" for i in range(n_cities)]
     points = scatter(rng, n_cities, 1500)
-    dist = [[max(100, round(euclid(a, b))) for b in points] for a in points]
+    dist = tuple(tuple(max(100, round(euclid(a, b))) for b in points) for a in points)
     longest = max(dist[i][j] for i in range(n_cities) for j in range(n_cities) if i != j)
-
     cruise_burn = [rng.randint(3, 5) for _ in range(n_planes)]
     zoom_burn = [b + rng.randint(2, 4) for b in cruise_burn]
     inv_cruise = [rng.randint(10, 14) for _ in range(n_planes)]
     inv_zoom = [s - rng.randint(3, 5) for s in inv_cruise]
-    capacity = [
-        100 * math.ceil(zoom_burn[a] * longest * rng.uniform(1.1, 2.2) / 100) for a in range(n_planes)
-    ]
-    fuel0 = [100 * round(capacity[a] * rng.uniform(0.4, 1.0) / 100) for a in range(n_planes)]
+    capacity = [100 * math.ceil(z * longest * rng.uniform(1.1, 2.2) / 100) for z in zoom_burn]
+    fuel0 = [100 * round(c * rng.uniform(0.4, 1.0) / 100) for c in capacity]
     plane_at = [rng.randrange(n_cities) for _ in range(n_planes)]
-    origin = [rng.randrange(n_cities) for _ in range(n_persons)]
-    dest = [rng.choice([c for c in range(n_cities) if c != o]) for o in origin]
+    numbers = zip(plane_at, cruise_burn, zoom_burn, inv_cruise, inv_zoom, capacity, fuel0, strict=True)
+    planes = tuple(_Aircraft(*row) for row in numbers)
+    origin = tuple(rng.randrange(n_cities) for _ in range(n_persons))
+    dest = tuple(rng.choice([c for c in range(n_cities) if c != o]) for o in origin)
+    return _World(tuple(numbered("c", n_cities)), dist, planes, origin, dest)
 
-    assigned: list[list[int]] = [[] for _ in range(n_planes)]
-    for p in range(n_persons):
-        a = min(
-            range(n_planes),
-            key=lambda a: (
-                dist[plane_at[a]][origin[p]] if plane_at[a] != origin[p] else 0,
-                len(assigned[a]),
-                a,
-            ),
-        )
-        assigned[a].append(p)
 
-    steps: list[Step] = []
-    # what each step is, for the model: ("board", None) / ("fly", (aircraft, distance)) / ("refuel", aircraft)
-    kinds: list[tuple[str, tuple[int, int] | int | None]] = []
-    for a in range(n_planes):
-        if not assigned[a]:
+@dataclass(frozen=True, slots=True)
+class _Move:
+    """What a plan step is for the model: a boarding or debarking, a refuelling, or a flight of ``distance``."""
+
+    kind: str  # "board", "refuel" or "fly"
+    aircraft: int = -1
+    distance: int = 0
+
+
+class _Plan(PlanBuilder[_Move]):
+    """The plan being built: its steps and what each is for the action model (:func:`_values`)."""
+
+    def board(self, rng: random.Random, verb: str, action: str) -> None:
+        """A ``board`` or ``debark`` step (``action`` its arguments), ``normal`` (80 %) or ``express``."""
+        modality = "normal" if rng.random() < 0.8 else "express"
+        self.add(Step(f"({verb} {action})", modality, ("normal", "express")), _Move("board"))
+
+
+def _fly_aircraft(rng: random.Random, world: _World, plan: _Plan, a: int, persons: list[int]) -> None:
+    """Aircraft ``a`` carries ``persons``: debark and board where it is, fly to the nearest stop, refuel when short."""
+    craft, plane, cities, dist = world.planes[a], f"f{a + 1}", world.cities, world.dist
+    here, fuel = craft.at, float(craft.fuel0)
+    aboard: list[int] = []
+    waiting = sorted(persons)
+    while True:
+        for p in [p for p in aboard if world.dest[p] == here]:
+            plan.board(rng, "debark", f"p{p + 1} {plane} {cities[here]}")
+            aboard.remove(p)
+        for p in [p for p in waiting if world.origin[p] == here]:
+            plan.board(rng, "board", f"p{p + 1} {plane} {cities[here]}")
+            waiting.remove(p)
+            aboard.append(p)
+        if not aboard and not waiting:
+            return
+        stops = {world.dest[p] for p in aboard} | {world.origin[p] for p in waiting}
+        to = min(stops, key=lambda c: (dist[here][c], c))
+        modality = "cruise" if rng.random() < 0.6 else "zoom"
+        burn = craft.burn(modality, dist[here][to])
+        if fuel < burn:
+            plan.add(Step(f"(refuel {plane} {cities[here]})"), _Move("refuel", a))
+            fuel = float(craft.capacity)
+        step = Step(f"(fly {plane} {cities[here]} {cities[to]})", modality, ("cruise", "zoom"))
+        plan.add(step, _Move("fly", a, dist[here][to]))
+        fuel -= burn
+        here = to
+
+
+def _build_plan(rng: random.Random, world: _World) -> _Plan:
+    """Each person to the aircraft that starts nearest to them; then each aircraft's flights in turn."""
+
+    def distance(a: int, p: int) -> int:
+        at = world.planes[a].at
+        return world.dist[at][world.origin[p]] if at != world.origin[p] else 0
+
+    plan = _Plan()
+    for a, persons in enumerate(assign(len(world.origin), len(world.planes), distance)):
+        if persons:
+            _fly_aircraft(rng, world, plan, a, persons)
+    return plan
+
+
+@dataclass(frozen=True, slots=True)
+class _Outcome:
+    """What a modality assignment of the plan gives: the goals' fluents, and whether every flight had the fuel."""
+
+    time: float  # time-spent
+    used: float  # total-fuel-used
+    left: dict[int, float]  # fuel left, per aircraft that flies
+    cost: int
+    ok: bool
+
+
+def _values(world: _World, plan: _Plan, modalities: list[str | None]) -> _Outcome:
+    """The action model, step by step (refuelling needs a tank not full; a flight needs the fuel it burns)."""
+    time, used, cost, ok = 0.0, 0.0, 0, True
+    fuel = {a: float(craft.fuel0) for a, craft in enumerate(world.planes)}
+    flown: set[int] = set()
+    for move, m in zip(plan.model, modalities, strict=True):
+        if move.kind == "board":
+            assert m is not None
+            time += BOARD[m][0]
+            cost += BOARD[m][1]
             continue
-        plane = f"f{a + 1}"
-        here = plane_at[a]
-        fuel = float(fuel0[a])
-        aboard: list[int] = []
-        waiting = sorted(assigned[a])
-        while True:
-            for p in [p for p in aboard if dest[p] == here]:
-                modality = "normal" if rng.random() < 0.8 else "express"
-                steps.append(
-                    Step(f"(debark p{p + 1} {plane} {cities[here]})", modality, ("normal", "express"))
-                )
-                kinds.append(("board", None))
-                aboard.remove(p)
-            for p in [p for p in waiting if origin[p] == here]:
-                modality = "normal" if rng.random() < 0.8 else "express"
-                steps.append(
-                    Step(f"(board p{p + 1} {plane} {cities[here]})", modality, ("normal", "express"))
-                )
-                kinds.append(("board", None))
-                waiting.remove(p)
-                aboard.append(p)
-            if not aboard and not waiting:
-                break
-            stops = {dest[p] for p in aboard} | {origin[p] for p in waiting}
-            to = min(stops, key=lambda c: (dist[here][c], c))
-            d = dist[here][to]
-            modality = "cruise" if rng.random() < 0.6 else "zoom"
-            burn = d * (cruise_burn[a] if modality == "cruise" else zoom_burn[a])
-            if fuel < burn:
-                steps.append(Step(f"(refuel {plane} {cities[here]})"))
-                kinds.append(("refuel", a))
-                fuel = float(capacity[a])
-            steps.append(Step(f"(fly {plane} {cities[here]} {cities[to]})", modality, ("cruise", "zoom")))
-            kinds.append(("fly", (a, d)))
-            fuel -= burn
-            here = to
+        craft = world.planes[move.aircraft]
+        if move.kind == "refuel":
+            ok = ok and fuel[move.aircraft] < craft.capacity
+            fuel[move.aircraft] = float(craft.capacity)
+            time += REFUEL_TIME
+            continue
+        burn = craft.burn(m, move.distance)
+        ok = ok and fuel[move.aircraft] >= burn
+        fuel[move.aircraft] -= burn
+        used += burn
+        time += craft.flight_time(m, move.distance)
+        flown.add(move.aircraft)
+    return _Outcome(time, used, {a: fuel[a] for a in sorted(flown)}, cost, ok)
 
-    def values(modalities: list[str | None]) -> tuple[float, float, dict[int, float], int, bool]:
-        """time-spent, total-fuel-used, fuel left per aircraft that flies, cost, and whether every flight had the fuel."""
-        time, used, cost, ok = 0.0, 0.0, 0, True
-        fuel = {a: float(fuel0[a]) for a in range(n_planes)}
-        flown: set[int] = set()
-        for (kind, arg), m in zip(kinds, modalities, strict=True):
-            if kind == "board":
-                assert m is not None
-                time += BOARD[m][0]
-                cost += BOARD[m][1]
-            elif kind == "refuel":
-                assert isinstance(arg, int)
-                ok = ok and fuel[arg] < capacity[arg]
-                fuel[arg] = float(capacity[arg])
-                time += 900
-            else:
-                assert isinstance(arg, tuple)
-                a, d = arg
-                burn = d * (cruise_burn[a] if m == "cruise" else zoom_burn[a])
-                ok = ok and fuel[a] >= burn
-                fuel[a] -= burn
-                used += burn
-                time += d * (inv_cruise[a] if m == "cruise" else inv_zoom[a])
-                flown.add(a)
-        return time, used, {a: fuel[a] for a in sorted(flown)}, cost, ok
 
-    own = [st.modality for st in steps]
-    time, used, left, cost, ok = values(own)
-    assert ok
-    wrng = rng_for(DOMAIN, size, seed, "witness")
-    rate = wrng.uniform(0.15, 0.5)
-    for _ in range(1000):  # a witness with the fuel for its flights, better than the plan somewhere
-        witness = draw_witness(wrng, steps, rate)
-        w_time, w_used, w_left, w_cost, w_ok = values(witness)
-        if w_ok and (
-            w_time < time - 0.05 or w_used < used - 0.05 or any(w_left[a] > left[a] + 0.05 for a in left)
-        ):
-            break
-    else:  # pragma: no cover - every boarding made express is such a witness
-        witness = [("express" if k == "board" else m) for (k, _), m in zip(kinds, own, strict=True)]
-        w_time, w_used, w_left, w_cost, w_ok = values(witness)
+def _draw_witness(rng: random.Random, world: _World, plan: _Plan, own: _Outcome) -> list[str | None]:
+    """The plan with other modalities that has the fuel for its flights and is better than the plan somewhere."""
 
-    beyond = 0.35 if hard else 0.1
-    u_time = draw_toward(wrng, tightness, beyond)
-    u_used = draw_toward(wrng, tightness, beyond)
-    bounds = {
-        "time": bound(time, w_time, u_time, upper=True),
-        "used": bound(used, w_used, u_used, upper=True),
-    }
-    witness_ok = bounds["time"] > w_time + 1e-6 and bounds["used"] > w_used + 1e-6
-    goals = [f"(located p{p + 1} {cities[dest[p]]})" for p in range(n_persons)]
-    goals.append(f"(< (time-spent) {num(bounds['time'])})")
-    goals.append(f"(< (total-fuel-used) {num(bounds['used'])})")
-    notes = [f"time {u_time:.3f}", f"total-fuel-used {u_used:.3f}"]
-    for a in left:
-        u_left = draw_toward(wrng, tightness, beyond)
-        b = bound(left[a], w_left[a], u_left, upper=False)
-        witness_ok = witness_ok and b < w_left[a] - 1e-6
-        goals.append(f"(> (fuel f{a + 1}) {num(b)})")
-        notes.append(f"fuel f{a + 1} {u_left:.3f}")
+    def better(witness: list[str | None]) -> bool:
+        w = _values(world, plan, witness)
+        return w.ok and (
+            w.time < own.time - 0.05
+            or w.used < own.used - 0.05
+            or any(w.left[a] > own.left[a] + 0.05 for a in own.left)
+        )
+
+    witness = draw_better_witness(rng, plan.steps, better, tries=1000)
+    if witness is None:  # pragma: no cover - every boarding made express is such a witness
+        witness = [
+            ("express" if mv.kind == "board" else s.modality)
+            for mv, s in zip(plan.model, plan.steps, strict=True)
+        ]
+    return witness
+
+
+def _draw_goals(
+    rng: random.Random, own: _Outcome, witness: _Outcome, hard: bool, tightness: float | None
+) -> list[Goal]:
+    """Time, fuel used, fuel left per aircraft (hard: cost), each a tightness of the way toward the witness."""
+    targets = [
+        Target("time", "(time-spent)", own.time, witness.time, upper=True),
+        Target("total-fuel-used", "(total-fuel-used)", own.used, witness.used, upper=True),
+    ]
+    targets += [
+        Target(f"fuel f{a + 1}", f"(fuel f{a + 1})", own.left[a], witness.left[a], upper=False)
+        for a in own.left
+    ]
     if hard:
-        u_cost = draw_toward(wrng, tightness, beyond)
-        b = bound(cost, w_cost, u_cost, upper=True)
-        witness_ok = witness_ok and b > w_cost + 1e-6
-        goals.append(f"(< (cost) {num(b)})")
-        notes.append(f"cost {u_cost:.3f}")
+        targets.append(Target("cost", "(cost)", own.cost, witness.cost, upper=True))
+    return set_bounds(targets, toward_witness(rng, tightness, hard))
 
-    name = case_name(DOMAIN, size, seed, hard)
-    init = [f"(located f{a + 1} {cities[plane_at[a]]})" for a in range(n_planes)]
-    init += [f"(located p{p + 1} {cities[origin[p]]})" for p in range(n_persons)]
-    for i in range(n_cities):
-        for j in range(i + 1, n_cities):
-            init.append(
-                f"(= (distance {cities[i]} {cities[j]}) {dist[i][j]}) (= (distance {cities[j]} {cities[i]}) {dist[j][i]})"
-            )
-    for a in range(n_planes):
+
+def _init(world: _World) -> list[str]:
+    cities, n = world.cities, len(world.cities)
+    init = [f"(located f{a + 1} {cities[craft.at]})" for a, craft in enumerate(world.planes)]
+    init += [f"(located p{p + 1} {cities[at]})" for p, at in enumerate(world.origin)]
+    distance = {(i, j): world.dist[i][j] for i in range(n) for j in range(i + 1, n)}
+    init += symmetric_init(cities, distance, None, [("distance", distance)])
+    for a, craft in enumerate(world.planes):
         f = f"f{a + 1}"
-        init.append(f"(= (fuel {f}) {fuel0[a]}) (= (capacity {f}) {capacity[a]}) (= (onboard {f}) 0)")
-        init.append(f"(= (cruise-burn {f}) {cruise_burn[a]}) (= (zoom-burn {f}) {zoom_burn[a]})")
-        init.append(f"(= (inv-cruise-speed {f}) {inv_cruise[a]}) (= (inv-zoom-speed {f}) {inv_zoom[a]})")
-    init += ["(= (total-fuel-used) 0)", "(= (time-spent) 0)", "(= (cost) 0)"]
-    left_text = ", ".join(f"fuel f{a + 1} {num(round(v, 4))}" for a, v in left.items())
+        init.append(f"(= (fuel {f}) {craft.fuel0}) (= (capacity {f}) {craft.capacity}) (= (onboard {f}) 0)")
+        init.append(f"(= (cruise-burn {f}) {craft.cruise_burn}) (= (zoom-burn {f}) {craft.zoom_burn})")
+        init.append(
+            f"(= (inv-cruise-speed {f}) {craft.inv_cruise}) (= (inv-zoom-speed {f}) {craft.inv_zoom})"
+        )
+    return [*init, "(= (total-fuel-used) 0)", "(= (time-spent) 0)", "(= (cost) 0)"]
+
+
+def _problem(case: Case, world: _World, own: _Outcome, goals: list[Goal]) -> str:
+    n_persons, n_cities, n_planes = len(world.origin), len(world.cities), len(world.planes)
+    left = "".join(f", fuel f{a + 1} {num(round(v, 4))}" for a, v in own.left.items())
     comments = (
-        f"; Generated by flexrr.generate.zenotravel: {n_persons} passenger(s), {n_cities} cities,"
-        f" {n_planes} aircraft, seed {seed}{', hard' if hard else ''}.\n",
-        f"; The plan predicts time-spent {num(round(time, 4))}, total-fuel-used {num(round(used, 4))}"
-        f"{', ' + left_text if left_text else ''}, cost {cost}.\n",
-        f"; Tightness (of the way to the witness): {', '.join(notes)}.\n",
+        case.generated_by(f"{n_persons} passenger(s), {n_cities} cities, {n_planes} aircraft"),
+        f"; The plan predicts time-spent {num(round(own.time, 4))}, total-fuel-used {num(round(own.used, 4))}"
+        f"{left}, cost {own.cost}.\n",
+        f"; Tightness (of the way to the witness): {tightness_notes(goals)}.\n",
     )
-    objects = (
-        f"{' '.join(f'f{a + 1}' for a in range(n_planes))} - aircraft\n"
-        f"            {' '.join(f'p{p + 1}' for p in range(n_persons))} - person\n"
-        f"            {' '.join(cities)} - city)"
-    )[:-1]
-    problem = problem_document(comments, name, "zeno-travel", objects, init, goals)
-    header = f"{name}: {len(steps)} step(s)"
-    return Generated(
-        name,
-        DOMAIN,
-        problem,
-        plan_text(header, steps),
-        size,
-        seed,
-        hard,
-        plan_text(f"{header}, witness", steps, witness) if witness_ok and w_ok else None,
+    objects = typed_objects(
+        [
+            (numbered("f", n_planes), "aircraft"),
+            (numbered("p", n_persons), "person"),
+            (world.cities, "city"),
+        ]
     )
+    located = [f"(located p{p + 1} {world.cities[d]})" for p, d in enumerate(world.dest)]
+    text_goals = located + [g.text for g in goals]
+    return problem_document(comments, case.name, "zeno-travel", objects, _init(world), text_goals)
+
+
+def generate(size: int, seed: int, *, hard: bool = False, tightness: float | None = None) -> Generated:
+    """A ZenoTravel problem with ``size`` passengers and its plan (see the module's docstring)."""
+    case = Case.checked(DOMAIN, size, seed, hard, least=1, counted="passengers")
+    rng = case.rng()
+    world = _draw_world(rng, size)
+    plan = _build_plan(rng, world)
+    own = _values(world, plan, [s.modality for s in plan.steps])
+    assert own.ok  # the plan refuels before every flight it could not pay for
+    wrng = case.rng("witness")
+    witness = _draw_witness(wrng, world, plan, own)
+    theirs = _values(world, plan, witness)
+    goals = _draw_goals(wrng, own, theirs, hard, tightness)
+    kept = witness if theirs.ok and all(g.reference_meets for g in goals) else None
+    return case.result(_problem(case, world, own, goals), plan.steps, witness=kept)
