@@ -279,7 +279,7 @@ def _draw_witness(rng: random.Random, plan: _Plan) -> list[str | None]:
 
 
 def _draw_goals(
-    rng: random.Random, plan: _Plan, witness: list[str | None], case: Case, tightness: float | None
+    rng: random.Random, plan: _Plan, witness: list[str | None], hard: bool, tightness: float | None
 ) -> list[Goal]:
     """The time and fuel goals, each a tightness of the way from the plan's value to the witness's."""
     (time, fuel), (w_time, w_fuel) = plan.values([s.modality for s in plan.steps]), plan.values(witness)
@@ -287,7 +287,7 @@ def _draw_goals(
         Target("time", "(time-spent)", time, w_time, upper=True),
         Target("fuel", "(fuel-used)", fuel, w_fuel, upper=True),
     ]
-    return set_bounds(targets, toward_witness(rng, tightness, case.hard))
+    return set_bounds(targets, toward_witness(rng, tightness, hard))
 
 
 def _init(roads: _Map, objects: _Objects) -> list[str]:
@@ -343,6 +343,6 @@ def generate(size: int, seed: int, *, hard: bool = False, tightness: float | Non
     plan = _build_plan(rng, roads, objects)
     wrng = case.rng("witness")
     witness = _draw_witness(wrng, plan)
-    goals = _draw_goals(wrng, plan, witness, case, tightness)
+    goals = _draw_goals(wrng, plan, witness, hard, tightness)
     kept = witness if all(g.reference_meets for g in goals) else None
     return case.result(_problem(case, roads, objects, goals), plan.steps, witness=kept)
