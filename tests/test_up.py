@@ -31,7 +31,7 @@ from flexrr.task.plan import Step, ipc_plan_text
 from flexrr.task.stateio import problem_from_observation, read_observation
 from flexrr.task.task import State, Task
 from flexrr.up import suite
-from flexrr.up.convert import from_up, loaded_to_up, steps_to_up, to_up
+from flexrr.up.convert import Unsupported, from_up, loaded_to_up, steps_to_up, to_up
 
 # ------------------------------------------------------------------ UP's own engine test cases
 
@@ -227,6 +227,10 @@ def test_shipped_domains_round_trip(name: str) -> None:
         if problem.name == "domain.pddl":
             continue
         loaded = flexrr.load(name, problem)
+        if any(a.over_all for a in loaded.domain.actions):  # ActS' durative drive (Ch. 9)
+            with pytest.raises(Unsupported, match="invariants"):
+                to_up(loaded.domain, loaded.problem)
+            continue
         up_problem, _ = to_up(loaded.domain, loaded.problem)  # flexrr → UP
         back = from_up(up_problem, modalities=True)  # UP → flexrr, modalities recovered
         _same_task(loaded.task, back.task)

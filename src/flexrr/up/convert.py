@@ -548,6 +548,10 @@ class _ToUp:
         return build(lhs, rhs)
 
     def action(self, a: m.Action) -> Any:
+        if a.over_all:
+            raise Unsupported(
+                f"{a.name} has invariants (:condition (over all ...)); UP's actions here are instantaneous"
+            )
         act = ups.InstantaneousAction(a.name, **self._params(a.parameters))
         scope = {p.name: act.parameter(p.name) for p in act.parameters}
         for c in (*a.preconditions, *a.num_preconditions):
