@@ -67,6 +67,15 @@ def test_engines_are_found_by_name_and_routed_by_kind(cases: list[suite.Case]) -
     assert flexrr.up.register() == ["flexrr", "flexrr-repair"]  # idempotent
 
 
+def test_the_entry_points_name_the_registered_engines() -> None:
+    from importlib.metadata import entry_points
+
+    declared = {e.name: tuple(e.value.split(":")) for e in entry_points(group="unified_planning.engines")}
+    assert declared == flexrr.up.ENGINES
+    for name, (module, cls) in declared.items():
+        assert getattr(__import__(module, fromlist=[cls]), cls)().name == name
+
+
 # ------------------------------------------------------------------ bad input through UP
 
 
