@@ -18,7 +18,16 @@ from rich.table import Table
 
 from flexrr import domains
 from flexrr import loading as front_door
-from flexrr.cli import bench_cmd, figures_cmd, generate_cmd, kernel_cmd, plan_cmd, recon_cmd, run_cmd
+from flexrr.cli import (
+    bench_cmd,
+    figures_cmd,
+    generate_cmd,
+    kernel_cmd,
+    plan_cmd,
+    recon_cmd,
+    report_cmd,
+    run_cmd,
+)
 from flexrr.errors import FlexrrError, InputError, UsageError
 from flexrr.lang.flatten import compact, flatten
 from flexrr.lang.load import load_domain
@@ -289,6 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench_cmd.add_parser(sub)
     figures_cmd.add_parser(sub)
     generate_cmd.add_parser(sub)
+    report_cmd.add_parser(sub)
 
     p = sub.add_parser("domains", help="list the shipped domains, problems, plans and states")
     p.add_argument("--json", action="store_true", help="print paths as JSON")

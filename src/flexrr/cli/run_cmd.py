@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import html
 import json
 import sys
 from pathlib import Path
@@ -18,6 +17,7 @@ from flexrr.lang.planfile import read_plan_file
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import PLANNER_NAMES, make_planner
 from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND
+from flexrr.report import write_report
 from flexrr.supervise.environment import SimulatedEnvironment
 from flexrr.supervise.events import read_events
 from flexrr.supervise.log import EventLog
@@ -90,6 +90,9 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("problem", help="problem file (or shipped problem name)")
     p.add_argument("plan", nargs="?", help="plan file (default: plan first with the built-in planner)")
     _common(p)
+    p.add_argument(
+        "--report", metavar="FILE.html", help="write the run's HTML report here (as 'flexrr report' does)"
+    )
     p.add_argument("--json", action="store_true", help="print the final summary as one JSON object")
     p.set_defaults(func=cmd_run)
 
@@ -262,6 +265,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         console.print(summary_table(summary))
         if args.log:
             console.print(f"event log: {args.log}")
+    if args.report:
+        path = write_report(log.events, args.report)
+        if not args.json:
+            console.print(f"report: {path}")
     return 0 if summary.outcome == "success" else 1
 
 
@@ -306,42 +313,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
         log.close()
     console.print()
     console.print(summary_table(summary, "Demo summary"))
-    report = out / "report.html"
-    report.write_text(run_report(summary, log.events), encoding="utf-8")
+    report = write_report(log.events, out / "report.html")
     console.print(f"event log: {log_path}\nreport:    {report}")
     return 0 if summary.outcome == "success" else 1
-
-
-def run_report(summary: RunSummary, events: list[dict[str, Any]]) -> str:
-    """A self-contained HTML page of one run: the plan, every repair, the summary."""
-    rows = []
-    for e in events:
-        if e["event"] != "step":
-            continue
-        repairs = "; ".join(f"{r['kind']}: {r['answer']}" for r in e.get("repairs", []))
-        rows.append(
-            f"<tr><td>{e['executed']}</td><td>{html.escape(e['status'])}</td>"
-            f"<td>{html.escape(e.get('execute', ''))}</td><td>{html.escape(repairs)}</td></tr>"
-        )
-    start = events[0]
-    cells = "".join(
-        f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>"
-        for k, v in summary.as_json().items()
-        if k != "final_state"
-    )
-    return (
-        "<!doctype html><meta charset='utf-8'><title>flexrr run</title>"
-        "<style>body{font-family:sans-serif;max-width:60em;margin:2em auto}td,th{padding:.2em .6em;"
-        "border-bottom:1px solid #ddd;text-align:left}pre{background:#f6f6f6;padding:1em}</style>"
-        "<h1>flexrr run</h1><h2>Original plan</h2><pre>" + html.escape(start["plan"]) + "</pre>"
-        "<h2>Supervision</h2><table><tr><th>step</th><th>status</th><th>executed</th><th>repairs</th></tr>"
-        + "".join(rows)
-        + "</table><h2>Executed plan</h2><pre>"
-        + html.escape("\n".join(summary.executed))
-        + "</pre><h2>Summary</h2><table>"
-        + cells
-        + "</table>"
-    )
 
 
 def _plan_items(path: str) -> list[tuple[str, str]]:

@@ -25,6 +25,7 @@ from flexrr.recon.reconfigure import reconfigure, reserve_level
 from flexrr.recon.result import Answer, ReconResult
 from flexrr.simulate.apply import goal_violation
 from flexrr.simulate.predict import Prediction, Status, predict, predicted_trace
+from flexrr.supervise import bounds
 from flexrr.supervise.deviation import Deviation
 from flexrr.supervise.environment import Environment, ExecutionError, bind_observation, rebind_action
 from flexrr.supervise.log import EventLog
@@ -183,6 +184,7 @@ class Supervisor:
         self.deviation = Deviation(task)
         self.pending: tuple[State, State] | None = None  # (state before the last step, its prediction after)
         self.kernels: Any = None
+        self.tracked = bounds.tracked_fluents(task)
         if config.kernel_monitoring or config.kernel_replanning:
             self.kernels = _kernel_support()
 
@@ -331,12 +333,42 @@ class Supervisor:
         return new, self._record("replan", answer, new, wall, cpu, extra)
 
     # ------------------------------------------------------------ the loop
+    def describe(
+        self, event: dict[str, Any], prediction: Prediction, state: State, i: int, reserve: bool
+    ) -> None:
+        """Add to a step's event what its report needs: predicted values, the failing values, the reserve.
+
+        The predicted values of the tracked fluents to the plan's end are
+        logged at the first step and at every impasse; the reserve's room
+        whenever the reserve is on.
+        """
+        impasse = prediction.status is not Status.VALID
+        if not (impasse or i == 0 or reserve):
+            return
+        trace = prediction.trace
+        if trace is None or self.config.kernel_monitoring:
+            trace = predicted_trace(self.task, self.plan, state, i)
+        if impasse or i == 0:
+            event["predicted"] = bounds.predicted_json(self.task, trace, self.tracked)
+        if prediction.failure is not None and event["failure"] is not None:
+            values = bounds.failure_values(self.task, self.plan, trace, i, prediction.failure)
+            if values is not None:
+                event["failure"]["values"] = values
+        if reserve:
+            event["reserve_room"] = bounds.reserve_room(
+                self.task, trace, self.deviation.factors(self.config.reserve)
+            )
+
     def run(self) -> RunSummary:
         cfg = self.config
         self.log.write(
             {
                 "event": "start",
                 "config": cfg.as_json(),
+                "domain": self.task.domain.name,
+                "problem": self.task.problem.name,
+                "goal": bounds.goal_json(self.task),
+                "tracked": [self.task.fluents[f] for f in self.tracked],
                 "plan": plan_text(self.plan),
                 "static": {
                     "atoms": sorted(self.task.static_atoms),
@@ -358,6 +390,7 @@ class Supervisor:
                 self.dmap = None
                 self.deviation = Deviation(task)
                 self.pending = None
+                self.tracked = bounds.tracked_fluents(task)
             if self.pending is not None:
                 self.deviation.observe(*self.pending, state)
                 self.pending = None
@@ -380,6 +413,7 @@ class Supervisor:
             prediction = self.predict(state, i, trace=keeps_reserve)
             event["status"] = prediction.status.value
             event["failure"] = prediction.failure.as_json() if prediction.failure else None
+            self.describe(event, prediction, state, i, keeps_reserve)
             if prediction.status is Status.VALID:
                 if i >= len(self.plan):  # cannot happen: a valid empty rest means the goal holds
                     reason = "plan finished without reaching the goal"
@@ -393,8 +427,12 @@ class Supervisor:
                         event["reserve"] = attempt
                         if attempt["answer"] == "reconfigured":  # the plan changed: its new prediction
                             trace = predicted_trace(self.task, self.plan, state, i)
+                            attempt["predicted"] = bounds.predicted_json(self.task, trace, self.tracked)
                     after = trace[1]
                 step = self.plan[i]
+                event["preconditions"] = [
+                    bounds.condition_json(self.task, c) for c in step.modality.preconditions
+                ]
                 try:
                     self.env.execute(step)
                 except ExecutionError as exc:
@@ -421,6 +459,9 @@ class Supervisor:
                 new, record = self.replan(state, i)
                 repairs.append(record)
             event["repairs"] = repairs
+            if new is not None:
+                trace = predicted_trace(self.task, new, state, i)
+                repairs[-1]["predicted"] = bounds.predicted_json(self.task, trace, self.tracked)
             self.log.write(event)
             if new is None:
                 what = (
