@@ -205,7 +205,7 @@ def read_events(path: str | Path) -> list[dict[str, Any]]:
 
 
 def _kind(event: Mapping[str, Any]) -> str:
-    kind = event.get("event", event.get("kind"))
+    kind = event.get("event") or event.get("kind")
     return str(kind) if kind is not None else ""
 
 
