@@ -166,6 +166,9 @@ def plot_json(plot: FluentPlot, marks: Sequence[Impasse]) -> dict[str, Any]:
 
 # ------------------------------------------------------------------ words
 
+#: How many changed or new steps a sentence lists (the plan's versions show them all).
+SHOWN = 6
+
 
 def fluent_value(cond: Condition, expr: float) -> float | None:
     """The fluent's value at which a one-fluent condition's lhs − rhs is ``expr``."""
@@ -221,11 +224,15 @@ def repair_words(r: Repair) -> str:
             return f"no reconfiguration keeps more of the reserve ({r.answer})"
         return f"{what}: {r.answer}"
     if r.changes:
-        moves = "; ".join(f"step {c.step} {c.action}: {c.before} → {c.after}" for c in r.changes)
+        moves = "; ".join(f"step {c.step} {c.action}: {c.before} → {c.after}" for c in r.changes[:SHOWN])
+        if len(r.changes) > SHOWN:
+            moves += f"; and {len(r.changes) - SHOWN} more (see the plan's versions)"
         head = "reserve restored by reconfiguring" if r.proactive else "reconfigured"
         return f"{head} {len(r.changes)} step(s): {moves}"
     if r.kind == "reconfigure":
         return "back to the original modalities"
     assert r.plan is not None
-    steps = ", ".join(r.plan[i] for i in r.new_steps)
+    steps = ", ".join(r.plan[i] for i in r.new_steps[:SHOWN])
+    if len(r.new_steps) > SHOWN:
+        steps += f" and {len(r.new_steps) - SHOWN} more"
     return f"replanned ({r.kind}): {len(r.new_steps)} new step(s) from step {r.step}: {steps}"
