@@ -398,3 +398,16 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_rows(tmp_path: Path) -> None:
             break
         time.sleep(0.2)
     assert not _workers_of(proc.pid)
+
+
+def test_a_rerun_with_nothing_to_do_keeps_the_recorded_times(tmp_path: Path) -> None:
+    db = tmp_path / "again.sqlite"
+    jobs = sleep_jobs(2, 0.2)
+    with Store(db) as store:
+        first = run_campaign("test", Selection(), store, LocalRunner(1), "test first", None, jobs)
+        recorded = store.campaign_row("test", False)
+    assert first.complete and recorded is not None and recorded["wall_s"] >= 0.2
+    with Store(db) as store:
+        again = run_campaign("test", Selection(), store, LocalRunner(1), "test again", None, jobs)
+        after = store.campaign_row("test", False)
+    assert again.complete and again.ran == 0 and after == recorded  # the wall time is not reset to ~0

@@ -115,9 +115,11 @@ def run_campaign(
             f"× {selection.scale:g}: use the same --budget-scale to resume, or another --db"
         )
     all_jobs = jobs if jobs is not None else jobs_for(campaign, selection)
-    store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
     done = store.done(campaign, selection.smoke)
     todo = [j for j in all_jobs if j.key not in done]
+    if todo or previous is None or previous["finished_at"] is None:
+        # a re-run with nothing left to do keeps the recorded command, start, end and wall time
+        store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
     result = CampaignResult(
         campaign,
         selection.smoke,
@@ -145,7 +147,7 @@ def run_campaign(
     result.wall_s = time.perf_counter() - t0
     left = {j.key for j in all_jobs} - store.done(campaign, selection.smoke)
     result.complete = not left
-    if result.complete:
+    if result.complete and (todo or previous is None or previous["finished_at"] is None):
         store.finish_campaign(campaign, selection.smoke, result.wall_s)
     return result
 
@@ -303,7 +305,7 @@ def _competence_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "campaign": "competence",
         "tables": [
             {"title": "§7.2 competence, repair CPU and stability", "columns": columns, "rows": table},
-            {"title": "§7.2 targets (issue #7)", "columns": check_columns, "rows": checks},
+            {"title": "§7.2 targets", "columns": check_columns, "rows": checks},
         ],
     }
 

@@ -1,4 +1,4 @@
-"""Figures and report of the experiments (issue #7): the thesis' Ch. 7 and §8.5, from a results database.
+"""Figures and report of the experiments: the thesis' Ch. 7 and §8.5, from a results database.
 
 ::
 

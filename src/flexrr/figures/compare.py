@@ -5,6 +5,11 @@ our metric lies in its range; an ordering
 (:class:`~flexrr.figures.thesis.Ordering`) is *reversed* when our numbers
 point the other way — a disagreement in direction, which the report states
 in a sentence. Equal values (both 100 %, say) are not a reversal.
+
+Every check carries the number of cases behind our values (``n``, the
+smaller side for an ordering). Below :data:`MIN_CASES` no verdict is given —
+neither "in range"/"outside" nor "agrees"/"disagrees": the check says it has
+too few cases to judge (a ``--smoke`` run has two per test set).
 """
 
 from __future__ import annotations
@@ -17,6 +22,9 @@ from enum import Enum
 from flexrr.figures.thesis import BUCKET_LABELS, GROUPS, ORDERINGS, FigureSpec, Ordering, Stated, format_value
 
 BACKEND = "{backend}"
+
+#: The fewest cases on which a check gives a verdict (fewer: "too few cases").
+MIN_CASES = 5
 
 _GROUP_LABELS = dict(GROUPS)
 _CONFIG_LABELS = {
@@ -91,22 +99,31 @@ class StatedCheck:
     key: str
     stated: Stated
     ours: float | None
+    n: int | None = None  # the cases behind ours (None: not counted)
+
+    @property
+    def few(self) -> bool:
+        """Too few cases behind ours for a verdict."""
+        return self.n is not None and self.n < MIN_CASES
 
     @property
     def matched(self) -> bool | None:
-        """Whether ours is in the stated range (2 points of slack for an "about"); ``None`` without ours."""
-        if self.ours is None:
+        """Whether ours is in the stated range (2 points of slack for an "about"); ``None`` without ours or cases."""
+        if self.ours is None or self.few:
             return None
         slack = 0.02 if self.stated.approx else 1e-9
         return self.stated.contains(self.ours, slack)
 
 
 def stated_checks(
-    spec: FigureSpec, metrics: Mapping[str, float], backends: Sequence[str]
+    spec: FigureSpec,
+    metrics: Mapping[str, float],
+    backends: Sequence[str],
+    sizes: Mapping[str, int] | None = None,
 ) -> list[StatedCheck]:
     """Every stated value of a figure beside our metric for it (one per backend for a ``{backend}`` key)."""
     return [
-        StatedCheck(k, stated, metrics.get(k))
+        StatedCheck(k, stated, metrics.get(k), None if sizes is None else sizes.get(k, 0))
         for key, stated in spec.stated.items()
         for k in expand(key, backends)
     ]
@@ -119,6 +136,7 @@ class Verdict(Enum):
     EQUAL = "equal"
     REVERSED = "reversed"
     MISSING = "missing"
+    FEW = "few"  # fewer than MIN_CASES cases: no verdict
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,12 +148,15 @@ class OrderingCheck:
     lesser_key: str
     greater: float | None
     lesser: float | None
+    n: int | None = None  # the cases behind the smaller side (None: not counted)
 
     @property
     def verdict(self) -> Verdict:
-        """Agrees, equal, reversed (a disagreement in direction) or missing (a value is not in our rows)."""
+        """Agrees, equal, reversed (a disagreement in direction), missing (a value is not in our rows), or few."""
         if self.greater is None or self.lesser is None:
             return Verdict.MISSING
+        if self.n is not None and self.n < MIN_CASES:
+            return Verdict.FEW
         if self.greater == self.lesser or (math.isinf(self.greater) and math.isinf(self.lesser)):
             return Verdict.EQUAL
         if math.isclose(self.greater, self.lesser, rel_tol=1e-9, abs_tol=1e-12):
@@ -147,8 +168,14 @@ class OrderingCheck:
         unit = unit_of(self.greater_key)
         g = "–" if self.greater is None else format_value(self.greater, unit)
         lesser = "–" if self.lesser is None else format_value(self.lesser, unit)
-        ours = f"ours: {describe(self.greater_key)} {g} vs {describe(self.lesser_key)} {lesser}"
+        cases = "" if self.n is None else f", n = {self.n}"
+        ours = f"ours: {describe(self.greater_key)} {g} vs {describe(self.lesser_key)} {lesser}{cases}"
         verdict = self.verdict
+        if verdict is Verdict.FEW:
+            return (
+                f"Too few cases to judge (n = {self.n}, fewer than {MIN_CASES}): the thesis "
+                f"({self.ordering.where}) claims {self.ordering.claim}; {ours}."
+            )
         if verdict is Verdict.REVERSED:
             return f"Disagrees in direction with the thesis ({self.ordering.where}): it claims {self.ordering.claim}; {ours}."
         if verdict is Verdict.EQUAL:
@@ -162,10 +189,16 @@ def ordering_checks(
     metrics: Mapping[str, float],
     backends: Sequence[str],
     orderings: Iterable[Ordering] = ORDERINGS,
+    sizes: Mapping[str, int] | None = None,
 ) -> list[OrderingCheck]:
-    """Every ordering the thesis claims, checked against our metrics (one check per backend where it applies)."""
+    """Every ordering the thesis claims, checked against our metrics (one check per backend where it applies).
+
+    ``sizes``: the cases behind each metric; the smaller of an ordering's
+    two sides is its ``n``.
+    """
     out: list[OrderingCheck] = []
     for o in orderings:
         for g, lesser in zip(expand(o.greater, backends), expand(o.lesser, backends), strict=True):
-            out.append(OrderingCheck(o, g, lesser, metrics.get(g), metrics.get(lesser)))
+            n = None if sizes is None else min(sizes.get(g, 0), sizes.get(lesser, 0))
+            out.append(OrderingCheck(o, g, lesser, metrics.get(g), metrics.get(lesser), n))
     return out

@@ -333,7 +333,7 @@ def table_cells(data: CampaignData) -> list[list[str]]:
             mean = summary.stability(data.runs, group, row)
             ours = "–" if mean.value is None else f"{mean.value:.3f} (n={mean.n})"
             thesis = TABLE_7_1.get((row, group))
-            line.append(f"{ours}\nthesis {thesis.label() if thesis else '##'}")
+            line.append(f"{ours}\n" + (f"thesis {thesis.label()}" if thesis else "no value in the thesis"))
         cells.append(line)
     return cells
 

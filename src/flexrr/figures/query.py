@@ -19,7 +19,7 @@ from typing import Any
 from flexrr.errors import UsageError
 from flexrr.experiment.store import RUN_COLUMNS
 
-#: The campaigns of issue #7, in the order of the thesis.
+#: The campaigns of the thesis' experiments, in its order.
 CAMPAIGNS: tuple[str, ...] = ("competence", "scaling", "optimise", "kernel-replanning")
 
 #: The columns :mod:`flexrr.figures` reads; a database without them is not a flexrr results database.

@@ -16,10 +16,10 @@ from pathlib import Path
 
 from flexrr.errors import UsageError
 from flexrr.figures import plots, query, summary
-from flexrr.figures.compare import StatedCheck, ordering_checks, stated_checks
+from flexrr.figures.compare import StatedCheck, expand, ordering_checks, stated_checks
 from flexrr.figures.query import CampaignData
 from flexrr.figures.report import Rendered, index_html
-from flexrr.figures.thesis import FIGURES, FigureSpec
+from flexrr.figures.thesis import FIGURES, ORDERINGS, FigureSpec
 
 TABLE_7_1_PNG = "table7-1.png"
 INDEX = "index.html"
@@ -83,11 +83,12 @@ def render(db: str | Path, out_dir: str | Path, *, smoke: bool = False) -> Resul
         raise UsageError(f"cannot create {out_dir}: {exc.strerror}") from None
     metrics = summary.metrics(data)
     backends = _backends(data)
+    sizes = summary.sample_sizes(data, _keys(metrics, backends))
     files: list[Path] = []
     rendered: list[Rendered] = []
     skipped: list[tuple[str, str]] = []
     for spec in FIGURES:
-        checks = stated_checks(spec, metrics, backends)
+        checks = stated_checks(spec, metrics, backends, sizes)
         reason = _skip_reason(spec, data)
         if reason is not None:
             rendered.append(Rendered(spec, None, checks, reason))
@@ -101,11 +102,23 @@ def render(db: str | Path, out_dir: str | Path, *, smoke: bool = False) -> Resul
         table_png = TABLE_7_1_PNG
     else:
         skipped.append(("Table 7.1", "the 'competence' campaign is not in the database"))
-    orderings = ordering_checks(metrics, backends)
+    orderings = ordering_checks(metrics, backends, sizes=sizes)
     index = out / INDEX
     _write(lambda: _write_text(index, index_html(str(db), data, rendered, orderings, table_png)))
     files.append(index)
     return Result(tuple(files), tuple(skipped), {c: d.smoke for c, d in data.items()})
+
+
+def _keys(metrics: dict[str, float], backends: Sequence[str]) -> set[str]:
+    """Every metric key a check may read: those computed, and those the thesis' figures and orderings name."""
+    keys = set(metrics)
+    for spec in FIGURES:
+        for key in spec.stated:
+            keys.update(expand(key, backends))
+    for o in ORDERINGS:
+        keys.update(expand(o.greater, backends))
+        keys.update(expand(o.lesser, backends))
+    return keys
 
 
 def _draw(spec: FigureSpec, data: CampaignData, checks: Sequence[StatedCheck], out: Path) -> Path:

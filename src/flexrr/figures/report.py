@@ -12,13 +12,23 @@ from __future__ import annotations
 
 import html
 import math
+import re
 import statistics
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 from flexrr.figures import summary
-from flexrr.figures.compare import OrderingCheck, StatedCheck, Verdict, config_label, describe, unit_of
+from flexrr.figures.compare import (
+    MIN_CASES,
+    OrderingCheck,
+    StatedCheck,
+    Verdict,
+    config_label,
+    describe,
+    unit_of,
+)
 from flexrr.figures.query import CAMPAIGNS, CampaignData, CampaignInfo
 from flexrr.figures.thesis import (
     EXPERIMENT_BY_CAMPAIGN,
@@ -41,6 +51,7 @@ img { max-width: 100%; border: 1px solid #ddd; }
 .reversed { color: #b00020; font-weight: bold; }
 .equal { color: #7a6000; }
 .agrees { color: #1b6e1b; }
+.few { color: #555; }
 small { color: #555; }
 """
 
@@ -65,6 +76,14 @@ def _a(text: object) -> str:
     return html.escape(str(text), quote=True)
 
 
+_ABSOLUTE = re.compile(r"(?<![\w.])/(?:[^\s/'\"]+/)+([^\s/'\"]+)")
+
+
+def without_paths(text: str) -> str:
+    """``text`` with every absolute path cut to its last part (a page must not show the machine's folders)."""
+    return _ABSOLUTE.sub(r"\1", text)
+
+
 def _info_html(info: CampaignInfo | None, smoke: bool) -> str:
     if info is None:
         return "<p class='missing'>No <code>campaigns</code> row: the command and versions are unknown.</p>"
@@ -79,7 +98,7 @@ def _info_html(info: CampaignInfo | None, smoke: bool) -> str:
         )
     )
     return (
-        f"<p>Command ({'smoke' if smoke else 'full'} run): <code>{_e(info.command)}</code><br>"
+        f"<p>Command ({'smoke' if smoke else 'full'} run): <code>{_e(without_paths(info.command))}</code><br>"
         f"Budget scale: {info.budget_scale:g} · started {_e(info.started_at)} · {state}<br>"
         f"Versions: {versions}</p>"
     )
@@ -199,12 +218,15 @@ def _stated_html(checks: Sequence[StatedCheck]) -> str:
     for c in checks:
         ours = "–" if c.ours is None else format_value(c.ours, unit_of(c.key))
         match = {True: "in range", False: "outside", None: "not measured"}[c.matched]
+        if c.few and c.ours is not None:
+            match = f"too few cases to judge (fewer than {MIN_CASES})"
         rows.append(
             f"<tr><td>{_e(describe(c.key))}</td><td>{_e(c.stated.label())}</td><td>{_e(ours)}</td>"
+            f"<td>{'–' if c.n is None else c.n}</td>"
             f"<td>{match}</td><td><small>{_e(c.stated.source)}: “{_e(c.stated.quote)}”</small></td></tr>"
         )
     return (
-        "<table><tr><th>quantity</th><th>thesis</th><th>flexrr</th><th></th><th>source</th></tr>"
+        "<table><tr><th>quantity</th><th>thesis</th><th>flexrr</th><th>n</th><th>verdict</th><th>source</th></tr>"
         + "".join(rows)
         + "</table>"
     )
@@ -247,7 +269,7 @@ def table_7_1_html(data: CampaignData) -> str:
             value = "" if mean.value is None else f" data-value='{mean.value!r}'"
             cells.append(
                 f"<td data-row='{row}' data-group='{group}'{value}>{ours}<br>"
-                f"<small>thesis {_e(thesis.label()) if thesis else '##'}</small></td>"
+                f"<small>{'thesis ' + _e(thesis.label()) if thesis else 'no value in the thesis'}</small></td>"
             )
         rows.append(f"<tr><th>{_e(label)}</th>{''.join(cells)}</tr>")
     return f"<table id='table-7-1'><tr><th></th>{head}</tr>{''.join(rows)}</table>"
@@ -315,6 +337,7 @@ def index_html(
 ) -> str:
     """The whole report page."""
     reversed_ = [c for c in orderings if c.verdict is Verdict.REVERSED]
+    few = sum(c.verdict is Verdict.FEW for c in orderings)
     summary_rows = "".join(_summary_row(c, data.get(c)) for c in CAMPAIGNS)
     disagreements = (
         "<ul>" + "".join(f"<li class='reversed'>{_e(c.sentence())}</li>" for c in reversed_) + "</ul>"
@@ -336,11 +359,13 @@ def index_html(
 <title>flexrr: Chapters 7 and 8 of the thesis, reproduced</title>
 <style>{STYLE}</style></head><body>
 <h1>flexrr: Chapters 7 and 8 of the thesis, reproduced</h1>
-<p>Each figure and table of Ch. 7 and §8.5, drawn from <code>{_e(db)}</code> by <code>flexrr figures</code>,
+<p>Each figure and table of Ch. 7 and §8.5, drawn from <code>{_e(Path(db).name)}</code> by <code>flexrr figures</code>,
 beside the values the thesis' text states ({_e(THESIS)}). Where the text gives only a plot, the figure says so;
 nothing is read off the thesis' plots.</p>
 <table><tr><th>campaign</th><th>run</th><th>rows</th><th>state</th></tr>{summary_rows}</table>
 <h2>Where our numbers disagree with the thesis in direction</h2>
+<p><small>A verdict needs at least {MIN_CASES} cases on each side; below that a check says
+"too few cases to judge" and gives n. {few} check(s) have too few cases here.</small></p>
 {disagreements}
 {sections}
 </body></html>

@@ -381,3 +381,41 @@ def metrics(data: Mapping[str, CampaignData]) -> dict[str, float]:
         elif campaign == "kernel-replanning":
             out.update(kernel_metrics(d.runs))
     return out
+
+
+# ---------------------------------------------------------------- sample sizes
+
+
+def _cases(runs: Sequence[Run], key: str) -> int:
+    """How many cases (rows) a metric key of :func:`metrics` is computed from."""
+    kind, *parts = key.split("/")
+    if kind in ("competence", "unsolved", "solved-within", "median-repair-cpu"):
+        return len(in_group(runs, parts[0], parts[1]))
+    if kind == "stability":
+        return stability(runs, parts[0], parts[1]).n
+    if kind.endswith("-bucket"):
+        domain, backend, klass = parts[0], parts[1], parts[2]
+        sizes = class_sizes(runs, domain, backend)
+        return sum(sizes) if klass == "all" else sizes[int(klass)] if int(klass) < len(sizes) else 0
+    if kind in ("kernel-cpu", "kernel-length", "kernel-max-cpu"):
+        return sum(
+            r.variant == parts[0] and r.config == parts[1] and r.outcome == KERNEL_SOLVED for r in runs
+        )
+    if kind == "kernel-faster":
+        return len(problems(runs, parts[0]))
+    return 0
+
+
+def sample_sizes(data: Mapping[str, CampaignData], keys: Iterable[str]) -> dict[str, int]:
+    """The number of cases behind each metric key (the key's campaign read from its kind)."""
+    campaign_of = {"competence": "competence", "unsolved": "competence", "solved-within": "competence"}
+    campaign_of |= {"median-repair-cpu": "competence", "stability": "competence"}
+    out: dict[str, int] = {}
+    for key in keys:
+        kind = key.split("/", 1)[0]
+        campaign = campaign_of.get(kind) or (
+            kind.removesuffix("-bucket") if kind.endswith("-bucket") else "kernel-replanning"
+        )
+        d = data.get(campaign)
+        out[key] = _cases(d.runs, key) if d is not None else 0
+    return out
