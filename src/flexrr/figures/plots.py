@@ -87,13 +87,15 @@ def stated_panel(ax: Axes, checks: Sequence[StatedCheck], notes_if_none: str = S
     for c in checks:
         unit = unit_of(c.key)
         ours = "–" if c.ours is None else format_value(c.ours, unit)
-        rows.append([describe(c.key), c.stated.label(), ours, c.stated.source])
+        rows.append(
+            [describe(c.key), c.stated.label(), ours, "–" if c.n is None else str(c.n), c.stated.source]
+        )
     table = ax.table(
         cellText=rows,
-        colLabels=["quantity", "thesis (text)", "flexrr", "source"],
+        colLabels=["quantity", "thesis (text)", "flexrr", "n", "source"],
         loc="center",
         cellLoc="left",
-        colWidths=[0.52, 0.14, 0.12, 0.22],
+        colWidths=[0.5, 0.13, 0.11, 0.06, 0.2],
     )
     table.auto_set_font_size(False)
     table.set_fontsize(7.5)
@@ -176,9 +178,14 @@ def cpu_figure(spec: FigureSpec, data: CampaignData, checks: Sequence[StatedChec
         ax.set_xticks(range(len(labels)), labels, fontsize=8)
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel("cases")
-        ax.set_title(f"{group_label(group)}: CPU time of the repairs of a case", fontsize=9)
-        ax.legend(fontsize=8)
-    axes[-1].set_title("thesis beside flexrr (interval edges: flexrr's, see the report)", fontsize=8)
+        ax.set_title(group_label(group), fontsize=9)
+        ax.set_xlabel(
+            "total CPU time of a case's repairs (interval edges: flexrr's, see the report)", fontsize=8
+        )
+    # one legend for every panel, in the same place
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside upper right", ncols=len(handles), fontsize=8, frameon=False)
+    axes[-1].set_title("values the thesis states, beside flexrr's", fontsize=8)
     stated_panel(axes[-1], checks)
     _title(fig, spec, data)
     return _save(fig, path)
@@ -315,7 +322,7 @@ def kernel_figure(spec: FigureSpec, data: CampaignData, checks: Sequence[StatedC
             ax.axhline(1.0, color="black", ls="--", lw=0.8, label="thesis: kernel replanning always < 1 s")
     else:
         ax.set_ylabel("plan length (actions)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")
     stated_panel(panel, checks)
     _title(fig, spec, data)
     return _save(fig, path)
