@@ -320,6 +320,71 @@ def _experiment_html(
     return "\n".join(parts)
 
 
+_ORDERING_VERDICT = {
+    Verdict.AGREES: "agrees",
+    Verdict.REVERSED: "disagrees in direction",
+    Verdict.EQUAL: "no difference",
+    Verdict.FEW: "too few cases to judge",
+    Verdict.MISSING: "not measured",
+}
+
+
+def _stated_verdict(c: StatedCheck) -> tuple[str, str]:
+    if c.ours is None:
+        return "not measured", "missing"
+    if c.few:
+        return "too few cases to judge", "few"
+    return ("in range", "agrees") if c.matched else ("outside", "reversed")
+
+
+def _check_rows(where: str, stated: Sequence[StatedCheck], orderings: Sequence[OrderingCheck]) -> list[str]:
+    rows = []
+    for c in stated:
+        ours = "–" if c.ours is None else format_value(c.ours, unit_of(c.key))
+        verdict, css = _stated_verdict(c)
+        rows.append(
+            f"<td>{_e(describe(c.key))}</td><td>{_e(c.stated.label())}</td><td>{_e(ours)}</td>"
+            f"<td>{'–' if c.n is None else c.n}</td><td class='{css}'>{verdict}</td>"
+        )
+    for o in orderings:
+        unit = unit_of(o.greater_key)
+        values = " vs ".join("–" if v is None else format_value(v, unit) for v in (o.greater, o.lesser))
+        css = "few" if o.verdict is Verdict.FEW else o.verdict.value
+        rows.append(
+            f"<td>{_e(o.ordering.claim)}</td><td>claimed</td><td>{_e(values)}</td>"
+            f"<td>{'–' if o.n is None else o.n}</td><td class='{_a(css)}'>{_ORDERING_VERDICT[o.verdict]}</td>"
+        )
+    return rows
+
+
+def summary_table_html(figures: Sequence[Rendered], orderings: Sequence[OrderingCheck]) -> str:
+    """One table of every figure and table of Ch. 7-9: each value or ordering the thesis states, ours, n, verdict."""
+    body = []
+    items = [
+        (f"Fig. {r.spec.number}", f"fig{r.spec.number}", r.spec.caption, r.stated, r.skipped) for r in figures
+    ]
+    items.insert(
+        next((k for k, r in enumerate(figures) if r.spec.campaign != "competence"), len(figures)),
+        ("Table 7.1", "table7.1", "The Stability measured for each domain", (), None),
+    )
+    for where, anchor, caption, stated, skipped in items:
+        mine = [o for o in orderings if o.ordering.where == where]
+        empty = f"skipped: {skipped}" if skipped else "the thesis gives the shape only: no value to compare"
+        rows = _check_rows(where, stated, mine) or [f"<td colspan='5'><small>{_e(empty)}</small></td>"]
+        head = f"<td rowspan='{len(rows)}'><a href='#{_a(anchor)}'>{_e(where)}</a><br><small>{_e(caption)}</small></td>"
+        body.append(f"<tr>{head}{rows[0]}</tr>" + "".join(f"<tr>{r}</tr>" for r in rows[1:]))
+    body.append(
+        "<tr><td>Ch. 9 (ActS)</td><td colspan='5'><small>not a campaign here: a run under ActS gets the shape of "
+        "Fig. 9.7 in its run report (<code>flexrr report</code>)</small></td></tr>"
+    )
+    return (
+        "<h2 id='summary'>Every figure and table, ours beside the thesis'</h2>"
+        f"<p><small>n: the cases behind our value (the smaller side of an ordering); below {MIN_CASES} no verdict "
+        "is given.</small></p><table class='summary'><tr><th>figure</th><th>what the thesis states</th>"
+        "<th>thesis</th><th>flexrr</th><th>n</th><th>verdict</th></tr>" + "".join(body) + "</table>"
+    )
+
+
 def _summary_row(campaign: str, data: CampaignData | None) -> str:
     link = f"<td><a href='#{_a(campaign)}'>{_e(campaign)}</a></td>"
     if data is None:
@@ -363,6 +428,7 @@ def index_html(
 beside the values the thesis' text states ({_e(THESIS)}). Where the text gives only a plot, the figure says so;
 nothing is read off the thesis' plots.</p>
 <table><tr><th>campaign</th><th>run</th><th>rows</th><th>state</th></tr>{summary_rows}</table>
+{summary_table_html(figures, orderings)}
 <h2>Where our numbers disagree with the thesis in direction</h2>
 <p><small>A verdict needs at least {MIN_CASES} cases on each side; below that a check says
 "too few cases to judge" and gives n. {few} check(s) have too few cases here.</small></p>

@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 #: Where every value of this module comes from.
-THESIS = "E. Scala, PhD thesis (Univ. of Turin), Ch. 7 and §8.5 (seed text /work/shared/seed/000_e7b073246eaf0ca3.txt)"
+THESIS = "E. Scala, PhD thesis (Univ. of Turin, 2013), Ch. 7 and §8.5"
 
 
 @dataclass(frozen=True, slots=True)
