@@ -54,3 +54,36 @@ def test_the_page_names_no_local_path_or_tracker(tmp_path: Path) -> None:
     assert without_paths("flexrr bench competence --db /tmp/a/b.sqlite --db=/x/y/c.sqlite") == (
         "flexrr bench competence --db b.sqlite --db=c.sqlite"
     )
+
+
+def add_tight_suite(db: Path) -> None:
+    """A copy of the competence rows as the tight suite, where FLEX-R fails the Rover (Hard) cases."""
+    conn = sqlite3.connect(db)
+    with conn:
+        conn.execute(
+            "INSERT INTO campaigns SELECT 'competence-tight', command || ' --suite tight', smoke, budget_scale, "
+            "versions, started_at, finished_at, wall_s FROM campaigns WHERE campaign = 'competence'"
+        )
+        conn.execute("CREATE TEMP TABLE t AS SELECT * FROM runs WHERE campaign = 'competence'")
+        conn.execute("UPDATE t SET campaign = 'competence-tight'")
+        conn.execute(
+            "UPDATE t SET outcome = 'failure', stability = NULL WHERE config = 'flex-r' AND variant = 'hard'"
+        )
+        conn.execute("INSERT INTO runs SELECT * FROM t")
+    conn.close()
+
+
+def test_section_7_2_on_both_suites(tmp_path: Path) -> None:
+    db = make_db(tmp_path / "both.sqlite", campaigns=("competence", "scaling"))
+    page = _page(tmp_path, db)
+    assert "--suite tight" in page and "<table class='suites'>" not in page  # only the slack suite: say how
+    add_tight_suite(db)
+    page = _page(tmp_path, db)
+    suites = page[page.index("<h3 id='suites'>") : page.index("<h2 id='scaling'>")]
+    assert "slack bounds" in suites and "generators' tight bounds" in suites
+    hard = re.search(r"<tr><td>Planetary Rover \(Hard\)</td>(.*?)</tr>", suites)
+    assert hard is not None
+    cells = re.findall(r"<td>([^<]*)(?:<small>\((\d+)/(\d+)\)</small>)?</td>", hard.group(1))
+    # slack FLEX-R repaired 3 of 4 (one failure in the fixture), tight FLEX-R none
+    assert cells[1][1:] == ("3", "4") and cells[4][1:] == ("0", "4")
+    assert "<a href='#suites'>competence-tight</a>" in page

@@ -19,6 +19,7 @@ from typing import Any
 
 import pytest
 
+from conftest import run_cli
 from flexrr.cli.main import main
 from flexrr.errors import UsageError
 from flexrr.experiment.campaign import run_campaign, summarize
@@ -411,3 +412,22 @@ def test_a_rerun_with_nothing_to_do_keeps_the_recorded_times(tmp_path: Path) -> 
         again = run_campaign("test", Selection(), store, LocalRunner(1), "test again", None, jobs)
         after = store.campaign_row("test", False)
     assert again.complete and again.ran == 0 and after == recorded  # the wall time is not reset to ~0
+
+
+def test_the_tight_suite_keeps_the_generators_bounds_under_its_own_campaign() -> None:
+    from flexrr.experiment.cases import TIGHT_CAMPAIGN, stored_campaign
+
+    tight = jobs_for("competence", Selection(domains=("zenotravel",), limit=1, suite="tight"))
+    slack = jobs_for("competence", Selection(domains=("zenotravel",), limit=1))
+    assert (
+        tight
+        and {j.campaign for j in tight} == {TIGHT_CAMPAIGN}
+        and {j.campaign for j in slack} == {"competence"}
+    )
+    assert all(j.params["bounds"] == {} and j.params["suite"] == "tight" for j in tight)
+    assert all(j.params["bounds"] for j in slack)  # the slack suite re-draws them
+    assert jobs_for(TIGHT_CAMPAIGN, Selection(domains=("zenotravel",), limit=1)) == tight  # resumable by name
+    with pytest.raises(ValueError, match="only the competence campaign"):
+        stored_campaign("scaling", "tight")
+    code, _, err = run_cli("bench", "scaling", "--suite", "tight", "--smoke", "--db", "unused.sqlite")
+    assert code == 2 and "only the competence campaign" in err

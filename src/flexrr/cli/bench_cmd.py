@@ -34,7 +34,7 @@ from rich.table import Table
 
 from flexrr.errors import UsageError
 from flexrr.experiment.campaign import CampaignResult, run_campaign, summarize
-from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, jobs_for
+from flexrr.experiment.cases import CAMPAIGNS, SUITES, Job, Selection, jobs_for, stored_campaign
 from flexrr.experiment.store import Store
 
 EXIT_OK, EXIT_ERRORS, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -71,6 +71,13 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--domains", nargs="+", metavar="DOMAIN", help="only these domains")
     p.add_argument("--limit", type=int, metavar="N", help="at most N cases per domain (and variant)")
     p.add_argument(
+        "--suite",
+        choices=SUITES,
+        default="slack",
+        help="competence: 'slack' (default: the §7.2 bounds re-drawn with room for the noise) or 'tight' (the "
+        "generators' own bounds; stored as the campaign competence-tight in the same database)",
+    )
+    p.add_argument(
         "--benchmarks",
         metavar="DIR",
         help="the shared IPC benchmarks (kernel-replanning; default ../shared/benchmarks)",
@@ -94,6 +101,7 @@ def _selection(args: argparse.Namespace) -> Selection:
         domains=tuple(args.domains) if args.domains else None,
         limit=args.limit,
         budget_scale=args.budget_scale,
+        suite=args.suite,
     )
 
 
@@ -196,6 +204,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if not args.quiet:
         Console(stderr=True, highlight=False).print(f"{args.campaign}: building the suite …")
     try:
+        campaign = stored_campaign(args.campaign, selection.suite)
         jobs: list[Job] = jobs_for(args.campaign, selection)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
@@ -204,11 +213,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, _terminate)  # stop as cleanly on SIGTERM as on Ctrl-C
     try:
         with Store(args.db) as store:
-            done = store.done(args.campaign, selection.smoke)
+            done = store.done(campaign, selection.smoke)
             skipped = sum(1 for j in jobs if j.key in done)
-            reporter = Reporter(args.campaign, len(jobs), skipped, args.quiet)
+            reporter = Reporter(campaign, len(jobs), skipped, args.quiet)
             try:
-                result = run_campaign(args.campaign, selection, store, runner, command, reporter, jobs)
+                result = run_campaign(campaign, selection, store, runner, command, reporter, jobs)
             except KeyboardInterrupt:
                 reporter.close()
                 print(
@@ -219,14 +228,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
             reporter.close()
             rows = [
                 r
-                for r in store.runs(args.campaign, selection.smoke)
+                for r in store.runs(campaign, selection.smoke)
                 if (r["case_id"], r["config"]) in set(result.keys)
             ]
     finally:
         close = getattr(runner, "close", None)
         if close is not None:
             close()
-    summary = summarize(args.campaign, rows, selection.scale)
+    summary = summarize(campaign, rows, selection.scale)
     _report(result, summary, args)
     return EXIT_ERRORS if any(r["outcome"] == "error" for r in rows) else EXIT_OK
 
@@ -255,6 +264,8 @@ def _command(args: argparse.Namespace) -> str:
             parts += [flag, str(value)]
     if args.domains:
         parts += ["--domains", *args.domains]
+    if args.suite != "slack":
+        parts += ["--suite", args.suite]
     return shlex.join(parts)
 
 

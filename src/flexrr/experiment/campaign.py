@@ -200,7 +200,7 @@ def bucket(row: dict[str, Any], optimise: bool) -> str:
 
 def summarize(campaign: str, rows: list[dict[str, Any]], budget_scale: float = 1.0) -> dict[str, Any]:
     """The campaign's figures as tables: ``{"campaign", "tables": [{"title", "columns", "rows"}], ...}``."""
-    if campaign == "competence":
+    if campaign in ("competence", "competence-tight"):
         return _competence_summary(rows)
     if campaign in ("scaling", "optimise"):
         return _scaling_summary(campaign, rows, budget_scale)

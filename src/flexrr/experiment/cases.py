@@ -23,7 +23,7 @@ import json
 import logging
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +32,12 @@ from flexrr.generate import Generated, generate, scaling_suite
 log = logging.getLogger(__name__)
 
 CAMPAIGNS = ("competence", "scaling", "optimise", "kernel-replanning")
+
+#: The §7.2 suites: ``slack`` (the bounds re-drawn with room for the noise, the default) and ``tight``
+#: (the generators' own bounds, as App. B draws them). The tight suite's rows are stored as the campaign
+#: :data:`TIGHT_CAMPAIGN`, beside the default's, in the same database.
+SUITES = ("slack", "tight")
+TIGHT_CAMPAIGN = "competence-tight"
 
 #: Extra budget factor of ``--smoke`` (on top of ``--budget-scale``).
 SMOKE_SCALE = 0.05
@@ -138,6 +144,7 @@ class Selection:
     domains: tuple[str, ...] | None = None
     limit: int | None = None
     budget_scale: float = 1.0
+    suite: str = "slack"  # the §7.2 suite (SUITES); other campaigns have one
 
     @property
     def scale(self) -> float:
@@ -176,8 +183,21 @@ def domains_of(campaign: str, wanted: tuple[str, ...] | None) -> tuple[str, ...]
     return tuple(d for d in known if d in wanted)
 
 
+def stored_campaign(campaign: str, suite: str) -> str:
+    """The campaign name the rows of ``campaign`` on ``suite`` are stored under (``competence-tight``)."""
+    if suite not in SUITES:
+        raise ValueError(f"unknown suite '{suite}' (known: {', '.join(SUITES)})")
+    if suite == "slack":
+        return campaign
+    if campaign != "competence":
+        raise ValueError(f"only the competence campaign has a {suite} suite")
+    return TIGHT_CAMPAIGN
+
+
 def jobs_for(campaign: str, selection: Selection) -> list[Job]:
     """Every job of ``campaign`` for ``selection``, in a deterministic order."""
+    if campaign == TIGHT_CAMPAIGN:
+        return competence_jobs(replace(selection, suite="tight"))
     if campaign == "competence":
         return competence_jobs(selection)
     if campaign in ("scaling", "optimise"):
@@ -211,7 +231,9 @@ def noise_spec(domain: str, level: float) -> str:
     return NOISE[domain].format(level=f"{level:g}")
 
 
-def competence_cases(domain: str, *, smoke: bool = False, limit: int | None = None) -> list[CompetenceCase]:
+def competence_cases(
+    domain: str, *, smoke: bool = False, limit: int | None = None, suite: str = "slack"
+) -> list[CompetenceCase]:
     """The §7.2 test set of ``domain``: generated cases with §7.2 slack and a noise seed each (cached).
 
     The problems and plans are ``flexrr.generate``'s (App. B), taken per size
@@ -235,14 +257,16 @@ def competence_cases(domain: str, *, smoke: bool = False, limit: int | None = No
     the next seed of its size.
 
     ``smoke`` (or ``limit``) keeps a few cases per group, from sizes spread
-    over the group's.
+    over the group's. ``suite="tight"`` keeps the generators' own bounds
+    (no slack for the noise: the earlier suite, where no repair may exist
+    once the noise has eaten the gap); its noise seed is chosen the same way.
     """
     from flexrr.generate import COMPETENCE_GROUPS
 
     count = SMOKE_CASES["competence"] if smoke else None
     if limit is not None:
         count = limit if count is None else min(count, limit)
-    cache = _Cache(_cache_file(domain))
+    cache = _Cache(_cache_file(domain, suite), suite)
     out: list[CompetenceCase] = []
     for group in COMPETENCE_GROUPS[domain]:
         sizes = spread(group.sizes, count)
@@ -266,8 +290,9 @@ def competence_cases(domain: str, *, smoke: bool = False, limit: int | None = No
 class _Cache:
     """Case name → its §7.2 bounds and noise seed (or ``None``: passed over), in a JSON file."""
 
-    def __init__(self, path: Path | None) -> None:
+    def __init__(self, path: Path | None, suite: str = "slack") -> None:
         self.path = path
+        self.suite = suite
         self.known: dict[str, Any] = {}
         self.changed = False
         if path is not None and path.is_file():
@@ -280,7 +305,7 @@ class _Cache:
         from flexrr.experiment.slack import apply_bounds
 
         if g.name not in self.known:
-            self.known[g.name] = _prepare(g)
+            self.known[g.name] = _prepare(g) if self.suite == "slack" else _prepare_tight(g)
             self.changed = True
         entry = self.known[g.name]
         if entry is None:
@@ -321,6 +346,15 @@ def _prepare(g: Generated) -> dict[str, Any] | None:
     }
 
 
+def _prepare_tight(g: Generated) -> dict[str, Any] | None:
+    """A candidate of the tight suite: its own bounds and a noise seed, or ``None`` without a seed."""
+    found = choose_noise_seed(g, noise_spec(g.domain, NOISE_LEVEL))
+    if found is None:
+        log.info("%s: no noise seed in 0..%d makes it partially valid and never invalid", g.name, NOISE_SEEDS)
+        return None
+    return {"bounds": {}, "noise_seed": found[0], "first_partial": found[1]}
+
+
 def noised_fluents(domain: str) -> list[str]:
     """The fluents the §7.2 noise of ``domain`` perturbs (function names)."""
     return [part.split(":", 1)[0] for part in NOISE[domain].split(",")]
@@ -335,7 +369,7 @@ def cache_dir() -> Path | None:
     return Path(base) / "flexrr"
 
 
-def _cache_file(domain: str) -> Path | None:
+def _cache_file(domain: str, suite: str = "slack") -> Path | None:
     """The noise-seed cache of ``domain``, keyed by everything the seed choice depends on."""
     folder = cache_dir()
     if folder is None:
@@ -353,7 +387,8 @@ def _cache_file(domain: str) -> Path | None:
         ],
         extra=f"{domain}|{noise_spec(domain, NOISE_LEVEL)}|{NOISE_SEEDS}",
     )
-    return folder / f"competence-{domain}-{key}.json"
+    tail = "" if suite == "slack" else f"-{suite}"
+    return folder / f"competence-{domain}{tail}-{key}.json"
 
 
 def _source_hash(parts: list[str], extra: str) -> str:
@@ -429,7 +464,8 @@ def competence_jobs(selection: Selection) -> list[Job]:
     }
     jobs = []
     for domain in domains_of("competence", selection.domains):
-        for case in competence_cases(domain, smoke=selection.smoke, limit=selection.limit):
+        suite = selection.suite
+        for case in competence_cases(domain, smoke=selection.smoke, limit=selection.limit, suite=suite):
             g = case.generated
             for config in COMPETENCE_CONFIGS:
                 recon, replan = budgets[config]
@@ -440,10 +476,11 @@ def competence_jobs(selection: Selection) -> list[Job]:
                     "replan_budget_s": replan,
                     "first_partial": case.first_partial,
                     "bounds": {str(i): b for i, b in sorted(case.bounds.items())},
+                    "suite": suite,
                 }
                 jobs.append(
                     Job(
-                        "competence",
+                        stored_campaign("competence", suite),
                         selection.smoke,
                         case.case_id,
                         config,

@@ -408,6 +408,7 @@ def sleep_job(job: Job) -> dict[str, Any]:
 #: Campaign → job function (``sleep`` is for tests of the runner).
 JOB_FUNCTIONS: dict[str, JobFunction] = {
     "competence": competence_job,
+    "competence-tight": competence_job,
     "scaling": scaling_job,
     "optimise": scaling_job,
     "kernel-replanning": kernel_job,

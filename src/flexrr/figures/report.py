@@ -32,6 +32,7 @@ from flexrr.figures.compare import (
 from flexrr.figures.query import CAMPAIGNS, CampaignData, CampaignInfo
 from flexrr.figures.thesis import (
     EXPERIMENT_BY_CAMPAIGN,
+    FIGURES,
     GROUPS,
     TABLE_7_1,
     TABLE_7_1_ROWS,
@@ -159,6 +160,53 @@ def competence_headline_html(data: CampaignData) -> str:
         "repair (one impasse, with all the ReCon and Replan calls it took) of every case, failed ones included; "
         "a job killed at its hard limit counts as one repair of infinite time. Stability: the mean over the "
         "repaired cases (Table 7.1).</small></p>"
+    )
+
+
+#: The §7.2 campaign on the generators' own bounds (``flexrr bench competence --suite tight``).
+TIGHT = "competence-tight"
+_CONFIGS_7_2 = ("flex-rr", "flex-r", "flex-replan")
+
+
+def _thesis_competence() -> dict[str, str]:
+    """The competence values the thesis states, by metric key (``competence/zenotravel/flex-rr`` → ``100 %``)."""
+    return {k: v.label() for spec in FIGURES for k, v in spec.stated.items() if k.startswith("competence/")}
+
+
+def suites_html(slack: CampaignData | None, tight: CampaignData | None) -> str:
+    """§7.2 on both suites side by side: competence per test set and configuration, with n, beside the thesis'."""
+    if tight is None:
+        return (
+            "<p><small>Only the slack suite is in the database; <code>flexrr bench competence --suite tight</code> "
+            "(same <code>--db</code>) adds the generators' own bounds, shown beside it here.</small></p>"
+        )
+    suites = [(name, d) for name, d in (("slack bounds", slack), ("generators' tight bounds", tight)) if d]
+    thesis = _thesis_competence()
+    head = "<tr><th rowspan='2'>test set</th>" + "".join(
+        f"<th colspan='{len(_CONFIGS_7_2)}'>{_e(name)}{' (smoke)' if d.smoke else ''}</th>"
+        for name, d in suites
+    )
+    head += f"<th colspan='{len(_CONFIGS_7_2)}'>thesis</th></tr><tr>"
+    head += (
+        "".join(f"<th>{_e(config_label(c))}</th>" for _ in range(len(suites) + 1) for c in _CONFIGS_7_2)
+        + "</tr>"
+    )
+    rows = []
+    for group, label in GROUPS:
+        cells = []
+        for _, d in suites:
+            for c in _CONFIGS_7_2:
+                r = summary.competence(d.runs, group, c)
+                cells.append(f"<td>{_cell(r.value, '%')} <small>({r.successes}/{r.total})</small></td>")
+        cells += [f"<td>{_e(thesis.get(f'competence/{group}/{c}', '–'))}</td>" for c in _CONFIGS_7_2]
+        rows.append(f"<tr><td>{_e(label)}</td>{''.join(cells)}</tr>")
+    return (
+        "<h3 id='suites'>§7.2 on both suites</h3><p>The slack suite re-draws the goals' bounds so that a "
+        "reconfiguration meets them with room for the noise; the tight suite keeps the generators' own bounds, "
+        "where once the noise has eaten the gap only a replan (or nothing) can reach the goal. Where FLEX-R "
+        "equals FLEX-RR, reconfiguration alone suffices; where FLEX-R falls below it, the replanner earns its "
+        "place, as in the thesis' FLEX-R &lt; FLEX-RR rows.</p>"
+        f"<table class='suites'>{head}{''.join(rows)}</table>"
     )
 
 
@@ -386,7 +434,8 @@ def summary_table_html(figures: Sequence[Rendered], orderings: Sequence[Ordering
 
 
 def _summary_row(campaign: str, data: CampaignData | None) -> str:
-    link = f"<td><a href='#{_a(campaign)}'>{_e(campaign)}</a></td>"
+    anchor = "suites" if campaign == TIGHT else campaign
+    link = f"<td><a href='#{_a(anchor)}'>{_e(campaign)}</a></td>"
     if data is None:
         return f"<tr>{link}<td colspan='3' class='missing'>not in the database</td></tr>"
     state = "complete" if data.info is not None and data.info.complete else "incomplete"
@@ -419,6 +468,12 @@ def index_html(
         )
         for campaign in CAMPAIGNS
     )
+    if "competence" in data or TIGHT in data:  # §7.2 on both suites, before the next campaign
+        both = suites_html(data.get("competence"), data.get(TIGHT))
+        cut = sections.find("<h2 id='scaling'>")
+        sections = sections + both if cut < 0 else sections[:cut] + both + "\n" + sections[cut:]
+    if TIGHT in data:
+        summary_rows += _summary_row(TIGHT, data[TIGHT])
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
 <title>flexrr: Chapters 7 and 8 of the thesis, reproduced</title>
