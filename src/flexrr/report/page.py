@@ -121,7 +121,10 @@ def header_html(run: RunLog, marks: Sequence[Impasse]) -> str:
         ("domain / problem", _e(title)),
         ("configuration", _e(_config(run.config))),
         ("outcome", f"<span class='{css}'>{_e(outcome)}</span>: {_e(s.get('reason', ''))}"),
-        ("steps executed", f"{_e(s.get('steps', len(observed(run)) - 1))} of a plan of {len(run.plan)}"),
+        (
+            "steps executed",
+            f"{_e(s.get('steps', len(observed(run)) - 1))} (the original plan had {len(run.plan)})",
+        ),
         ("repairs", _e(_counts(marks))),
     ]
     if isinstance(s.get("stability"), int | float):

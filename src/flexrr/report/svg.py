@@ -217,7 +217,7 @@ def legend(chart: Chart) -> str:
     """The chart's legend as HTML (it wraps and prints better than SVG text)."""
     items = []
     for line in chart.lines:
-        style = "dashed" if line.dash else "solid"
+        style = ("dotted" if line.dash.startswith("2 ") else "dashed") if line.dash else "solid"
         items.append(
             f"<span class='key'><i style='border-top:2px {style} {line.colour}'></i>{_a(line.label)}</span>"
         )
