@@ -46,7 +46,7 @@ def test_no_verdict_below_the_sample_size(tmp_path: Path) -> None:
 
 
 def test_the_page_names_no_local_path_or_tracker(tmp_path: Path) -> None:
-    db = make_db(tmp_path / "results.sqlite", smoke=1)
+    db = make_db(tmp_path / "results.sqlite", campaigns=("competence",), smoke=1)
     page = _page(tmp_path, db, "--smoke")
     assert str(tmp_path) not in page and "/work/" not in page and "issue #" not in page
     assert "##" not in page and "no value in the thesis" in page
@@ -74,7 +74,7 @@ def add_tight_suite(db: Path) -> None:
 
 
 def test_section_7_2_on_both_suites(tmp_path: Path) -> None:
-    db = make_db(tmp_path / "both.sqlite", campaigns=("competence", "scaling"))
+    db = make_db(tmp_path / "both.sqlite", campaigns=("competence",))
     page = _page(tmp_path, db)
     assert "--suite tight" in page and "<table class='suites'>" not in page  # only the slack suite: say how
     add_tight_suite(db)
