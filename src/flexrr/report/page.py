@@ -213,10 +213,15 @@ def plots_html(plots: Sequence[FluentPlot], marks: Sequence[Impasse], last: int)
         "of the prediction on) and the impasses (R reconfigured, P replanned, r reconfigured to keep the "
         "reserve, ✗ no repair).</p>"
     ]
+    labels = "".join(
+        f"<li><b>{_e(m.tag)}</b> step {m.step}: {_e('; '.join(repair_words(r) for r in m.repairs))}</li>"
+        for m in marks
+    )
     for plot in plots:
         chart = _chart(plot, marks, last)
         out.append(
-            f"<div class='figure'><h3>{_e(chart.title)}</h3>{svg.render(chart)}{svg.legend(chart)}</div>"
+            f"<div class='figure'><h3>{_e(chart.title)}</h3>{svg.render(chart)}{svg.legend(chart)}"
+            f"<ul class='marks'>{labels}</ul></div>"
         )
     return "".join(out)
 
