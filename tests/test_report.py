@@ -250,3 +250,25 @@ def test_no_impasse_says_so() -> None:
     ]
     page = run_report([start, *steps])
     assert "no impasse, no repair" in page and "(power r1) = 800 against &gt; 300: met, 500 to spare" in page
+
+
+def test_logs_at_the_edge(tmp_path: Path) -> None:
+    events = read_events(DATA / "demo-run.jsonl")
+    page = run_report(events[:1])  # a run that wrote its start and nothing else
+    assert "steps executed</th><td>0 " in page and "unknown (the log has no summary)" in page
+    odd = {
+        "event": "step",
+        "executed": 0,
+        "status": "valid",
+        "observed": {"fluents": {"(power r1)": math.nan}},
+    }
+    data = page_data(run_report([events[0], odd, {**odd, "executed": 1, "status": "goal"}]))
+    power = next(p for p in data["fluents"] if p["fluent"] == "(power r1)")
+    assert power["observed"] == [[0, None], [1, None]]  # undefined, not plotted as a number
+    bad = tmp_path / "bad.jsonl"
+    lines = (DATA / "demo-run.jsonl").read_text().splitlines()
+    lines.insert(2, "")
+    lines[3] = json.dumps({**json.loads(lines[3]), "executed": "one"})
+    bad.write_text("\n".join(lines) + "\n")
+    code, _, err = run_cli("report", str(bad), "-o", str(tmp_path / "x.html"))
+    assert code == 2 and err.startswith(f"{bad}:4:1: ") and "'executed' must be a whole number" in err

@@ -11,7 +11,9 @@ import json
 import sys
 from typing import Any
 
+from flexrr.errors import InputError
 from flexrr.report import read_events, write_report
+from flexrr.report.runlog import LogError, line_of
 
 
 def add_parser(sub: Any) -> None:
@@ -31,7 +33,10 @@ def add_parser(sub: Any) -> None:
 
 def cmd_report(args: argparse.Namespace) -> int:
     events = read_events(args.log)
-    path = write_report(events, args.output)
+    try:
+        path = write_report(events, args.output)
+    except LogError as exc:
+        raise InputError(args.log, line_of(args.log, exc.index), 1, str(exc)) from None
     if args.json:
         sys.stdout.write(json.dumps({"report": str(path), "events": len(events)}) + "\n")
     else:

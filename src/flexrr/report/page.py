@@ -123,7 +123,7 @@ def header_html(run: RunLog, marks: Sequence[Impasse]) -> str:
         ("outcome", f"<span class='{css}'>{_e(outcome)}</span>: {_e(s.get('reason', ''))}"),
         (
             "steps executed",
-            f"{_e(s.get('steps', len(observed(run)) - 1))} (the original plan had {len(run.plan)})",
+            f"{_e(s.get('steps', max(0, len(observed(run)) - 1)))} (the original plan had {len(run.plan)})",
         ),
         ("repairs", _e(_counts(marks))),
     ]

@@ -181,6 +181,21 @@ class RunLog:
     plans: tuple[tuple[str, ...], ...] = field(default=())  # the plan after each adopted repair
 
 
+class LogError(ValueError):
+    """An event the report cannot read: ``index`` is its position in the log (0 = the start event)."""
+
+    def __init__(self, index: int, message: str) -> None:
+        super().__init__(message)
+        self.index = index
+
+
+def line_of(path: str | Path, index: int) -> int:
+    """The line number of the ``index``-th event of a log (blank lines are not events)."""
+    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    events = [n for n, line in enumerate(lines, 1) if line.strip()]
+    return events[index] if 0 <= index < len(events) else 1
+
+
 def read_events(path: str | Path) -> list[dict[str, Any]]:
     """The events of a JSON-lines log; a bad line is an :class:`InputError` at its line."""
     p = Path(path)
@@ -288,7 +303,7 @@ def _observed(doc: Any) -> dict[str, float | None]:
 
 def _step(doc: Mapping[str, Any], current: tuple[str, ...]) -> tuple[StepEvent, tuple[str, ...]]:
     """The step event and the plan after it (changed by an adopted repair)."""
-    index = int(doc.get("executed", 0))
+    index = _index(doc.get("executed"), "executed")
     repairs = []
     docs = [r for r in doc.get("repairs", []) if isinstance(r, dict)]
     if isinstance(doc.get("reserve"), dict):
@@ -321,7 +336,7 @@ def _acts(doc: Mapping[str, Any]) -> ActsRecord:
 
     limit = doc.get("limit")
     return ActsRecord(
-        step=int(doc.get("step", 0)),
+        step=_index(doc.get("step"), "step"),
         action=str(doc.get("action", "")),
         limit={str(k): f for k, v in limit.items() if (f := _float(v)) is not None}
         if isinstance(limit, dict)
@@ -334,8 +349,33 @@ def _acts(doc: Mapping[str, Any]) -> ActsRecord:
     )
 
 
+def _index(value: Any, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"'{what}' must be a whole number, not {json.dumps(value)}")
+    return value
+
+
 def parse(events: Sequence[Mapping[str, Any]]) -> RunLog:
-    """The run an event log tells (its first event is ``start``)."""
+    """The run an event log tells (its first event is ``start``); :class:`LogError` names a bad event."""
+    for n, e in enumerate(events):
+        try:
+            if _kind(e) == "step":
+                _index(e.get("executed"), "executed")
+            elif _kind(e) == "acts":
+                _index(e.get("step"), "step")
+            if not isinstance(e.get("plan", ""), str) or not all(
+                isinstance(r, dict) for r in e.get("repairs", [])
+            ):
+                raise ValueError("'plan' must be text and 'repairs' a list of objects")
+        except (ValueError, TypeError, AttributeError) as exc:
+            raise LogError(n, f"not an event the report can read: {exc}") from None
+    try:
+        return _parse(events)
+    except (ValueError, TypeError, AttributeError, KeyError) as exc:
+        raise LogError(0, f"not an event log the report can read: {exc!r}") from None
+
+
+def _parse(events: Sequence[Mapping[str, Any]]) -> RunLog:
     start = events[0]
     current = _lines(start.get("plan"))
     plans = [current]
