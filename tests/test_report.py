@@ -272,3 +272,20 @@ def test_logs_at_the_edge(tmp_path: Path) -> None:
     bad.write_text("\n".join(lines) + "\n")
     code, _, err = run_cli("report", str(bad), "-o", str(tmp_path / "x.html"))
     assert code == 2 and err.startswith(f"{bad}:4:1: ") and "'executed' must be a whole number" in err
+
+
+def test_a_replayed_log_gives_the_same_page(tmp_path: Path) -> None:
+    """A log played back through the replay environment (as a real robot's would be) reports the same run."""
+    import flexrr
+    from flexrr.supervise.environment import ReplayEnvironment
+    from flexrr.supervise.log import EventLog, without_timings
+    from flexrr.supervise.loop import Config, supervise
+
+    path = tmp_path / "run.jsonl"
+    code, _ = run_json("run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-8", "--log", str(path))
+    assert code == 0
+    loaded = flexrr.load("zenotravel", "fig6-7", "fig6-7")
+    replayed = EventLog()
+    supervise(loaded.task, loaded.plan, ReplayEnvironment.from_log(path), Config(), replayed)
+    recorded = [without_timings(e) for e in read_events(path)]
+    assert run_report([without_timings(e) for e in replayed.events]) == run_report(recorded)
