@@ -26,6 +26,7 @@ from flexrr.cli import (
     kernel_cmd,
     plan_cmd,
     recon_cmd,
+    report_cmd,
     run_cmd,
     terrain_cmd,
 )
@@ -301,6 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     generate_cmd.add_parser(sub)
     terrain_cmd.add_parser(sub)
     acts_cmd.add_parser(sub)
+    report_cmd.add_parser(sub)
 
     p = sub.add_parser("domains", help="list the shipped domains, problems, plans and states")
     p.add_argument("--json", action="store_true", help="print paths as JSON")
