@@ -19,6 +19,7 @@ from rich.table import Table
 from flexrr import domains
 from flexrr import loading as front_door
 from flexrr.cli import (
+    acts_cmd,
     bench_cmd,
     figures_cmd,
     generate_cmd,
@@ -27,6 +28,7 @@ from flexrr.cli import (
     recon_cmd,
     report_cmd,
     run_cmd,
+    terrain_cmd,
 )
 from flexrr.errors import FlexrrError, InputError, UsageError
 from flexrr.lang.flatten import compact, flatten
@@ -298,6 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench_cmd.add_parser(sub)
     figures_cmd.add_parser(sub)
     generate_cmd.add_parser(sub)
+    terrain_cmd.add_parser(sub)
+    acts_cmd.add_parser(sub)
     report_cmd.add_parser(sub)
 
     p = sub.add_parser("domains", help="list the shipped domains, problems, plans and states")

@@ -12,6 +12,7 @@ from rich.console import Console
 from rich.table import Table
 
 from flexrr import domains
+from flexrr.cli import acts_cmd
 from flexrr.errors import UsageError
 from flexrr.lang.planfile import read_plan_file
 from flexrr.plan.planner import PlanStatus
@@ -20,6 +21,7 @@ from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND
 from flexrr.report import write_report
 from flexrr.supervise.environment import SimulatedEnvironment
 from flexrr.supervise.events import read_events
+from flexrr.supervise.ipc_log import IpcEventLog
 from flexrr.supervise.log import EventLog
 from flexrr.supervise.loop import MODES, RESERVE, Config, RunSummary, supervise
 from flexrr.supervise.noise import parse_noise
@@ -76,6 +78,12 @@ def _common(p: argparse.ArgumentParser) -> None:
         f"(default {RESERVE:g}; 0: the thesis' purely reactive FLEX-RR)",
     )
     p.add_argument("--log", metavar="FILE", help="write the event log (JSON lines) here")
+    p.add_argument(
+        "--ipc",
+        action="store_true",
+        help="in the event log, also give every plan in the IPC/VAL form (plan_ipc: flattened names, no @)",
+    )
+    acts_cmd.add_run_options(p)
 
 
 def add_parsers(sub: Any) -> None:
@@ -146,6 +154,9 @@ class Narrator:
                 c.print(f"   {line}")
             return
         if kind == "summary":
+            return
+        if kind == "acts":  # a durative step under ActS (flexrr run --acts)
+            acts_cmd.ActsNarrator(c)(event)
             return
         i = event["executed"]
         status = event["status"]
@@ -240,7 +251,12 @@ def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
         reserve=args.reserve,
         kernel_monitoring=args.kernel_monitoring,
         kernel_replanning=args.kernel_replanning,
+        acts=getattr(args, "acts", False),
+        acts_heuristic=getattr(args, "heuristic", "thesis"),
     )
+    if config.acts:  # durative steps under ActS on a terrain (Ch. 9)
+        env: Any = acts_cmd.terrain_environment(task, args.domain, args, parse_noise(args.noise), events)
+        return task, plan, config, env
     env = SimulatedEnvironment(task, parse_noise(args.noise), events, seed=args.seed)
     return task, plan, config, env
 
@@ -254,7 +270,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError("--reserve must be between 0 and 10")
     task, plan, config, env = _setup(args)
     console = Console(highlight=False, soft_wrap=True)
-    log = EventLog(args.log, listener=None if args.json else Narrator(console, task))
+    listener = None if args.json else Narrator(console, task)
+    log = (
+        IpcEventLog(task, args.log, listener=listener) if args.ipc else EventLog(args.log, listener=listener)
+    )
     try:
         summary = supervise(task, plan, env, config, log)
     finally:
