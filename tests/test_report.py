@@ -289,3 +289,23 @@ def test_a_replayed_log_gives_the_same_page(tmp_path: Path) -> None:
     supervise(loaded.task, loaded.plan, ReplayEnvironment.from_log(path), Config(), replayed)
     recorded = [without_timings(e) for e in read_events(path)]
     assert run_report([without_timings(e) for e in replayed.events]) == run_report(recorded)
+
+
+def test_a_real_acts_run_gets_fig_9_7(tmp_path: Path) -> None:
+    log, out = tmp_path / "run.jsonl", tmp_path / "report.html"
+    code, _ = run_json(
+        "run", "rover-acts", "fig9-6", "fig9-6", "--acts", "--terrain", "situation-b", "--reserve", "0",
+        "--log", str(log), "--report", str(out),
+    )  # fmt: skip
+    assert code in (0, 1)
+    events = read_events(log)
+    (acts,) = [e for e in events if e.get("event") == "acts"]
+    page = out.read_text()
+    section = page[page.index("Durative steps under ActS") :]
+    droll = re.search(r"data-label='roll derivative'>(.*?)</g>", section, re.S)
+    assert droll is not None
+    drawn = [float(y) for y in re.findall(r"data-y='([^']*)'", droll.group(1))]
+    assert drawn == [s["droll"] for s in acts["samples"]]
+    assert section.count("<g class='switch'") == len(acts["switches"]) > 0
+    assert section.count("<g class='chronicle'") == len(acts["chronicles"]) > 0
+    check_against_log(events, page)

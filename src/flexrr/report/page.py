@@ -369,6 +369,8 @@ def acts_html(records: Sequence[ActsRecord]) -> str:
             f"t = {number(w.get('t'))} s: modality {w.get('from')} → {w.get('to')}" for w in rec.switches
         ]
         progress = f", {number(100 * rec.progress, 3)} % done" if rec.progress is not None else ""
+        if rec.violation:
+            progress += f"; the invariant failed: {rec.violation}"
         out.append(
             f"<div class='figure acts'><h3>{_e(chart.title)}</h3>{svg.render(chart, ('plot', 'acts-plot'))}"
             f"{svg.legend(chart)}<p>Outcome: {_e(rec.outcome)}{progress}.</p><ul class='marks'>"

@@ -164,6 +164,7 @@ class ActsRecord:
     switches: tuple[Mapping[str, Any], ...]
     outcome: str
     progress: float | None
+    violation: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -346,6 +347,7 @@ def _acts(doc: Mapping[str, Any]) -> ActsRecord:
         switches=dicts("switches"),
         outcome=str(doc.get("outcome", "")),
         progress=_float(doc.get("progress")),
+        violation=str(doc["violation"]) if doc.get("violation") else None,
     )
 
 
