@@ -422,8 +422,9 @@ def summary_table_html(figures: Sequence[Rendered], orderings: Sequence[Ordering
         head = f"<td rowspan='{len(rows)}'><a href='#{_a(anchor)}'>{_e(where)}</a><br><small>{_e(caption)}</small></td>"
         body.append(f"<tr>{head}{rows[0]}</tr>" + "".join(f"<tr>{r}</tr>" for r in rows[1:]))
     body.append(
-        "<tr><td>Ch. 9 (ActS)</td><td colspan='5'><small>not a campaign here: a run under ActS gets the shape of "
-        "Fig. 9.7 in its run report (<code>flexrr report</code>)</small></td></tr>"
+        "<tr><td>Ch. 9 (ActS)</td><td colspan='5'><small>not drawn on this page (its campaign is <code>flexrr "
+        "bench acts</code>); a run under ActS gets the shape of Fig. 9.7 in its run report (<code>flexrr "
+        "report</code>)</small></td></tr>"
     )
     return (
         "<h2 id='summary'>Every figure and table, ours beside the thesis'</h2>"
