@@ -8,16 +8,22 @@ observation when it changes what grounding took as static (a deleted road).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from flexrr import domains
+from flexrr.errors import InputError
 from flexrr.lang.load import load_domain, load_problem
 from flexrr.lang.model import Domain, Problem
 from flexrr.lang.planfile import PlanLine, read_plan_file
 from flexrr.task.ground import ground
 from flexrr.task.plan import Plan, bind_plan
-from flexrr.task.stateio import problem_from_observation, read_observation, state_from_observation
+from flexrr.task.stateio import (
+    Observation,
+    problem_from_observation,
+    read_observation,
+    state_from_observation,
+)
 from flexrr.task.task import DEFAULT_TOLERANCE, State, Task
 
 
@@ -35,6 +41,8 @@ class Loaded:
     plan: Plan | None = None
     plan_lines: tuple[PlanLine, ...] = ()
     plan_path: str | None = None
+    #: What the caller should tell the user: e.g. a state that lacks the problem's static facts.
+    warnings: tuple[str, ...] = ()
 
     @property
     def source(self) -> str:
@@ -47,8 +55,14 @@ def load_task(
     problem: str | Path,
     state: str | Path | None = None,
     tolerance: float = DEFAULT_TOLERANCE,
+    strict: bool = False,
 ) -> Loaded:
-    """Load and ground ``domain`` and ``problem`` (names of shipped files or paths), from ``state`` if given."""
+    """Load and ground ``domain`` and ``problem`` (names of shipped files or paths), from ``state`` if given.
+
+    A state that lacks static facts of the problem (a road, a distance) is
+    taken as it is — grounding follows it — with a warning in
+    :attr:`Loaded.warnings`; with ``strict`` it is an :class:`InputError`.
+    """
     domain_path = domains.resolve_domain(str(domain))
     dom = load_domain(domain_path)
     problem_path = domains.resolve_in(domain_path, str(problem), "problem")
@@ -58,11 +72,28 @@ def load_task(
         return Loaded(dom, prob, task, task.init, domain_path, problem_path)
     state_path = domains.resolve_in(domain_path, str(state), "state")
     obs = read_observation(state_path, dom, prob)
+    warnings = _missing_statics(task, obs, state_path, strict)
     start = state_from_observation(task, obs)
     if start is None:  # the observation changes what grounding took as static: ground from it
         task = ground(dom, problem_from_observation(prob, obs), tolerance=tolerance)
         start = task.init
-    return Loaded(dom, prob, task, start, domain_path, problem_path, state_path)
+    return Loaded(dom, prob, task, start, domain_path, problem_path, state_path, warnings=warnings)
+
+
+def _missing_statics(task: Task, obs: Observation, state_path: str, strict: bool) -> tuple[str, ...]:
+    """A warning naming the static facts of the problem that the observation lacks (none: ``()``)."""
+    missing = sorted(task.static_atoms - obs.atoms)
+    missing += sorted(f for f in task.static_values if obs.fluents.get(f) is None)
+    if not missing:
+        return ()
+    shown = ", ".join(missing[:5]) + (f" and {len(missing) - 5} more" if len(missing) > 5 else "")
+    message = (
+        f"the state lacks {len(missing)} static fact(s) of the problem ({shown}); "
+        "a state is a full observation, static facts included"
+    )
+    if strict:
+        raise InputError(state_path, 1, 1, message)
+    return (f"{state_path}: warning: {message}",)
 
 
 def load_plan(task: Task, domain: str | Path, plan: str | Path) -> tuple[Plan, tuple[PlanLine, ...], str]:
@@ -84,15 +115,4 @@ def load(
     if plan is None:
         return loaded
     bound, lines, path = load_plan(loaded.task, domain, plan)
-    return Loaded(
-        loaded.domain,
-        loaded.problem,
-        loaded.task,
-        loaded.state,
-        loaded.domain_path,
-        loaded.problem_path,
-        loaded.state_path,
-        bound,
-        lines,
-        path,
-    )
+    return replace(loaded, plan=bound, plan_lines=lines, plan_path=path)

@@ -19,6 +19,7 @@ import shlex
 import signal
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 from rich.console import Console
@@ -35,7 +36,7 @@ from rich.table import Table
 from flexrr.errors import UsageError
 from flexrr.experiment.campaign import CampaignResult, run_campaign, summarize
 from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, jobs_for
-from flexrr.experiment.store import Store
+from flexrr.experiment.store import Store, check_database
 
 EXIT_OK, EXIT_ERRORS, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -186,6 +187,7 @@ def print_summary(summary: dict[str, Any], console: Console) -> None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    check_database(Path(args.db))  # refuse a damaged or foreign --db before building anything
     if args.campaign == "status":
         return cmd_status(args)
     selection = _selection(args)

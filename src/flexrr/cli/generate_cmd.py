@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from flexrr.cli import args as cli_args
 from flexrr.errors import UsageError
 from flexrr.generate import GENERATORS, generate, write
 
@@ -38,7 +39,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--hard", action="store_true", help="add or tighten numeric goals (§7.2 hard cases)")
     p.add_argument(
         "--tightness",
-        type=float,
+        type=cli_args.number(),
         help="strictness of every numeric goal instead of a random draw (<= 0: the plan is valid)",
     )
     p.add_argument("-o", "--out", default=".", help="folder to write into (default: the current one)")
@@ -75,8 +76,25 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"{problem_path}\n{plan_path}" + (f"\n{witness_path}" if witness_path else ""))
         if args.witness and witness_path is None:
             print(f"{case.name}: the generator knows no witness for this case")
-        print(
-            f"{case.name}: {case.plan_length} step(s); validate with: flexrr validate {case.domain} "
-            f"{problem_path} {plan_path}"
-        )
+        print(f"{case.name}: {case.plan_length} step(s); {_status_note(case.domain, problem_path, plan_path)}")
     return 0
+
+
+def _status_note(domain: str, problem: Path, plan: Path) -> str:
+    """What ``flexrr validate`` will answer for the generated plan, and why, with the commands to run."""
+    from flexrr.loading import load
+    from flexrr.simulate.predict import Status, predict
+
+    loaded = load(domain, problem, plan)
+    assert loaded.plan is not None
+    status = predict(loaded.task, loaded.plan, loaded.state).status
+    validate = f"flexrr validate {domain} {problem} {plan}"
+    if status is Status.VALID:
+        return f"the plan is valid ({validate} exits 0)"
+    if status is Status.PARTIALLY_VALID:
+        return (
+            f"by design the plan is partially valid — its numeric goals are set past what it reaches, so "
+            f"{validate} exits 1 and shows the shortfall; ReCon repairs it: "
+            f"flexrr reconfigure {domain} {problem} {plan}"
+        )
+    return f"the plan is {status.value} ({validate} exits 1)"

@@ -19,6 +19,7 @@ from typing import Any
 from rich.console import Console
 from rich.markup import escape
 
+from flexrr.cli import args as cli_args
 from flexrr.errors import UsageError
 from flexrr.kernel.kernel import Comparison, Kernel, KernelSet
 from flexrr.kernel.monitor import KernelCheck, check
@@ -45,11 +46,14 @@ def add_parser(sub: Any) -> None:
     p.add_argument("plan", help="plan file")
     p.add_argument("--state", help="observed state (JSON) taken before step I")
     p.add_argument(
+        "--strict", action="store_true", help="refuse a --state that lacks the problem's static facts"
+    )
+    p.add_argument(
         "--step", type=int, metavar="I", help="index of the next step to execute (needs --state; default 0)"
     )
     p.add_argument(
         "--tolerance",
-        type=float,
+        type=cli_args.number(low=0),
         default=DEFAULT_TOLERANCE,
         help=f"tolerance of numeric comparisons (default {DEFAULT_TOLERANCE:g})",
     )
@@ -64,7 +68,7 @@ def cmd_kernel(args: argparse.Namespace) -> int:
         raise UsageError("--step needs --state (the state observed before that step)")
     if not args.tolerance >= 0:
         raise UsageError("--tolerance must be a non-negative number")
-    task, state, source = load_task(args.domain, args.problem, args.state, args.tolerance)
+    task, state, source = load_task(args.domain, args.problem, args.state, args.tolerance, args.strict)
     plan, _, _ = load_plan(task, args.domain, args.plan)
     step = 0 if args.step is None else args.step
     if not 0 <= step <= len(plan):
@@ -100,7 +104,7 @@ def _comparison_json(task: Task, c: Comparison, values: tuple[float, ...] | None
     doc: dict[str, Any] = {"comparison": comparison(task, c), "origin": c.origin, "source": c.text}
     if values is not None:
         v = lhs_value(c, values)
-        doc["value"] = None if math.isnan(v) else v
+        doc["value"] = v if math.isfinite(v) else None
     return doc
 
 

@@ -16,8 +16,9 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from flexrr import domains
+from flexrr import __version__, domains
 from flexrr import loading as front_door
+from flexrr.cli import args as cli_args
 from flexrr.cli import bench_cmd, figures_cmd, generate_cmd, kernel_cmd, plan_cmd, recon_cmd, run_cmd
 from flexrr.errors import FlexrrError, InputError, UsageError
 from flexrr.lang.flatten import compact, flatten
@@ -53,13 +54,20 @@ def _write(text: str, output: str | None) -> None:
 
 
 def load_task(
-    domain_arg: str, problem_arg: str, state_arg: str | None = None, tolerance: float = DEFAULT_TOLERANCE
+    domain_arg: str,
+    problem_arg: str,
+    state_arg: str | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+    strict: bool = False,
 ) -> tuple[Task, State, str]:
     """Load and ground a domain and problem (:func:`flexrr.loading.load_task`) for a command.
 
-    Returns the task, the state to start from, and the path the state came from.
+    Returns the task, the state to start from, and the path the state came from;
+    warnings (a state without the problem's static facts) go to stderr.
     """
-    loaded = front_door.load_task(domain_arg, problem_arg, state_arg, tolerance)
+    loaded = front_door.load_task(domain_arg, problem_arg, state_arg, tolerance, strict)
+    for warning in loaded.warnings:
+        print(warning, file=sys.stderr)
     return loaded.task, loaded.state, loaded.source
 
 
@@ -71,7 +79,7 @@ def load_plan(task: Task, domain_arg: str, plan_arg: str) -> tuple[Plan, list[Pl
 def _number(value: float | None) -> str:
     if value is None:
         return "undefined"
-    return f"{value:.6g}" if abs(value) < 1e6 else f"{value:.6e}"
+    return f"{value:.10g}"  # enough digits that a shortfall (1155.9996 against > 1156) shows
 
 
 # ---------------------------------------------------------------- validate
@@ -106,7 +114,7 @@ def _check_undefined_input(
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    task, state, source = load_task(args.domain, args.problem, args.state, args.tolerance)
+    task, state, source = load_task(args.domain, args.problem, args.state, args.tolerance, args.strict)
     plan, lines, plan_path = load_plan(task, args.domain, args.plan)
     if not 0 <= args.from_step <= len(plan):
         raise UsageError(f"--from-step {args.from_step} is outside the plan (0..{len(plan)})")
@@ -222,12 +230,13 @@ def cmd_domains(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------- parser
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def build_parser() -> cli_args.Parser:
+    parser = cli_args.Parser(
         prog="flexrr",
         description="Robust execution of plans that consume continuous resources (MMA-PDDL).",
         epilog="Exit status: 0 success, 1 negative answer (e.g. plan not valid), 2 bad input or usage.",
     )
+    parser.add_argument("--version", action="version", version=f"flexrr {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -242,6 +251,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan", help="plan file: one '(action args) @modality' per line")
     p.add_argument("--state", help="observed state (JSON) to simulate from instead of the initial state")
     p.add_argument(
+        "--strict", action="store_true", help="refuse a --state that lacks the problem's static facts"
+    )
+    p.add_argument(
         "--from-step",
         type=int,
         default=0,
@@ -253,7 +265,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--tolerance",
-        type=float,
+        type=cli_args.number(low=0),
         default=DEFAULT_TOLERANCE,
         help=f"tolerance of numeric comparisons (default {DEFAULT_TOLERANCE:g})",
     )
@@ -297,24 +309,36 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = cli_args.parse(parser, argv)
+    as_json = bool(getattr(args, "json", False))
     try:
         code: int = args.func(args)
         return code
     except InputError as exc:  # one line, whatever the message echoes from the file
-        message = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(exc))
+        message = _printable(str(exc))
         print(message, file=sys.stderr)
+        if as_json:
+            cli_args.json_error(_printable(exc.message), exc.path, exc.line, exc.column)
         return EXIT_INPUT
     except FlexrrError as exc:
-        print(f"flexrr: error: {exc}", file=sys.stderr)
+        print(f"flexrr: error: {_printable(str(exc))}", file=sys.stderr)
+        if as_json:
+            cli_args.json_error(_printable(str(exc)))
         return EXIT_INPUT
     except RecursionError:
         print("flexrr: error: input nested too deeply", file=sys.stderr)
+        if as_json:
+            cli_args.json_error("input nested too deeply")
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("flexrr: interrupted", file=sys.stderr)
         return 130
+
+
+def _printable(text: str) -> str:
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 if __name__ == "__main__":

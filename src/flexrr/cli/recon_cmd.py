@@ -33,9 +33,18 @@ def add_parser(sub: Any) -> None:
     p.add_argument("domain", help="domain file or shipped domain name")
     p.add_argument("problem", help="problem file (or shipped problem name)")
     p.add_argument("plan", help="plan file")
-    p.add_argument("--state", help="observed state (JSON) before step I (default: the initial state)")
     p.add_argument(
-        "--step", type=int, default=0, metavar="I", help="index of the next step to execute (default 0)"
+        "--state", help="observed state (JSON) before step I (default: the initial state; needed for I > 0)"
+    )
+    p.add_argument(
+        "--strict", action="store_true", help="refuse a --state that lacks the problem's static facts"
+    )
+    p.add_argument(
+        "--step",
+        type=int,
+        default=0,
+        metavar="I",
+        help="index of the next step to execute (default 0; > 0 needs --state)",
     )
     p.add_argument(
         "--backend",
@@ -76,7 +85,12 @@ def add_parser(sub: Any) -> None:
 def cmd_reconfigure(args: argparse.Namespace) -> int:
     from flexrr.cli.main import load_plan, load_task
 
-    task, state, _ = load_task(args.domain, args.problem, args.state)
+    if args.step != 0 and args.state is None:
+        raise UsageError(
+            f"--step {args.step} needs --state, the state observed before step {args.step} "
+            "(without --state, ReCon starts from the initial state at step 0)"
+        )
+    task, state, _ = load_task(args.domain, args.problem, args.state, strict=args.strict)
     plan, _, _ = load_plan(task, args.domain, args.plan)
     if not 0 <= args.step <= len(plan):
         raise UsageError(f"--step {args.step} is outside the plan (0..{len(plan)})")

@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 from flexrr import domains
+from flexrr.cli.args import number
 from flexrr.errors import UsageError
 from flexrr.lang.planfile import read_plan_file
 from flexrr.plan.planner import PlanStatus
@@ -22,7 +23,7 @@ from flexrr.supervise.environment import SimulatedEnvironment
 from flexrr.supervise.events import read_events
 from flexrr.supervise.log import EventLog
 from flexrr.supervise.loop import MODES, RESERVE, Config, RunSummary, supervise
-from flexrr.supervise.noise import parse_noise
+from flexrr.supervise.noise import check_noise, parse_noise
 from flexrr.supervise.stability import Costs, distance, stability, trivial_cost
 from flexrr.task.plan import Plan
 from flexrr.task.task import Task
@@ -116,9 +117,12 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument("plan_a")
     p.add_argument("plan_b")
-    p.add_argument("--alpha", type=float, default=5.0)
-    p.add_argument("--gamma", type=float, default=1.0)
-    p.add_argument("--theta", type=float, default=6.0)
+    cost = number(low=0)
+    p.add_argument(
+        "--alpha", type=cost, default=5.0, help="cost of an insertion or deletion (≥ 0, default 5)"
+    )
+    p.add_argument("--gamma", type=cost, default=1.0, help="cost of a modality change (≥ 0, default 1)")
+    p.add_argument("--theta", type=cost, default=6.0, help="cost of a swap of neighbours (≥ 0, default 6)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_stability)
 
@@ -238,7 +242,9 @@ def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
         kernel_monitoring=args.kernel_monitoring,
         kernel_replanning=args.kernel_replanning,
     )
-    env = SimulatedEnvironment(task, parse_noise(args.noise), events, seed=args.seed)
+    noise = parse_noise(args.noise)
+    check_noise(noise, task)
+    env = SimulatedEnvironment(task, noise, events, seed=args.seed)
     return task, plan, config, env
 
 

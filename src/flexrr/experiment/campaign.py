@@ -24,7 +24,7 @@ from typing import Any, Protocol
 
 from flexrr.errors import UsageError
 from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, jobs_for
-from flexrr.experiment.store import Store
+from flexrr.experiment.store import Store, owner_id
 
 
 class Runner(Protocol):
@@ -86,6 +86,11 @@ def versions() -> dict[str, str]:
     return out
 
 
+#: Jobs claimed at a time, per worker: small enough that two processes on one database share a
+#: campaign, large enough that the workers' start-up is paid rarely.
+CLAIM_CHUNK = 4
+
+
 def run_campaign(
     campaign: str,
     selection: Selection,
@@ -115,9 +120,9 @@ def run_campaign(
             f"× {selection.scale:g}: use the same --budget-scale to resume, or another --db"
         )
     all_jobs = jobs if jobs is not None else jobs_for(campaign, selection)
-    store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
     done = store.done(campaign, selection.smoke)
     todo = [j for j in all_jobs if j.key not in done]
+    store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
     result = CampaignResult(
         campaign,
         selection.smoke,
@@ -129,25 +134,44 @@ def run_campaign(
         0.0,
         [j.key for j in all_jobs],
     )
-    finished = result.skipped
+    owner = owner_id()
     try:
-        for row in runner.run(todo):
+        _run_claimed(store, runner, todo, result, progress)
+    except KeyboardInterrupt:
+        runner.stop()
+        result.wall_s = time.perf_counter() - t0
+        raise
+    finally:
+        store.release(owner)
+    result.wall_s = time.perf_counter() - t0
+    left = {j.key for j in all_jobs} - store.done(campaign, selection.smoke)
+    result.complete = not left
+    if result.complete:
+        store.finish_campaign(campaign, selection.smoke, result.wall_s, result.ran)
+    return result
+
+
+def _run_claimed(
+    store: Store, runner: Runner, todo: list[Job], result: CampaignResult, progress: Progress | None
+) -> None:
+    """Run ``todo`` in chunks that this process claims first, so that another process on the same
+    database runs the other jobs instead of the same ones."""
+    owner = owner_id()
+    by_key = {j.key: j for j in todo}
+    chunk = CLAIM_CHUNK * max(1, int(getattr(runner, "workers", 1) or 1))
+    finished = result.skipped
+    while True:
+        keys = store.claim(result.campaign, result.smoke, list(by_key), chunk, owner)
+        if not keys:
+            return
+        batch = [by_key.pop(k) for k in keys]
+        for row in runner.run(batch):
             store.write_run(row)
             result.ran += 1
             result.errors += row.get("outcome") == "error"
             finished += 1
             if progress is not None:
-                progress(row, finished, len(all_jobs))
-    except KeyboardInterrupt:
-        runner.stop()
-        result.wall_s = time.perf_counter() - t0
-        raise
-    result.wall_s = time.perf_counter() - t0
-    left = {j.key for j in all_jobs} - store.done(campaign, selection.smoke)
-    result.complete = not left
-    if result.complete:
-        store.finish_campaign(campaign, selection.smoke, result.wall_s)
-    return result
+                progress(row, finished, result.total)
 
 
 # ---------------------------------------------------------------------------------------- summaries
@@ -303,7 +327,7 @@ def _competence_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "campaign": "competence",
         "tables": [
             {"title": "§7.2 competence, repair CPU and stability", "columns": columns, "rows": table},
-            {"title": "§7.2 targets (issue #7)", "columns": check_columns, "rows": checks},
+            {"title": "§7.2 targets", "columns": check_columns, "rows": checks},
         ],
     }
 

@@ -8,18 +8,29 @@ process — leaves every committed row intact, and a restart with the same
 command skips the jobs whose row exists (:meth:`Store.done`).
 
 Only the process that runs the campaign writes; workers return their rows to
-it (SQLite is not a database to write from many machines at once).
+it (SQLite is not a database to write from many machines at once). Two
+campaign processes on one file share the work: each *claims* the jobs it will
+run in the ``claims`` table, in one ``BEGIN IMMEDIATE`` transaction, and skips
+those another live process holds (:meth:`Store.claim`).
+
+A file that is not a flexrr results database — garbage, text, a truncated or
+a foreign SQLite file, a folder — is refused (:class:`DatabaseRefused`)
+before anything is written to it.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import socket
 import sqlite3
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
+
+from flexrr.errors import UsageError
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS campaigns (
@@ -57,7 +68,99 @@ CREATE TABLE IF NOT EXISTS runs (
   finished_at TEXT NOT NULL,
   PRIMARY KEY (campaign, smoke, case_id, config)
 );
+CREATE TABLE IF NOT EXISTS claims (
+  campaign TEXT NOT NULL,
+  smoke INTEGER NOT NULL,
+  case_id TEXT NOT NULL,
+  config TEXT NOT NULL,
+  claimed_by TEXT NOT NULL,
+  claimed_at TEXT NOT NULL,
+  PRIMARY KEY (campaign, smoke, case_id, config)
+);
 """
+#: The tables of a results database and the columns each must have (``claims`` is added when missing).
+TABLES = {
+    "campaigns": {
+        "campaign",
+        "command",
+        "smoke",
+        "budget_scale",
+        "versions",
+        "started_at",
+        "finished_at",
+        "wall_s",
+    },
+    "runs": {"campaign", "smoke", "case_id", "config", "outcome", "finished_at"},
+}
+SQLITE_HEADER = b"SQLite format 3\x00"
+
+
+class DatabaseRefused(UsageError):
+    """A ``--db`` that is not a flexrr results database (or not a new file): nothing was written to it."""
+
+
+def check_database(path: Path) -> None:
+    """Refuse ``path`` unless it is absent, an empty SQLite database, or a sound flexrr results database.
+
+    The file is only read (SQLite opened read-only), so a refused file is left byte for byte as it was.
+    """
+    if path.is_dir():
+        raise DatabaseRefused(f"{path} is a directory, not a results database")
+    if not path.exists():
+        if not path.parent.is_dir():
+            raise DatabaseRefused(f"{path}: no folder {path.parent} to create the database in")
+        return
+    try:
+        with path.open("rb") as f:
+            header = f.read(len(SQLITE_HEADER))
+    except OSError as exc:
+        raise DatabaseRefused(f"{path}: cannot read it ({exc.strerror})") from None
+    if header != SQLITE_HEADER:
+        what = "an empty file" if not header else "not an SQLite file"
+        raise DatabaseRefused(f"{path} is {what}, not a flexrr results database (give another --db)")
+    try:
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            verdict = conn.execute("PRAGMA quick_check").fetchone()
+            tables = {
+                str(name): {str(c[1]) for c in conn.execute(f"PRAGMA table_info('{name}')")}
+                for (name,) in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'").fetchall()
+            }
+        finally:
+            conn.close()
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseRefused(f"{path} is a damaged SQLite file ({exc}), not a results database") from None
+    if verdict is None or verdict[0] != "ok":
+        raise DatabaseRefused(f"{path} is a damaged SQLite file ({verdict[0] if verdict else 'no answer'})")
+    if not tables:
+        return  # an empty SQLite database: ours to fill
+    for table, columns in TABLES.items():
+        missing = sorted(columns - tables.get(table, set()))
+        if missing:
+            why = f"no table '{table}'" if table not in tables else f"'{table}' lacks {', '.join(missing)}"
+            raise DatabaseRefused(
+                f"{path} is an SQLite file of something else, not a flexrr results database ({why})"
+            )
+
+
+def owner_id() -> str:
+    """Who claims jobs: ``host:pid``."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _alive(owner: str) -> bool:
+    """Whether the process that made a claim may still be running (another host: assume so)."""
+    host, _, pid = owner.rpartition(":")
+    if host != socket.gethostname() or not pid.isdigit():
+        return True
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
 
 #: The columns of ``runs``, in table order.
 RUN_COLUMNS = (
@@ -138,11 +241,15 @@ class Store:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
-        # autocommit mode (isolation_level=None): each statement, or explicit BEGIN..COMMIT, is a transaction
-        self.db = sqlite3.connect(str(self.path), timeout=60.0, isolation_level=None)
-        self.db.execute("PRAGMA journal_mode=WAL")
-        self.db.execute("PRAGMA synchronous=NORMAL")
-        self.db.executescript(SCHEMA)
+        check_database(self.path)
+        try:
+            # autocommit mode (isolation_level=None): each statement, or explicit BEGIN..COMMIT, is a transaction
+            self.db = sqlite3.connect(str(self.path), timeout=60.0, isolation_level=None)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=NORMAL")
+            self.db.executescript(SCHEMA)
+        except sqlite3.Error as exc:
+            raise DatabaseRefused(f"{self.path}: cannot open it as a results database ({exc})") from None
 
     def close(self) -> None:
         self.db.close()
@@ -157,20 +264,71 @@ class Store:
     def start_campaign(
         self, campaign: str, smoke: bool, command: str, budget_scale: float, versions: Mapping[str, str]
     ) -> None:
-        """Record that a run of ``campaign`` starts (its ``finished_at`` is NULL until :meth:`finish_campaign`)."""
+        """Record that a run of ``campaign`` starts (its ``finished_at`` is NULL until :meth:`finish_campaign`).
+
+        A recorded ``wall_s`` is kept: it is the time of the run that finished
+        the campaign, and a re-run with nothing to do must not replace it.
+        """
         self.db.execute(
             "INSERT INTO campaigns (campaign, command, smoke, budget_scale, versions, started_at, finished_at,"
             " wall_s) VALUES (?, ?, ?, ?, ?, ?, NULL, NULL) ON CONFLICT (campaign, smoke) DO UPDATE SET"
             " command = excluded.command, budget_scale = excluded.budget_scale, versions = excluded.versions,"
-            " started_at = excluded.started_at, finished_at = NULL, wall_s = NULL",
+            " started_at = excluded.started_at, finished_at = NULL",
             (campaign, command, int(smoke), budget_scale, json.dumps(dict(versions), sort_keys=True), now()),
         )
 
-    def finish_campaign(self, campaign: str, smoke: bool, wall_s: float) -> None:
+    def finish_campaign(self, campaign: str, smoke: bool, wall_s: float, ran: int = 1) -> None:
+        """Record the end of a complete campaign; with ``ran == 0`` the recorded wall time stays."""
         self.db.execute(
-            "UPDATE campaigns SET finished_at = ?, wall_s = ? WHERE campaign = ? AND smoke = ?",
-            (now(), wall_s, campaign, int(smoke)),
+            "UPDATE campaigns SET finished_at = ?, wall_s = CASE WHEN ? = 0 AND wall_s > 0 THEN wall_s"
+            " ELSE ? END WHERE campaign = ? AND smoke = ?",
+            (now(), ran, wall_s, campaign, int(smoke)),
         )
+
+    # ---------------------------------------------------------------- claims
+    def claim(self, campaign: str, smoke: bool, keys: Iterable[Key], limit: int, owner: str) -> list[Key]:
+        """Claim up to ``limit`` of ``keys`` that have no row and no live claimant, in one transaction.
+
+        ``BEGIN IMMEDIATE`` takes the write lock before reading, so two
+        processes never claim the same job. A claim of a process that has
+        died (same host, pid gone) or of ``owner`` itself is taken over.
+        """
+        self.db.execute("BEGIN IMMEDIATE")
+        try:
+            done = self.done(campaign, smoke)
+            held = {
+                (str(c), str(k)): str(by)
+                for c, k, by in self.db.execute(
+                    "SELECT case_id, config, claimed_by FROM claims WHERE campaign = ? AND smoke = ?",
+                    (campaign, int(smoke)),
+                )
+            }
+            live: dict[str, bool] = {}
+            mine: list[Key] = []
+            for key in keys:
+                if len(mine) >= limit:
+                    break
+                if key in done:
+                    continue
+                by = held.get(key)
+                if by is not None and by != owner and live.setdefault(by, _alive(by)):
+                    continue
+                mine.append(key)
+            self.db.executemany(
+                "INSERT INTO claims (campaign, smoke, case_id, config, claimed_by, claimed_at)"
+                " VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (campaign, smoke, case_id, config) DO UPDATE SET"
+                " claimed_by = excluded.claimed_by, claimed_at = excluded.claimed_at",
+                [(campaign, int(smoke), c, k, owner, now()) for c, k in mine],
+            )
+            self.db.execute("COMMIT")
+        except BaseException:
+            self.db.execute("ROLLBACK")
+            raise
+        return mine
+
+    def release(self, owner: str) -> None:
+        """Drop every claim of ``owner`` (the jobs it ran have rows; the others are free again)."""
+        self.db.execute("DELETE FROM claims WHERE claimed_by = ?", (owner,))
 
     def campaign_row(self, campaign: str, smoke: bool) -> dict[str, Any] | None:
         cursor = self.db.execute(

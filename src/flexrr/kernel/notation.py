@@ -8,6 +8,7 @@ with its constant part.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from flexrr.kernel.kernel import Comparison, Kernel
@@ -18,8 +19,10 @@ _FLIP = {">=": "<=", ">": "<", "<=": ">=", "<": ">", "=": "="}
 
 
 def number(v: float) -> str:
-    """A number as short as exact enough: ``12``, ``-4``, ``0.5``, ``1234567``."""
-    if v == int(v) and abs(v) < 1e15:
+    """A number as short as exact enough: ``12``, ``-4``, ``0.5``, ``1234567``; ``inf`` past the floats."""
+    if not math.isfinite(v):
+        return str(v)  # 'inf', '-inf', 'nan': a value that overflowed the floats
+    if abs(v) < 1e15 and v == int(v):
         return str(int(v))
     return f"{v:.12g}"
 

@@ -19,6 +19,7 @@ from typing import Any
 
 from flexrr.recon.backends import DEFAULT_BACKEND, Backend, registry
 from flexrr.recon.dmap import Dmap, DmapInstance
+from flexrr.recon.explain import step_conflict
 from flexrr.recon.result import Answer, BackendAnswer, Objective, ReconResult, Request
 from flexrr.simulate.predict import Status, predict, predicted_trace, rss_of_changes
 from flexrr.task import expr as x
@@ -371,9 +372,10 @@ def reconfigure(
         "nodes": answer.nodes,
     }
     if answer.status is not Answer.RECONFIGURED or answer.assignment is None:
-        return ReconResult(
-            answer.status, None, used, conflict=answer.conflict, detail=answer.detail, stats=stats
-        )
+        conflict = answer.conflict
+        if answer.status is Answer.INFEASIBLE and all(c.startswith("goal:") for c in conflict):
+            conflict = step_conflict(instance) or conflict  # name the step that fails first, as smt does
+        return ReconResult(answer.status, None, used, conflict=conflict, detail=answer.detail, stats=stats)
     new_plan = apply_assignment(plan, instance, answer.assignment)
     check = predict(task, new_plan, state, step)
     if check.status is not Status.VALID:

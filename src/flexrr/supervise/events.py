@@ -10,13 +10,15 @@ the domain and problem like a state file's.
 from __future__ import annotations
 
 import json
+import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 from flexrr.errors import InputError
 from flexrr.lang import model as m
 from flexrr.lang.parse import read_text
-from flexrr.task.stateio import Observation, normalise_term
+from flexrr.task.stateio import Observation, _check_term, normalise_term
 
 _KEYS = {"after_step", "set", "change", "add", "delete"}
 
@@ -40,6 +42,28 @@ class Event:
         return Observation(frozenset(atoms), fluents)
 
 
+class _NotFinite(ValueError):
+    def __init__(self, token: str) -> None:
+        super().__init__(token)
+        self.token = token
+
+
+def _refuse_constant(token: str) -> float:
+    """``NaN``, ``Infinity`` and ``-Infinity`` are not JSON numbers: refused, as a state file refuses them."""
+    raise _NotFinite(token)
+
+
+def _finite(value: object) -> float | None:
+    """``value`` as a finite float; None for a non-number, a boolean or a number past the floats."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if math.isfinite(number) else None
+
+
 def _locate(text: str, needle: str) -> tuple[int, int]:
     offset = text.find(needle)
     if offset < 0:
@@ -50,34 +74,31 @@ def _locate(text: str, needle: str) -> tuple[int, int]:
 def parse_events(text: str, path: str, domain: m.Domain, problem: m.Problem) -> tuple[Event, ...]:
     """Parse and check an events document."""
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_constant=_refuse_constant)
     except json.JSONDecodeError as exc:
         raise InputError(path, exc.lineno, exc.colno, f"invalid JSON: {exc.msg}") from None
     except RecursionError:
         raise InputError(path, 1, 1, "JSON nested too deeply") from None
+    except _NotFinite as exc:
+        raise InputError(
+            path, *_locate(text, exc.token), f"{exc.token} is not a number JSON allows"
+        ) from None
+    except ValueError:  # an integer with more digits than Python converts
+        digits = re.search(r"[0-9]{1000,}", text)
+        where = _locate(text, digits.group(0)[:50]) if digits else (1, 1)
+        raise InputError(path, *where, "invalid JSON: a number with far too many digits") from None
     if not isinstance(data, list):
         raise InputError(path, 1, 1, 'events are a list of {"after_step": K, "set": {...}, ...} objects')
-    functions = {f.name: f.arity for f in domain.functions}
-    predicates = {p.name: p.arity for p in domain.predicates}
-    objects = {o for o, _ in (*domain.constants, *problem.objects)}
+    objects = {**dict(domain.constants), **dict(problem.objects)}
 
-    def term(raw: object, table: dict[str, int], what: str) -> str:
+    def term(raw: object, functions: bool) -> str:
+        what = "fluent" if functions else "atom"
+        shown = json.dumps(raw)
         if not isinstance(raw, str) or (name := normalise_term(raw)) is None:
-            raise InputError(
-                path, *_locate(text, json.dumps(raw)), f"{json.dumps(raw)} is not a ground {what}"
-            )
-        parts = name[1:-1].split()
-        if parts[0] not in table:
-            raise InputError(path, *_locate(text, json.dumps(raw)), f"unknown {what} '{parts[0]}' in {raw}")
-        if table[parts[0]] != len(parts) - 1:
-            raise InputError(
-                path,
-                *_locate(text, json.dumps(raw)),
-                f"{what} '{parts[0]}' takes {table[parts[0]]} argument(s) in {raw}",
-            )
-        for arg in parts[1:]:
-            if arg not in objects:
-                raise InputError(path, *_locate(text, json.dumps(raw)), f"unknown object '{arg}' in {raw}")
+            raise InputError(path, *_locate(text, shown), f"{shown} is not a ground {what}")
+        wrong = _check_term(domain, objects, name, functions=functions)
+        if wrong is not None:
+            raise InputError(path, *_locate(text, shown), f"{wrong} in {raw}")
         return name
 
     events: list[Event] = []
@@ -106,18 +127,19 @@ def parse_events(text: str, path: str, domain: m.Domain, problem: m.Problem) -> 
                 )
             out = []
             for name, value in raw.items():
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                number = _finite(value)
+                if number is None:
                     raise InputError(
-                        path, *_locate(text, json.dumps(name)), f"value of {name} must be a number"
+                        path, *_locate(text, json.dumps(name)), f"value of {name} must be a finite number"
                     )
-                out.append((term(name, functions, "fluent"), float(value)))
+                out.append((term(name, True), number))
             return tuple(out)
 
         def atoms(key: str, entry: dict[str, object] = item) -> tuple[str, ...]:
             raw = entry.get(key, [])
             if not isinstance(raw, list):
                 raise InputError(path, *_locate(text, json.dumps(key)), f"'{key}' must be a list of atoms")
-            return tuple(term(a, predicates, "atom") for a in raw)
+            return tuple(term(a, False) for a in raw)
 
         events.append(Event(step, numbers("set"), numbers("change"), atoms("add"), atoms("delete")))
     return tuple(events)

@@ -423,14 +423,9 @@ class Supervisor:
             event["repairs"] = repairs
             self.log.write(event)
             if new is None:
-                what = (
-                    "ReCon found no reconfiguration"
-                    if cfg.mode == "flex-r"
-                    else "no repair within the budget"
-                )
+                reason = _no_repair_reason(repairs)
                 if prediction.status is Status.INVALID and not cfg.replans:
-                    what = "the plan is invalid and this configuration does not replan"
-                reason = what
+                    reason = "the plan is invalid and this configuration does not replan"
                 break
             self.plan = new
         final_stability = (
@@ -452,6 +447,23 @@ class Supervisor:
         )
         self.log.write({"event": "summary", **summary.as_json(), "executed": list(summary.executed)})
         return summary
+
+
+def _no_repair_reason(repairs: list[dict[str, Any]]) -> str:
+    """Why no repair came back, from the last attempt's answer: proven impossible, or out of budget."""
+    last = repairs[-1] if repairs else {}
+    answer = last.get("answer")
+    if last.get("kind") == "reconfigure":
+        if answer == "infeasible":
+            return "ReCon proved that no reconfiguration exists"
+        if answer == "timeout":
+            return "ReCon found no reconfiguration within the budget"
+        return f"ReCon found no reconfiguration ({answer})"
+    if answer == "unsolvable":
+        return "the replanner proved the goal unreachable from the observed state"
+    if answer == "timeout":
+        return "no repair within the budget"
+    return f"no repair ({last.get('kind', 'none')}: {answer})"
 
 
 def _kernel_support() -> Any:

@@ -12,11 +12,13 @@ is multiplied by (1 + ε). The first matching rule applies.
 
 from __future__ import annotations
 
+import math
 import random
 import re
 from dataclasses import dataclass
 
-from flexrr.errors import UsageError
+from flexrr.errors import UsageError, shorten
+from flexrr.task.task import Task
 
 _RULE = re.compile(
     r"^\s*(?:(?P<action>[a-z][a-z0-9_\-]*)/)?(?P<target>\([^()]*\)|[a-z][a-z0-9_\-]*)\s*:\s*"
@@ -66,10 +68,39 @@ def parse_noise(spec: str | None) -> NoiseModel:
         match = _RULE.match(part)
         if match is None:
             raise UsageError(
-                f"--noise: cannot read '{part.strip()}' (expected TARGET:gauss|uniform:LEVEL, "
+                f"--noise: cannot read '{shorten(part.strip())}' (expected TARGET:gauss|uniform:LEVEL, "
                 "e.g. power:gauss:0.15 or drive/(power r1):uniform+:0.2)"
             )
         target = re.sub(r"\s+", " ", match["target"].strip()).replace("( ", "(").replace(" )", ")")
         dist = "gauss" if match["dist"].startswith("gauss") else "uniform"
+        if not math.isfinite(float(match["level"])):
+            raise UsageError(f"--noise: level {shorten(match['level'])} is not a finite number")
         rules.append(NoiseRule(match["action"], target, dist, float(match["level"]), bool(match["plus"])))
     return NoiseModel(tuple(rules))
+
+
+def check_noise(noise: NoiseModel, task: Task) -> None:
+    """Refuse a rule that names no action schema, or no fluent an action of ``task`` changes.
+
+    A rule that matches nothing would leave the run silently noise-free.
+    """
+    schemas = {a.name for a in task.domain.actions}
+    changed = set(task.fluents)
+    functions = {name[1:].split(" ", 1)[0].rstrip(")") for name in changed}
+    for rule in noise.rules:
+        spec = f"{rule.action + '/' if rule.action else ''}{rule.target}"
+        if rule.action is not None and rule.action not in schemas:
+            raise UsageError(
+                f"--noise {shorten(spec)}: no action '{shorten(rule.action)}' in the domain "
+                f"(actions: {', '.join(sorted(schemas))})"
+            )
+        if rule.target.startswith("("):
+            if rule.target not in changed:
+                raise UsageError(
+                    f"--noise {shorten(spec)}: {shorten(rule.target)} is not a fluent the plan's actions can change"
+                )
+        elif rule.target not in functions:
+            raise UsageError(
+                f"--noise {shorten(spec)}: no function '{shorten(rule.target)}' that an action changes "
+                f"(functions: {', '.join(sorted(functions))})"
+            )
