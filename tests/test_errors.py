@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import os
 import subprocess
 import sys
@@ -284,3 +285,204 @@ def test_valid_benchmark_inputs_are_not_bad_input(domain: Path, problem: Path, p
     code, _, err = _run(["validate", str(domain), str(problem), str(plan)])
     assert code != 2, err
     assert code == 0, err
+
+
+# ---------------------------------------------------------------- every input checked at the edge (issue 16)
+
+ROVER = ROOT / "src" / "flexrr" / "domains" / "rover"
+TOY = [str(BASE["domain"]), str(BASE["problem"]), str(BASE["plan"])]
+
+EVENT_CASES = [
+    ("huge_int.events.json", 2, 11, "value of (power r1) must be a finite number"),
+    ("many_digits.events.json", 2, 25, "a number with far too many digits"),
+    ("nan.events.json", 2, 25, "NaN is not a number JSON allows"),
+    ("infinity.events.json", 2, 28, "-Infinity is not a number JSON allows"),
+    ("unknown_object.events.json", 2, 11, "unknown object 'r9' in (power r9)"),
+    ("wrong_type.events.json", 2, 11, "object 'a' has type site, expected robot in (power a)"),
+]
+
+
+@pytest.mark.parametrize("name, line, column, phrase", EVENT_CASES, ids=[c[0] for c in EVENT_CASES])
+def test_events_are_checked(name: str, line: int, column: int, phrase: str) -> None:
+    """10**400, 5000 digits, NaN, ±Infinity and names that are not fluents of the task: exit 2, located."""
+    path = ERRORS / "events" / name
+    code, out, err = _run(["run", *TOY, "--events", str(path)])
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert err.startswith(f"{path}:{line}:{column}: ") and phrase in err
+
+
+def _one_line_usage_error(code: int, err: str, phrase: str) -> None:
+    assert code == 2, err
+    assert "Traceback" not in err
+    assert phrase in err.splitlines()[-1], err
+
+
+@pytest.mark.parametrize("value", ["-1", "nan", "inf", "-inf"])
+@pytest.mark.parametrize("flag", ["--alpha", "--gamma", "--theta"])
+def test_stability_costs_are_finite_and_non_negative(flag: str, value: str) -> None:
+    code, _, err = _run(
+        ["stability", str(ROVER / "fig6-2.plan"), str(ROVER / "fig6-2.plan"), f"{flag}={value}"]
+    )
+    _one_line_usage_error(code, err, f"argument {flag}")
+
+
+@pytest.mark.parametrize("value", ["-1", "inf", "nan"])
+@pytest.mark.parametrize("command", ["validate", "kernel"])
+def test_tolerance_is_finite_and_non_negative(command: str, value: str) -> None:
+    code, _, err = _run([command, *TOY, f"--tolerance={value}"])
+    _one_line_usage_error(code, err, "argument --tolerance")
+
+
+def test_a_state_at_1e308_does_not_overflow_the_kernel_notation(tmp_path: Path) -> None:
+    state = json.loads((ROVER / "scenario1.json").read_text())
+    state["fluents"]["(power r1)"] = 1e308
+    path = tmp_path / "big.json"
+    path.write_text(json.dumps(state))
+    argv = ["kernel", "rover", "fig6-2", "fig6-2", "--state", str(path), "--step", "3"]
+    code, out, err = _run(argv)
+    assert code in (0, 1) and err == "" and "K^3" in out
+    code, out, err = _run([*argv, "--json"])
+    assert code in (0, 1) and err == ""
+    json.loads(out, parse_constant=lambda token: pytest.fail(f"non-JSON {token}"))
+
+
+@pytest.mark.parametrize(
+    "spec, phrase",
+    [
+        ("fule:gauss:0.1", "no function 'fule'"),
+        ("(power r9):gauss:0.5", "(power r9) is not a fluent"),
+        ("drivee/power:gauss:0.1", "no action 'drivee'"),
+        ("power:gauss:1e999", "not a finite number"),
+    ],
+)
+def test_noise_must_name_something_in_the_task(spec: str, phrase: str) -> None:
+    code, out, err = _run(["run", "rover", "fig6-2", "fig6-2", "--noise", spec])
+    assert (code, out) == (2, "") and err.count("\n") == 1 and phrase in err, err
+
+
+def test_reconfigure_at_a_later_step_needs_the_observed_state() -> None:
+    code, _, err = _run(["reconfigure", "rover", "fig6-2", "fig6-2", "--step", "1"])
+    assert code == 2 and "--step 1 needs --state" in err
+
+
+def test_a_state_without_static_facts_warns_and_strict_refuses(tmp_path: Path) -> None:
+    state = json.loads(BASE["state"].read_text())
+    state["atoms"] = ["(in r1 a)"]  # the roads are gone
+    path = tmp_path / "nostatic.json"
+    path.write_text(json.dumps(state))
+    code, _, err = _run(["validate", *TOY, "--state", str(path)])
+    assert code == 1 and err.startswith(f"{path}: warning: the state lacks 2 static fact(s)")
+    assert "(road a b), (road b c)" in err
+    code, out, err = _run(["validate", *TOY, "--state", str(path), "--strict", "--json"])
+    assert code == 2 and err.startswith(f"{path}:1:1: the state lacks 2 static fact(s)")
+    assert json.loads(out)["error"]["file"] == str(path)
+    code, _, err = _run(["validate", *TOY, "--state", str(BASE["state"]), "--strict"])
+    assert (code, err) == (0, "")
+
+
+def test_a_huge_identifier_is_cut_in_the_message(tmp_path: Path) -> None:
+    plan = tmp_path / "long.plan"
+    plan.write_text("(" + "x" * 1_000_000 + " r1 a b)\n")
+    code, _, err = _run(["validate", str(BASE["domain"]), str(BASE["problem"]), str(plan)])
+    assert code == 2 and err.count("\n") == 1 and len(err) < 500, len(err)
+    assert "x" * 70 in err and "…" in err and "x" * 81 not in err
+
+
+def test_input_errors_under_json_are_an_object_on_stdout() -> None:
+    case = next(c for c in CASES if c[0] == "plan/unknown_action.plan")
+    argv, files = _argv(case)
+    code, out, err = _run([*argv, "--json"])
+    assert code == 2 and err.startswith(f"{files['plan']}:3:2: ")
+    assert json.loads(out) == {
+        "error": {
+            "file": str(files["plan"]),
+            "line": 3,
+            "column": 2,
+            "message": json.loads(out)["error"]["message"],
+        }
+    }
+    assert "unknown action 'charge'" in json.loads(out)["error"]["message"]
+    code, out, err = _run(["validate", *TOY, "--from-step", "9", "--json"])  # a usage error: no location
+    error = json.loads(out)["error"]
+    assert (
+        code == 2 and error["file"] is None and error["line"] is None and "--from-step 9" in error["message"]
+    )
+    code, out, _ = _run(["validate", *TOY, "--tolerance", "nan", "--json"])  # argparse's own errors too
+    assert code == 2 and "--tolerance" in json.loads(out)["error"]["message"]
+
+
+def test_unknown_names_list_the_shipped_ones() -> None:
+    code, _, err = _run(["validate", "rovers", "fig6-2", "fig6-2"])
+    assert code == 2 and "no shipped domain 'rovers'" in err
+    assert "driverlog, rover, zenotravel" in err and "a path to a domain file is accepted" in err
+    code, _, err = _run(["validate", "rover", "fig6-3", "fig6-2"])
+    assert code == 2 and "no problem 'fig6-3' shipped with rover" in err and "fig6-2" in err
+    code, _, err = _run(["run", "rover", "fig6-2", "fig6-2", "--events", "scenario9"])
+    assert code == 2 and "demo, scenario1, scenario2" in err
+
+
+def test_a_folder_does_not_hide_a_shipped_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    for name in ("rover", "fig6-2", "scenario1"):
+        (tmp_path / name).mkdir()
+    code, _, err = _run(["validate", "rover", "fig6-2", "fig6-2", "--state", "scenario1", "--from-step", "1"])
+    assert code == 1 and err == ""
+    code, _, err = _run(["validate", "./rover", "fig6-2", "fig6-2"])  # written as a path: taken as one
+    assert code == 2 and "rover:1:1: is a directory" in err
+
+
+def test_demo_runs_again_from_its_own_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert _run(["demo", "--out", "demo"])[0] == 0
+    code, _, err = _run(["demo", "--out", "demo"])
+    assert code == 0 and err == "" and (tmp_path / "demo" / "report.html").is_file()
+
+
+def test_version() -> None:
+    import flexrr
+
+    assert _run(["--version"]) == (0, f"flexrr {flexrr.__version__}\n", "")
+
+
+def test_a_flag_typo_gets_the_subcommands_usage_and_a_suggestion() -> None:
+    code, _, text = _run(["validate", *TOY, "--jsn"])
+    assert code == 2
+    assert text.startswith("usage: flexrr validate ") and "--jsn (did you mean --json?)" in text
+
+
+def test_reasons_say_what_happened(tmp_path: Path) -> None:
+    """Proven unsolvable is not 'no repair within the budget'."""
+    events = tmp_path / "stuck.events.json"
+    events.write_text('[{"after_step": 1, "delete": ["(road b c)", "(road a b)"]}]')
+    code, out, _ = _run(["run", "rover", "fig6-2", "fig6-2", "--events", str(events), "--json"])
+    assert code == 1
+    assert json.loads(out)["reason"] == "the replanner proved the goal unreachable from the observed state"
+    code, out, _ = _run(
+        ["run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-9", "--config", "flex-r", "--json"]
+    )
+    assert code == 1 and json.loads(out)["reason"] == "ReCon proved that no reconfiguration exists"
+
+
+@pytest.mark.parametrize("backend", ["auto", "search", "milp", "smt", "portfolio"])
+def test_recon_names_the_step_condition_that_fails(backend: str) -> None:
+    argv = ["reconfigure", "zenotravel", "fig6-7", "fig6-7", "--state", "fig6-9", "--step", "3", "--json"]
+    code, out, _ = _run([*argv, "--backend", backend])
+    doc = json.loads(out)
+    assert code == 1 and doc["answer"] == "infeasible"
+    assert "step 5 @zoom: (>= (fuel f1) (* (distance a2 a3) (zoom-burn f1)))" in doc["conflict"], doc
+    assert not any(c.startswith("goal:") for c in doc["conflict"])
+
+
+def test_generate_says_the_plan_is_partially_valid_by_design(tmp_path: Path) -> None:
+    code, out, _ = _run(["generate", "rover", "--size", "8", "--seed", "1", "-o", str(tmp_path)])
+    assert code == 0 and "by design the plan is partially valid" in out and "flexrr reconfigure rover" in out
+    plan = tmp_path / "rover-n8-s1.plan"
+    code, out, _ = _run(["validate", "rover", str(plan.with_suffix(".pddl")), str(plan)])
+    assert code == 1 and "partially-valid" in out
+
+
+def test_bench_output_names_no_tracker_issue() -> None:
+    from flexrr.experiment.campaign import summarize
+
+    doc = summarize("competence", [], 1.0)
+    assert "issue" not in json.dumps(doc)

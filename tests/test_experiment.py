@@ -345,9 +345,7 @@ def test_bad_usage_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
         run_campaign("test", Selection(), store, LocalRunner(1), "test", None, jobs)
         with pytest.raises(UsageError, match="same --budget-scale"):  # rows of other budgets are not mixed in
             run_campaign("test", Selection(budget_scale=0.5), store, LocalRunner(1), "test", None, jobs)
-    with pytest.raises(SystemExit) as exc:
-        main(["bench", "everything"])
-    assert exc.value.code == 2
+    assert main(["bench", "everything"]) == 2  # a usage error is a status, not an exception
     assert "error" in capsys.readouterr().err
 
 

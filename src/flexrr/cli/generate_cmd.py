@@ -39,8 +39,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--hard", action="store_true", help="add or tighten numeric goals (§7.2 hard cases)")
     p.add_argument(
         "--tightness",
-        type=cli_args.number(),
-        help="strictness of every numeric goal instead of a random draw (<= 0: the plan is valid)",
+        type=cli_args.number(low=-10, high=10),
+        help="strictness of every numeric goal in [-10, 10] instead of a random draw (<= 0: the plan is valid)",
     )
     p.add_argument("-o", "--out", default=".", help="folder to write into (default: the current one)")
     p.add_argument("--witness", action="store_true", help="also write NAME.witness.plan when known")
@@ -76,7 +76,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"{problem_path}\n{plan_path}" + (f"\n{witness_path}" if witness_path else ""))
         if args.witness and witness_path is None:
             print(f"{case.name}: the generator knows no witness for this case")
-        print(f"{case.name}: {case.plan_length} step(s); {_status_note(case.domain, problem_path, plan_path)}")
+        print(
+            f"{case.name}: {case.plan_length} step(s); {_status_note(case.domain, problem_path, plan_path)}"
+        )
     return 0
 
 

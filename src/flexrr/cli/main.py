@@ -311,7 +311,10 @@ def build_parser() -> cli_args.Parser:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    args = cli_args.parse(parser, argv)
+    try:
+        args = cli_args.parse(parser, argv)
+    except SystemExit as exc:  # usage errors (2), --help and --version (0): a status, not an exception
+        return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     as_json = bool(getattr(args, "json", False))
     try:
         code: int = args.func(args)

@@ -117,12 +117,14 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument("plan_a")
     p.add_argument("plan_b")
-    cost = number(low=0)
+    cost = number(low=0, high=1e12)  # a plan distance sums costs: keep the sums finite
     p.add_argument(
-        "--alpha", type=cost, default=5.0, help="cost of an insertion or deletion (≥ 0, default 5)"
+        "--alpha", type=cost, default=5.0, help="cost of an insertion or deletion (0 to 1e12, default 5)"
     )
-    p.add_argument("--gamma", type=cost, default=1.0, help="cost of a modality change (≥ 0, default 1)")
-    p.add_argument("--theta", type=cost, default=6.0, help="cost of a swap of neighbours (≥ 0, default 6)")
+    p.add_argument("--gamma", type=cost, default=1.0, help="cost of a modality change (0 to 1e12, default 1)")
+    p.add_argument(
+        "--theta", type=cost, default=6.0, help="cost of a swap of neighbours (0 to 1e12, default 6)"
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_stability)
 

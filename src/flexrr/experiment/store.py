@@ -100,7 +100,7 @@ class DatabaseRefused(UsageError):
 
 
 def check_database(path: Path) -> None:
-    """Refuse ``path`` unless it is absent, an empty SQLite database, or a sound flexrr results database.
+    """Refuse ``path`` unless it is absent, empty, an empty SQLite database, or a sound results database.
 
     The file is only read (SQLite opened read-only), so a refused file is left byte for byte as it was.
     """
@@ -115,9 +115,12 @@ def check_database(path: Path) -> None:
             header = f.read(len(SQLITE_HEADER))
     except OSError as exc:
         raise DatabaseRefused(f"{path}: cannot read it ({exc.strerror})") from None
+    if not header:
+        return  # an empty file is an empty SQLite database (SQLite itself takes it so)
     if header != SQLITE_HEADER:
-        what = "an empty file" if not header else "not an SQLite file"
-        raise DatabaseRefused(f"{path} is {what}, not a flexrr results database (give another --db)")
+        raise DatabaseRefused(
+            f"{path} is not an SQLite file, not a flexrr results database (give another --db)"
+        )
     try:
         conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
         try:
