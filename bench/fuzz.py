@@ -23,11 +23,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
-from fuzzing import Case, describe, main_loop  # noqa: E402
+from fuzzing import Case, describe, main_loop
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--count", type=int, default=10_000, help="mutated inputs (default 10000)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the mutations (default 1)")
     args = parser.parse_args()

@@ -154,8 +154,26 @@ def _replace_match(rng: random.Random, text: str, pattern: re.Pattern[str], new:
     return text[: m.start()] + new + text[m.end() :]
 
 
+def _plausible(rng: random.Random, number: float) -> float:
+    return rng.choice((number * rng.uniform(0.0, 2.0), -number, number + rng.uniform(-50, 50), 0.0))
+
+
+def mild_text(rng: random.Random, text: str) -> str:
+    """``text`` with one to three numbers changed to other plausible numbers (the structure kept)."""
+    for _ in range(rng.choice((1, 2, 3))):
+        found = list(_NUMBER.finditer(text))
+        if not found:
+            return text
+        m = rng.choice(found)
+        new = f"{_plausible(rng, float(m.group(0))):.4g}".replace("e+", "e")
+        text = text[: m.start()] + new + text[m.end() :]
+    return text
+
+
 def mutate_text(rng: random.Random, text: str) -> str:
-    """``text`` with one to three random edits."""
+    """``text`` with one to three random edits (one time in three: plausible numbers only)."""
+    if rng.random() < 1 / 3:
+        return mild_text(rng, text)
     for _ in range(rng.choice((1, 1, 2, 3))):
         kind = rng.randrange(8)
         i, j = _span(rng, text)
@@ -237,6 +255,8 @@ def mutate_json(rng: random.Random, text: str) -> str:
     """A JSON document with one or two structural edits, or (one time in four) text edits."""
     if rng.random() < 0.25:
         return mutate_text(rng, text)
+    if rng.random() < 1 / 3:
+        return mild_text(rng, text)
     doc = json.loads(text)
     for _ in range(rng.choice((1, 2))):
         doc = _mutate_json_value(rng, doc)
@@ -249,6 +269,9 @@ def noise_spec(rng: random.Random) -> str:
     actions = ("", "", "drive/", "tp/", "nope/", "recharge/")
     dists = ("gauss", "uniform", "gauss+", "uniform+", "poisson", "")
     levels = ("0.1", "0", "1e999", "nan", "-1", "0.05", "1e308", "9" * 400, "")
+    if rng.random() < 0.5:  # right parts only: the noisy run itself is fuzzed
+        targets, actions, dists = ("power", "time", "(power r1)", "cost"), ("", "drive/"), dists[:4]
+        levels = ("0.1", "0", "0.05", "0.5", "2", "30")
     rules = [
         f"{rng.choice(actions)}{rng.choice(targets)}:{rng.choice(dists)}:{rng.choice(levels)}"
         for _ in range(rng.choice((1, 1, 2, 3)))

@@ -122,7 +122,8 @@ def check_database(path: Path) -> None:
             f"{path} is not an SQLite file, not a flexrr results database (give another --db)"
         )
     try:
-        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        # immutable: no lock, no -wal or -shm file made beside it; the file is only read
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro&immutable=1", uri=True)
         try:
             verdict = conn.execute("PRAGMA quick_check").fetchone()
             tables = {
