@@ -20,6 +20,7 @@ through the writers, flatten and compact.
 from __future__ import annotations
 
 import contextlib
+import copy
 import io
 import json
 import random
@@ -228,16 +229,20 @@ _JSON_NAMES = (
 )
 
 
+def _value(rng: random.Random, pool: tuple[object, ...] = _JSON_VALUES) -> object:
+    return copy.deepcopy(rng.choice(pool))  # a fresh list or dict: no document shares (or nests) one
+
+
 def _mutate_json_value(rng: random.Random, doc: object) -> object:
     if isinstance(doc, dict) and doc:
         key = rng.choice(list(doc))
         choice = rng.randrange(4)
         if choice == 0:
-            doc[key] = rng.choice(_JSON_VALUES)
+            doc[key] = _value(rng)
         elif choice == 1:
             doc[rng.choice(_JSON_NAMES)] = doc.pop(key)
         elif choice == 2:
-            doc[rng.choice((*_JSON_NAMES, "after_step", "values"))] = rng.choice(_JSON_VALUES)
+            doc[rng.choice((*_JSON_NAMES, "after_step", "values"))] = _value(rng)
         else:
             doc[key] = _mutate_json_value(rng, doc[key])
     elif isinstance(doc, list) and doc:
@@ -245,9 +250,9 @@ def _mutate_json_value(rng: random.Random, doc: object) -> object:
         if rng.random() < 0.5:
             doc[k] = _mutate_json_value(rng, doc[k])
         else:
-            doc[k] = rng.choice((*_JSON_NAMES, *_JSON_VALUES))
+            doc[k] = _value(rng, (*_JSON_NAMES, *_JSON_VALUES))
     else:
-        return rng.choice(_JSON_VALUES)
+        return _value(rng)
     return doc
 
 

@@ -32,8 +32,13 @@ class Observation:
 
 
 def state_to_json(task: Task, state: State) -> dict[str, Any]:
-    """The JSON form of ``state``: every true atom and every fluent, static ones included."""
-    return {"atoms": task.atom_names(state), "fluents": task.fluent_values(state)}
+    """The JSON form of ``state``: every true atom and every fluent, static ones included.
+
+    A value past the floats (an effect that overflowed) is written ``null``, as an undefined one:
+    JSON has no infinity.
+    """
+    fluents = {k: v if v is None or math.isfinite(v) else None for k, v in task.fluent_values(state).items()}
+    return {"atoms": task.atom_names(state), "fluents": fluents}
 
 
 def observation_of(task: Task, state: State) -> Observation:
