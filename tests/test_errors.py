@@ -352,7 +352,8 @@ def test_a_state_at_1e308_does_not_overflow_the_kernel_notation(tmp_path: Path) 
         ("fule:gauss:0.1", "no function 'fule'"),
         ("(power r9):gauss:0.5", "(power r9) is not a fluent"),
         ("drivee/power:gauss:0.1", "no action 'drivee'"),
-        ("power:gauss:1e999", "not a finite number"),
+        ("power:gauss:1e999", "out of range"),
+        ("power:gauss:1e308", "out of range"),
     ],
 )
 def test_noise_must_name_something_in_the_task(spec: str, phrase: str) -> None:

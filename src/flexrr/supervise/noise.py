@@ -12,7 +12,6 @@ is multiplied by (1 + ε). The first matching rule applies.
 
 from __future__ import annotations
 
-import math
 import random
 import re
 from dataclasses import dataclass
@@ -24,6 +23,10 @@ _RULE = re.compile(
     r"^\s*(?:(?P<action>[a-z][a-z0-9_\-]*)/)?(?P<target>\([^()]*\)|[a-z][a-z0-9_\-]*)\s*:\s*"
     r"(?P<dist>gauss|gaussian|uniform)(?P<plus>\+?)\s*:\s*(?P<level>[0-9]*\.?[0-9]+(?:e-?[0-9]+)?)\s*$"
 )
+
+
+#: The largest noise level: ε is relative to the change a step makes, 10 is 1000 %.
+MAX_LEVEL = 10.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,8 +76,11 @@ def parse_noise(spec: str | None) -> NoiseModel:
             )
         target = re.sub(r"\s+", " ", match["target"].strip()).replace("( ", "(").replace(" )", ")")
         dist = "gauss" if match["dist"].startswith("gauss") else "uniform"
-        if not math.isfinite(float(match["level"])):
-            raise UsageError(f"--noise: level {shorten(match['level'])} is not a finite number")
+        if not float(match["level"]) <= MAX_LEVEL:
+            raise UsageError(
+                f"--noise: level {shorten(match['level'])} is out of range (0 to {MAX_LEVEL:g}, "
+                "a relative error: 0.1 is 10 %)"
+            )
         rules.append(NoiseRule(match["action"], target, dist, float(match["level"]), bool(match["plus"])))
     return NoiseModel(tuple(rules))
 
