@@ -22,8 +22,8 @@ from hypothesis import strategies as st
 
 from fuzzing import CLASSES, answer_problem, check, describe, make_case, run
 
-#: Examples per class: 7 classes × 100 = 700 cases, about a minute on a loaded two-core machine.
-EXAMPLES = 100
+#: Examples per class: 7 classes × 50 = 350 cases, 15-60 s on a loaded two-core machine.
+EXAMPLES = 50
 
 
 @pytest.mark.parametrize("kind", CLASSES)

@@ -106,8 +106,11 @@ def test_zenotravel_fig_6_9_replans_with_a_refuel(tmp_path: Path) -> None:
     )
     assert code == 0 and doc["replans"] == 1 and doc["reconfigurations"] == 0
     recon, replan = _repairs(_log(log))
-    # when the search backend's root bound proves the fuel goal out of reach, it names it
-    assert recon["answer"] == "infeasible" and set(recon["conflict"]) <= {"goal: (> (fuel f1) 0)"}
+    # the root bound proves the fuel goal out of reach; the conflict names what fails first: step 5's fuel
+    assert recon["answer"] == "infeasible" and set(recon["conflict"]) == {
+        "step 5 @cruise: (>= (fuel f1) (* (distance a2 a3) (cruise-burn f1)))",
+        "step 5 @zoom: (>= (fuel f1) (* (distance a2 a3) (zoom-burn f1)))",
+    }
     assert "(refuel f1 a2)" in replan["plan"]
 
 
