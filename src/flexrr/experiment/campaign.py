@@ -122,7 +122,10 @@ def run_campaign(
     all_jobs = jobs if jobs is not None else jobs_for(campaign, selection)
     done = store.done(campaign, selection.smoke)
     todo = [j for j in all_jobs if j.key not in done]
-    store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
+    pending = bool(todo) or previous is None or previous["finished_at"] is None
+    if pending:
+        # a re-run with nothing left to do keeps the recorded command, start, end and wall time
+        store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
     result = CampaignResult(
         campaign,
         selection.smoke,
@@ -146,7 +149,7 @@ def run_campaign(
     result.wall_s = time.perf_counter() - t0
     left = {j.key for j in all_jobs} - store.done(campaign, selection.smoke)
     result.complete = not left
-    if result.complete:
+    if result.complete and pending:
         store.finish_campaign(campaign, selection.smoke, result.wall_s, result.ran)
     return result
 
@@ -222,12 +225,16 @@ def bucket(row: dict[str, Any], optimise: bool) -> str:
 
 def summarize(campaign: str, rows: list[dict[str, Any]], budget_scale: float = 1.0) -> dict[str, Any]:
     """The campaign's figures as tables: ``{"campaign", "tables": [{"title", "columns", "rows"}], ...}``."""
-    if campaign == "competence":
+    if campaign in ("competence", "competence-tight"):
         return _competence_summary(rows)
     if campaign in ("scaling", "optimise"):
         return _scaling_summary(campaign, rows, budget_scale)
     if campaign == "kernel-replanning":
         return _kernel_summary(rows)
+    if campaign == "acts":
+        from flexrr.experiment.acts import acts_summary
+
+        return acts_summary(rows)
     return {"campaign": campaign, "tables": []}
 
 
