@@ -13,6 +13,7 @@ from rich.table import Table
 
 from flexrr import domains
 from flexrr.cli import acts_cmd
+from flexrr.cli.args import number
 from flexrr.errors import UsageError
 from flexrr.lang.planfile import read_plan_file
 from flexrr.plan.planner import PlanStatus
@@ -24,7 +25,7 @@ from flexrr.supervise.events import read_events
 from flexrr.supervise.ipc_log import IpcEventLog
 from flexrr.supervise.log import EventLog
 from flexrr.supervise.loop import MODES, RESERVE, Config, RunSummary, supervise
-from flexrr.supervise.noise import parse_noise
+from flexrr.supervise.noise import check_noise, parse_noise
 from flexrr.supervise.stability import Costs, distance, stability, trivial_cost
 from flexrr.task.plan import Plan
 from flexrr.task.task import Task
@@ -127,9 +128,14 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument("plan_a")
     p.add_argument("plan_b")
-    p.add_argument("--alpha", type=float, default=5.0)
-    p.add_argument("--gamma", type=float, default=1.0)
-    p.add_argument("--theta", type=float, default=6.0)
+    cost = number(low=0, high=1e12)  # a plan distance sums costs: keep the sums finite
+    p.add_argument(
+        "--alpha", type=cost, default=5.0, help="cost of an insertion or deletion (0 to 1e12, default 5)"
+    )
+    p.add_argument("--gamma", type=cost, default=1.0, help="cost of a modality change (0 to 1e12, default 1)")
+    p.add_argument(
+        "--theta", type=cost, default=6.0, help="cost of a swap of neighbours (0 to 1e12, default 6)"
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_stability)
 
@@ -254,10 +260,12 @@ def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
         acts=getattr(args, "acts", False),
         acts_heuristic=getattr(args, "heuristic", "thesis"),
     )
+    noise = parse_noise(args.noise)
+    check_noise(noise, task)
     if config.acts:  # durative steps under ActS on a terrain (Ch. 9)
-        env: Any = acts_cmd.terrain_environment(task, args.domain, args, parse_noise(args.noise), events)
+        env: Any = acts_cmd.terrain_environment(task, args.domain, args, noise, events)
         return task, plan, config, env
-    env = SimulatedEnvironment(task, parse_noise(args.noise), events, seed=args.seed)
+    env = SimulatedEnvironment(task, noise, events, seed=args.seed)
     return task, plan, config, env
 
 

@@ -24,7 +24,7 @@ from typing import Any, Protocol
 
 from flexrr.errors import UsageError
 from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, jobs_for
-from flexrr.experiment.store import Store
+from flexrr.experiment.store import Store, owner_id
 
 
 class Runner(Protocol):
@@ -86,6 +86,11 @@ def versions() -> dict[str, str]:
     return out
 
 
+#: Jobs claimed at a time, per worker: small enough that two processes on one database share a
+#: campaign, large enough that the workers' start-up is paid rarely.
+CLAIM_CHUNK = 4
+
+
 def run_campaign(
     campaign: str,
     selection: Selection,
@@ -117,7 +122,8 @@ def run_campaign(
     all_jobs = jobs if jobs is not None else jobs_for(campaign, selection)
     done = store.done(campaign, selection.smoke)
     todo = [j for j in all_jobs if j.key not in done]
-    if todo or previous is None or previous["finished_at"] is None:
+    pending = bool(todo) or previous is None or previous["finished_at"] is None
+    if pending:
         # a re-run with nothing left to do keeps the recorded command, start, end and wall time
         store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
     result = CampaignResult(
@@ -131,25 +137,44 @@ def run_campaign(
         0.0,
         [j.key for j in all_jobs],
     )
-    finished = result.skipped
+    owner = owner_id()
     try:
-        for row in runner.run(todo):
+        _run_claimed(store, runner, todo, result, progress)
+    except KeyboardInterrupt:
+        runner.stop()
+        result.wall_s = time.perf_counter() - t0
+        raise
+    finally:
+        store.release(owner)
+    result.wall_s = time.perf_counter() - t0
+    left = {j.key for j in all_jobs} - store.done(campaign, selection.smoke)
+    result.complete = not left
+    if result.complete and pending:
+        store.finish_campaign(campaign, selection.smoke, result.wall_s, result.ran)
+    return result
+
+
+def _run_claimed(
+    store: Store, runner: Runner, todo: list[Job], result: CampaignResult, progress: Progress | None
+) -> None:
+    """Run ``todo`` in chunks that this process claims first, so that another process on the same
+    database runs the other jobs instead of the same ones."""
+    owner = owner_id()
+    by_key = {j.key: j for j in todo}
+    chunk = CLAIM_CHUNK * max(1, int(getattr(runner, "workers", 1) or 1))
+    finished = result.skipped
+    while True:
+        keys = store.claim(result.campaign, result.smoke, list(by_key), chunk, owner)
+        if not keys:
+            return
+        batch = [by_key.pop(k) for k in keys]
+        for row in runner.run(batch):
             store.write_run(row)
             result.ran += 1
             result.errors += row.get("outcome") == "error"
             finished += 1
             if progress is not None:
-                progress(row, finished, len(all_jobs))
-    except KeyboardInterrupt:
-        runner.stop()
-        result.wall_s = time.perf_counter() - t0
-        raise
-    result.wall_s = time.perf_counter() - t0
-    left = {j.key for j in all_jobs} - store.done(campaign, selection.smoke)
-    result.complete = not left
-    if result.complete and (todo or previous is None or previous["finished_at"] is None):
-        store.finish_campaign(campaign, selection.smoke, result.wall_s)
-    return result
+                progress(row, finished, result.total)
 
 
 # ---------------------------------------------------------------------------------------- summaries
