@@ -1,12 +1,12 @@
 """Benchmark: kernel replanning vs replanning from scratch on ZenoTravel (thesis §8.5, Fig. 8.1-8.4).
 
 Cases, as in §8.5: the 7 hardest IPC-2002 numeric ZenoTravel problems
-(p14-p20 of ../shared/benchmarks/zenotravel-numeric), each with 5 amounts of
+(p14-p20 of zenotravel-numeric, shipped in src/flexrr/benchmarks), each with 5 amounts of
 fuel noise, in two domains:
 
 * **normal**: the IPC-2002 domain as it is (an aircraft refuels anywhere);
 * **hard**: refuel only in a city with a refuel station
-  (bench/data/zenotravel-hard/domain.pddl, predicate ``(station ?c)``); the
+  (src/flexrr/benchmarks/zenotravel-hard/domain.pddl, predicate ``(station ?c)``); the
   stations, added to each problem's ``:init`` here, are the even-numbered
   cities plus every aircraft's starting city (so that every problem stays
   solvable).
@@ -77,6 +77,7 @@ from flexrr.kernel.kernel import KernelSet
 from flexrr.kernel.regress import compute_kernels
 from flexrr.kernel.replan import RepairStatus, ReplanResult, kernel_replan, replan_from_scratch
 from flexrr.kernel.shortcut import shortcut
+from flexrr import benchmarks as shipped_benchmarks
 from flexrr.lang.load import load_domain, problem_from_text
 from flexrr.lang.model import Domain
 from flexrr.plan.planner import PlanStatus, plan
@@ -86,8 +87,8 @@ from flexrr.task.plan import Plan
 from flexrr.task.task import State, Task
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_BENCHMARKS = HERE.parents[1] / "shared" / "benchmarks"
-HARD_DOMAIN = HERE / "data" / "zenotravel-hard" / "domain.pddl"
+DEFAULT_BENCHMARKS = shipped_benchmarks.root()  # the IPC-2002 ZenoTravel problems shipped with flexrr
+HARD_DOMAIN = shipped_benchmarks.zenotravel_hard_domain()
 PROBLEMS = tuple(range(14, 21))
 LEVELS = (0.10, 0.25, 0.50, 0.75, 1.00)
 
@@ -404,7 +405,7 @@ def main(argv: list[str] | None = None) -> int:
         epilog="Exit 1 when a repaired plan fails the predictor's check or an original plan cannot be found.",
     )
     parser.add_argument(
-        "--benchmarks", type=Path, default=DEFAULT_BENCHMARKS, help="the shared benchmarks folder"
+        "--benchmarks", type=Path, default=DEFAULT_BENCHMARKS, help="a folder with zenotravel-numeric/ (default: the shipped one)"
     )
     parser.add_argument("--domains", nargs="+", choices=["normal", "hard"], default=["normal", "hard"])
     parser.add_argument("--problems", type=int, nargs="+", default=list(PROBLEMS), metavar="N")

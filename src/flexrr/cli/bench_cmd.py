@@ -73,7 +73,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--benchmarks",
         metavar="DIR",
-        help="the shared IPC benchmarks (kernel-replanning; default ../shared/benchmarks)",
+        help="a folder with zenotravel-numeric/p14..p20.pddl (kernel-replanning; default: the shipped IPC-2002 problems)",
     )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -94,6 +94,7 @@ def _selection(args: argparse.Namespace) -> Selection:
         domains=tuple(args.domains) if args.domains else None,
         limit=args.limit,
         budget_scale=args.budget_scale,
+        benchmarks=os.path.abspath(args.benchmarks) if args.benchmarks else None,
     )
 
 
@@ -189,10 +190,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.campaign == "status":
         return cmd_status(args)
     selection = _selection(args)
-    if args.benchmarks:
-        os.environ["FLEXRR_BENCHMARKS"] = os.path.abspath(args.benchmarks)
     if args.campaign == "kernel-replanning":
-        _check_benchmarks()
+        _check_benchmarks(selection)
     if not args.quiet:
         Console(stderr=True, highlight=False).print(f"{args.campaign}: building the suite …")
     try:
@@ -258,17 +257,12 @@ def _command(args: argparse.Namespace) -> str:
     return shlex.join(parts)
 
 
-def _check_benchmarks() -> None:
-    from flexrr.experiment.jobs import benchmarks_dir, hard_zenotravel_domain
+def _check_benchmarks(selection: Selection) -> None:
+    from flexrr.experiment.jobs import benchmarks_dir
 
-    folder = benchmarks_dir()
+    folder = benchmarks_dir({"benchmarks": selection.benchmarks})
     if not (folder / "zenotravel-numeric" / "p14.pddl").is_file():
-        raise UsageError(
-            f"kernel-replanning needs the IPC ZenoTravel problems: no {folder}/zenotravel-numeric "
-            "(give --benchmarks DIR)"
-        )
-    if not hard_zenotravel_domain().is_file():
-        raise UsageError(f"kernel-replanning needs {hard_zenotravel_domain()} (run from a source checkout)")
+        raise UsageError(f"--benchmarks {folder}: no zenotravel-numeric/p14.pddl in it")
 
 
 def _report(result: CampaignResult, summary: dict[str, Any], args: argparse.Namespace) -> None:

@@ -138,6 +138,7 @@ class Selection:
     domains: tuple[str, ...] | None = None
     limit: int | None = None
     budget_scale: float = 1.0
+    benchmarks: str | None = None  # kernel-replanning: a folder with zenotravel-numeric/ (None: the shipped one)
 
     @property
     def scale(self) -> float:
@@ -547,8 +548,8 @@ def kernel_jobs(selection: Selection) -> list[Job]:
             patch, scratch = budgets[config]
             params = {
                 "problem": problem,
-                # a --benchmarks folder travels with the job (a Dask worker does not see the CLI's environment)
-                "benchmarks": os.environ.get("FLEXRR_BENCHMARKS"),
+                # a --benchmarks folder travels with the job (None: the problems shipped with flexrr)
+                "benchmarks": selection.benchmarks,
                 "patch_budget_s": patch,
                 "scratch_budget_s": scratch,
                 "plan_budget_s": plan_budget,

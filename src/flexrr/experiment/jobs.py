@@ -29,6 +29,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from flexrr import benchmarks as shipped_benchmarks
 from flexrr.experiment.cases import Job, cache_dir, load_generated, scaling_generated
 from flexrr.experiment.slack import apply_bounds
 from flexrr.generate import generate
@@ -219,20 +220,15 @@ def scaling_job(job: Job) -> dict[str, Any]:
 # ---------------------------------------------------------------------------------------- §8.5
 
 
-def repo_root() -> Path:
-    """The source checkout flexrr runs from (``src/flexrr/..``/..)."""
-    return Path(__file__).resolve().parents[3]
-
-
 def benchmarks_dir(params: dict[str, Any] | None = None) -> Path:
-    """The shared IPC benchmarks: the job's ``benchmarks``, ``$FLEXRR_BENCHMARKS``, or ``../shared/benchmarks``."""
-    given = (params or {}).get("benchmarks") or os.environ.get("FLEXRR_BENCHMARKS")
-    return Path(given) if given else repo_root().parent / "shared" / "benchmarks"
+    """The IPC benchmarks: the job's ``benchmarks`` folder when it names one, else those shipped with flexrr."""
+    given = (params or {}).get("benchmarks")
+    return Path(given) if given else shipped_benchmarks.root()
 
 
 def hard_zenotravel_domain() -> Path:
-    """§8.5's hard ZenoTravel (refuel only at a station), kept with the benchmarks in ``bench/data``."""
-    return repo_root() / "bench" / "data" / "zenotravel-hard" / "domain.pddl"
+    """§8.5's hard ZenoTravel (refuel only at a station), shipped in ``flexrr/benchmarks``."""
+    return shipped_benchmarks.zenotravel_hard_domain()
 
 
 def with_stations(text: str) -> str:

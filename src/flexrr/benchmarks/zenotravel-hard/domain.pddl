@@ -1,8 +1,8 @@
 ; ZenoTravel "hard" (thesis §8.5): the IPC-2002 numeric ZenoTravel domain
 ; (zenotravel-numeric/domain.pddl, unchanged otherwise) in which an aircraft can
 ; refuel only in a city with a refuel station, (station ?c). The problems are the
-; IPC-2002 ones with (station ...) facts added to their :init (bench/kernel_replanning.py
-; adds them programmatically).
+; IPC-2002 ones with (station ...) facts added to their :init (flexrr.experiment.jobs
+; and bench/kernel_replanning.py add them programmatically).
 (define (domain zeno-travel)
 (:requirements :typing :fluents)
 (:types aircraft person city - object)
