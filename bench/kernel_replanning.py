@@ -72,12 +72,12 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from flexrr import benchmarks as shipped_benchmarks
 from flexrr.experiment.jobs import execute_with_fuel_noise, with_stations
 from flexrr.kernel.kernel import KernelSet
 from flexrr.kernel.regress import compute_kernels
 from flexrr.kernel.replan import RepairStatus, ReplanResult, kernel_replan, replan_from_scratch
 from flexrr.kernel.shortcut import shortcut
-from flexrr import benchmarks as shipped_benchmarks
 from flexrr.lang.load import load_domain, problem_from_text
 from flexrr.lang.model import Domain
 from flexrr.plan.planner import PlanStatus, plan
@@ -405,7 +405,10 @@ def main(argv: list[str] | None = None) -> int:
         epilog="Exit 1 when a repaired plan fails the predictor's check or an original plan cannot be found.",
     )
     parser.add_argument(
-        "--benchmarks", type=Path, default=DEFAULT_BENCHMARKS, help="a folder with zenotravel-numeric/ (default: the shipped one)"
+        "--benchmarks",
+        type=Path,
+        default=DEFAULT_BENCHMARKS,
+        help="a folder with zenotravel-numeric/ (default: the shipped one)",
     )
     parser.add_argument("--domains", nargs="+", choices=["normal", "hard"], default=["normal", "hard"])
     parser.add_argument("--problems", type=int, nargs="+", default=list(PROBLEMS), metavar="N")

@@ -138,7 +138,9 @@ class Selection:
     domains: tuple[str, ...] | None = None
     limit: int | None = None
     budget_scale: float = 1.0
-    benchmarks: str | None = None  # kernel-replanning: a folder with zenotravel-numeric/ (None: the shipped one)
+    benchmarks: str | None = (
+        None  # kernel-replanning: a folder with zenotravel-numeric/ (None: the shipped one)
+    )
 
     @property
     def scale(self) -> float:
