@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from conftest import BENCHMARKS, benchmarks, run_cli
+from conftest import BENCHMARKS, run_cli
+from flexrr import benchmarks as shipped_benchmarks
 from flexrr import domains
 from flexrr.lang.flatten import compact, flat_name, flatten
 from flexrr.lang.load import domain_from_text, load_domain, load_problem
@@ -50,7 +51,7 @@ def test_flattened_actions_are_one_per_modality(name: str) -> None:
 
 
 def test_compacting_ipc_zenotravel_gives_fly_with_two_modalities() -> None:
-    domain = load_domain(benchmarks() / "zenotravel-numeric" / "domain.pddl")
+    domain = load_domain(shipped_benchmarks.zenotravel_numeric() / "domain.pddl")
     mma = compact(domain)
     names = [a.name for a in mma.actions]
     assert names == ["board", "debark", "fly", "refuel"]
@@ -116,7 +117,7 @@ def test_a_shipped_plan_stays_valid_on_the_flattened_domain(
 def test_cli_compact_and_flatten_write_files(tmp_path: Path) -> None:
     out = tmp_path / "zeno-mma.pddl"
     code, _, err = run_cli(
-        "compact", str(benchmarks() / "zenotravel-numeric" / "domain.pddl"), "-o", str(out)
+        "compact", str(shipped_benchmarks.zenotravel_numeric() / "domain.pddl"), "-o", str(out)
     )
     assert code == 0, err
     assert ":modalities" in out.read_text()

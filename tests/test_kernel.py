@@ -916,10 +916,8 @@ def test_hard_zenotravel_refuels_only_at_stations(monkeypatch: pytest.MonkeyPatc
     import importlib.util
 
     from conftest import ROOT
+    from flexrr import benchmarks as shipped
 
-    folder = BENCHMARKS / "zenotravel-numeric"
-    if not folder.is_dir():
-        pytest.skip("../shared/benchmarks is not present")
     spec = importlib.util.spec_from_file_location(
         "kernel_replanning", ROOT / "bench" / "kernel_replanning.py"
     )
@@ -927,8 +925,8 @@ def test_hard_zenotravel_refuels_only_at_stations(monkeypatch: pytest.MonkeyPatc
     bench = importlib.util.module_from_spec(spec)
     monkeypatch.setitem(sys.modules, "kernel_replanning", bench)  # dataclasses look their module up
     spec.loader.exec_module(bench)
-    normal = bench.load_case(BENCHMARKS, "normal", 3)
-    hard = bench.load_case(BENCHMARKS, "hard", 3)
+    normal = bench.load_case(shipped.root(), "normal", 3)
+    hard = bench.load_case(shipped.root(), "hard", 3)
     stations = {a for a in hard.static_atoms if a.startswith("(station ")}
     cities = {o for o, t in hard.problem.objects if t == "city"}
     starts = {a.split()[2].rstrip(")") for a in hard.atom_names(hard.init) if a.startswith("(at plane")}
