@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from flexrr import domains
+from flexrr.deadline import Deadline
 from flexrr.lang.load import load_domain, load_problem
 from flexrr.lang.model import Domain, Problem
 from flexrr.lang.planfile import PlanLine, read_plan_file
@@ -47,20 +48,29 @@ def load_task(
     problem: str | Path,
     state: str | Path | None = None,
     tolerance: float = DEFAULT_TOLERANCE,
+    deadline: Deadline | None = None,
 ) -> Loaded:
-    """Load and ground ``domain`` and ``problem`` (names of shipped files or paths), from ``state`` if given."""
+    """Load and ground ``domain`` and ``problem`` (names of shipped files or paths), from ``state`` if given.
+
+    With a ``deadline``, raises :class:`~flexrr.deadline.OutOfTime` once it has passed (checked between
+    the files and while grounding).
+    """
+    clock = deadline if deadline is not None else Deadline.none()
+    clock.check()
     domain_path = domains.resolve_domain(str(domain))
     dom = load_domain(domain_path)
+    clock.check()
     problem_path = domains.resolve_in(domain_path, str(problem), "problem")
     prob = load_problem(problem_path, dom)
-    task = ground(dom, prob, tolerance=tolerance)
+    clock.check()
+    task = ground(dom, prob, tolerance=tolerance, deadline=clock)
     if state is None:
         return Loaded(dom, prob, task, task.init, domain_path, problem_path)
     state_path = domains.resolve_in(domain_path, str(state), "state")
     obs = read_observation(state_path, dom, prob)
     start = state_from_observation(task, obs)
     if start is None:  # the observation changes what grounding took as static: ground from it
-        task = ground(dom, problem_from_observation(prob, obs), tolerance=tolerance)
+        task = ground(dom, problem_from_observation(prob, obs), tolerance=tolerance, deadline=clock)
         start = task.init
     return Loaded(dom, prob, task, start, domain_path, problem_path, state_path)
 

@@ -9,9 +9,10 @@ from typing import Any
 
 from rich.console import Console
 
+from flexrr.deadline import Deadline, OutOfTime, alarm, seconds
 from flexrr.errors import UsageError
-from flexrr.plan.planner import SEARCHES, PlanStatus
-from flexrr.plan.registry import PLANNER_NAMES, make_planner
+from flexrr.plan.planner import SEARCHES, PlanResult, PlanStatus
+from flexrr.plan.registry import PLANNER_NAMES, Planner, make_planner
 from flexrr.simulate.predict import Status, predict
 from flexrr.task.plan import plan_text
 
@@ -38,7 +39,7 @@ def add_parser(sub: Any) -> None:
         help="for --planner cmd: e.g. 'enhsp -o {domain} -f {problem}' ({plan}: a file it writes)",
     )
     p.add_argument(
-        "--timeout", type=float, default=60.0, metavar="S", help="time budget in seconds (default 60)"
+        "--timeout", type=seconds, default=60.0, metavar="S", help="time budget in seconds (default 60)"
     )
     p.add_argument("-o", "--output", metavar="PLAN", help="also write the plan to this file")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -47,11 +48,7 @@ def add_parser(sub: Any) -> None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from flexrr.cli.main import load_task
-
-    if args.timeout <= 0:
-        raise UsageError("--timeout must be positive")
-    task, state, _ = load_task(args.domain, args.problem, args.state)
+    deadline = Deadline.after(args.timeout)  # the budget covers the whole command from here
     err = Console(stderr=True, highlight=False)
 
     def progress(expanded: int, best_h: float) -> None:
@@ -66,10 +63,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    result = planner.solve(task, state, task.goal, args.timeout)
-    valid = None
-    if result.status is PlanStatus.SOLVED:
-        valid = predict(task, result.plan, state).status is Status.VALID
+    result, valid = _solve(args, planner, deadline)
     text = plan_text(result.plan)
     if args.output and result.status is PlanStatus.SOLVED:
         try:
@@ -102,3 +96,18 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 f"{result.planner}: {result.status.value}" + (f" ({result.detail})" if result.detail else "")
             )
     return 0 if result.status is PlanStatus.SOLVED and valid else 1
+
+
+def _solve(args: argparse.Namespace, planner: Planner, deadline: Deadline) -> tuple[PlanResult, bool | None]:
+    """Load, plan and check the plan within ``deadline``: (result, valid by the predictor when solved)."""
+    from flexrr.loading import load_task
+
+    try:
+        with alarm(deadline):  # the backstop for what cannot check the clock (parsing one large file)
+            loaded = load_task(args.domain, args.problem, args.state, deadline=deadline)
+            result = planner.solve(loaded.task, loaded.state, loaded.task.goal, deadline)
+            if result.status is not PlanStatus.SOLVED:
+                return result, None
+            return result, predict(loaded.task, result.plan, loaded.state).status is Status.VALID
+    except OutOfTime:
+        return PlanResult(PlanStatus.TIMEOUT, (), planner.name, detail="the budget ran out"), None

@@ -10,13 +10,14 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from flexrr.deadline import Deadline, OutOfTime, alarm, seconds
 from flexrr.errors import UsageError
 from flexrr.lang.expression import parse_expression
 from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer, ReconResult
 from flexrr.task.ground import compile_expression
-from flexrr.task.plan import plan_text
+from flexrr.task.plan import Plan, plan_text
 
 EXIT = {Answer.RECONFIGURED: 0, Answer.ALREADY_VALID: 0}
 
@@ -44,7 +45,7 @@ def add_parser(sub: Any) -> None:
         help=f"constraint backend (default {DEFAULT_BACKEND})",
     )
     p.add_argument(
-        "--timeout", type=float, default=30.0, metavar="S", help="time budget in seconds (default 30)"
+        "--timeout", type=seconds, default=30.0, metavar="S", help="time budget in seconds (default 30)"
     )
     goal = p.add_mutually_exclusive_group()
     goal.add_argument(
@@ -74,16 +75,30 @@ def add_parser(sub: Any) -> None:
 
 
 def cmd_reconfigure(args: argparse.Namespace) -> int:
-    from flexrr.cli.main import load_plan, load_task
+    deadline = Deadline.after(args.timeout)  # the budget covers the whole command from here
+    if not 0 <= args.reserve <= 10:
+        raise UsageError("--reserve must be between 0 and 10")
+    try:
+        with alarm(deadline):  # the backstop for what cannot check the clock (parsing one large file)
+            result, plan = _reconfigure(args, deadline)
+    except OutOfTime:
+        result, plan = ReconResult(Answer.TIMEOUT, None, args.backend, detail="the budget ran out"), None
+    if args.json:
+        sys.stdout.write(json.dumps(result_json(result), indent=2) + "\n")
+    else:
+        show(result, plan, args.step)
+    return EXIT.get(result.status, 1)
 
-    task, state, _ = load_task(args.domain, args.problem, args.state)
+
+def _reconfigure(args: argparse.Namespace, deadline: Deadline) -> tuple[ReconResult, Plan]:
+    """Load the files and reconfigure, all by ``deadline``: (ReCon's answer, the plan it started from)."""
+    from flexrr.loading import load_plan, load_task
+
+    loaded = load_task(args.domain, args.problem, args.state, deadline=deadline)
+    task, state = loaded.task, loaded.state
     plan, _, _ = load_plan(task, args.domain, args.plan)
     if not 0 <= args.step <= len(plan):
         raise UsageError(f"--step {args.step} is outside the plan (0..{len(plan)})")
-    if args.timeout <= 0:
-        raise UsageError("--timeout must be positive")
-    if not 0 <= args.reserve <= 10:
-        raise UsageError("--reserve must be between 0 and 10")
     objective = None
     text = args.minimize or args.maximize
     if text is not None:
@@ -100,7 +115,7 @@ def cmd_reconfigure(args: argparse.Namespace) -> int:
             args.step,
             state,
             backend=args.backend,
-            timeout_s=args.timeout,
+            timeout_s=deadline,
             minimal_change=not args.any,
             objective=objective,
             most_slack=args.most_slack,
@@ -108,11 +123,7 @@ def cmd_reconfigure(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if args.json:
-        sys.stdout.write(json.dumps(result_json(result), indent=2) + "\n")
-    else:
-        show(result, plan, args.step)
-    return EXIT.get(result.status, 1)
+    return result, plan
 
 
 def result_json(result: ReconResult) -> dict[str, Any]:

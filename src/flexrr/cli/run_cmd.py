@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 from flexrr import domains
+from flexrr.deadline import budget, seconds
 from flexrr.errors import UsageError
 from flexrr.lang.planfile import read_plan_file
 from flexrr.plan.planner import PlanStatus
@@ -36,11 +37,11 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--events", help="scripted exogenous events (JSON), or a shipped events name")
     p.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
     p.add_argument(
-        "--recon-budget", type=float, default=30.0, metavar="S", help="ReCon budget (default 30 s)"
+        "--recon-budget", type=seconds, default=30.0, metavar="S", help="ReCon budget (default 30 s)"
     )
     p.add_argument(
         "--replan-budget",
-        type=float,
+        type=seconds,
         default=None,
         metavar="S",
         help="Replan budget (default 170 s, 200 s for flex-replan)",
@@ -243,10 +244,10 @@ def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    for name in ("recon_budget", "replan_budget"):
+    for name in ("recon_budget", "replan_budget"):  # argparse checks them too; the demo builds its own args
         value = getattr(args, name)
-        if value is not None and value <= 0:
-            raise UsageError(f"--{name.replace('_', '-')} must be positive")
+        if value is not None:
+            budget(value, f"--{name.replace('_', '-')}")
     if not 0 <= args.reserve <= 10:
         raise UsageError("--reserve must be between 0 and 10")
     task, plan, config, env = _setup(args)

@@ -59,10 +59,10 @@ from __future__ import annotations
 
 import math
 import random
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
+from flexrr.deadline import Deadline
 from flexrr.plan.costs import Budgets, operator_costs, spending
 from flexrr.plan.heuristic import GoalCount, Heuristic, NumericRelaxation, PlanningGoal
 from flexrr.plan.improve import eliminate
@@ -187,14 +187,12 @@ def _heuristics(
     raise ValueError(f"unknown skeleton configuration {name!r}")
 
 
-def allocate(task: Task, goal: Goal, state: State, steps: Plan, timeout_s: float) -> Plan | None:
+def allocate(task: Task, goal: Goal, state: State, steps: Plan, deadline: Deadline) -> Plan | None:
     """The skeleton ``steps`` with modalities that reach ``goal`` from ``state``, or None (ReCon, step 0)."""
     target = task if goal is task.goal else replace(task, goal=goal)
     if not steps:
         return steps if predict(target, steps, state).valid else None
-    result = reconfigure(
-        target, steps, 0, state, backend="auto", timeout_s=max(0.05, timeout_s), minimal_change=False
-    )
+    result = reconfigure(target, steps, 0, state, backend="auto", timeout_s=deadline, minimal_change=False)
     if result.status in (Answer.ALREADY_VALID, Answer.RECONFIGURED) and result.plan is not None:
         return result.plan
     return None
@@ -207,7 +205,7 @@ def plan_then_allocate(
     goal: Goal,
     target: PlanningGoal,
     spend: Budgets,
-    deadline: float,
+    deadline: Deadline,
     progress: Callable[[int, float], None] | None = None,
     configs: Sequence[tuple[str, float]] = CONFIGS,
     rounds: int = ROUNDS,
@@ -235,7 +233,7 @@ def plan_then_allocate(
         costs = operator_costs(relaxed, spend, start.values, weights=weights)
         spent = spending(relaxed, spend, weights=weights)
         for name, share in configs:
-            left = deadline - time.perf_counter()
+            left = deadline.left()
             if left <= 0.05 or (max_nodes is not None and expanded >= max_nodes):
                 return Outcome(None, expanded, generated, evaluated, "; ".join(notes))
             found = best_first(
@@ -246,7 +244,7 @@ def plan_then_allocate(
                 key=weighted(WEIGHTS[name]) if name in WEIGHTS else greedy,
                 lazy=True,
                 preferred=True,
-                timeout_s=left * share,
+                deadline=deadline.within(left * share),
                 max_nodes=nodes_left(max_nodes, expanded),
                 progress=progress,
                 costs=costs,
@@ -264,11 +262,10 @@ def plan_then_allocate(
                 continue
             candidates = _candidates(found, start, skeleton, tol)
             for label, ops in candidates:
-                left = deadline - time.perf_counter()
-                if left <= 0.05:
+                if deadline.left() <= 0.05:
                     break
                 steps = tuple(Step(op.action, op.modality) for op in ops)
-                allocated = allocate(task, goal, start, steps, min(ALLOCATION_S, left))
+                allocated = allocate(task, goal, start, steps, deadline.within(ALLOCATION_S))
                 if allocated is not None:
                     detail = f"skeleton ({tag}, {label}, {len(ops)} steps) with modalities allocated by ReCon"
                     return Outcome(allocated, expanded, generated, evaluated, detail)
@@ -290,7 +287,7 @@ def thin(
     start: State,
     ops: Sequence[Operator],
     costs: Sequence[float],
-    deadline: float,
+    deadline: Deadline,
     tries: int = THIN_TRIES,
 ) -> Plan | None:
     """Drop costly steps while *some* modalities still reach ``loose``; return as soon as ``goal`` allocates.
@@ -308,7 +305,7 @@ def thin(
     ranked = sorted(range(len(plan)), key=lambda k: (-costs[plan[k].index], k))
     order = list(dict.fromkeys(plan[k] for k in ranked))[:tries]
     for victim in order:
-        if time.perf_counter() > deadline - 0.05:
+        if deadline.left() < 0.05:
             return None
         if victim not in plan:
             continue
@@ -316,11 +313,10 @@ def thin(
         if shorter is None:
             continue
         steps = tuple(Step(op.action, op.modality) for op in shorter)
-        left = deadline - time.perf_counter()
-        if allocate(task, loose, start, steps, min(ALLOCATION_S, left)) is None:
+        if allocate(task, loose, start, steps, deadline.within(ALLOCATION_S)) is None:
             continue
         plan = shorter
-        allocated = allocate(task, goal, start, steps, min(ALLOCATION_S, deadline - time.perf_counter()))
+        allocated = allocate(task, goal, start, steps, deadline.within(ALLOCATION_S))
         if allocated is not None:
             return allocated
     return None

@@ -17,6 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from flexrr.deadline import Deadline, deadline_of
 from flexrr.lang.flatten import flatten
 from flexrr.lang.planfile import parse_plan_text
 from flexrr.lang.write import number_text, write_pddl_domain
@@ -82,7 +83,8 @@ class CommandPlanner:
             raise ValueError("a planner command needs {domain} and {problem} in it")
         self.template = template
 
-    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult:
+    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float | Deadline) -> PlanResult:
+        deadline = deadline_of(timeout_s)
         t0 = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix="flexrr-plan-") as tmp:
             directory = Path(tmp)
@@ -101,7 +103,7 @@ class CommandPlanner:
                     PlanStatus.UNSOLVABLE, (), self.name, detail=f"cannot run {words[0]}: {exc.strerror}"
                 )
             try:
-                out, err = proc.communicate(timeout=timeout_s)
+                out, err = proc.communicate(timeout=max(0.001, deadline.left()))
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.communicate()
@@ -145,7 +147,8 @@ class EnhspPlanner:
         self.params = params
         self.name = name
 
-    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult:
+    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float | Deadline) -> PlanResult:
+        deadline = deadline_of(timeout_s)
         missing = enhsp_available()
         if missing is not None:
             return PlanResult(PlanStatus.UNSOLVABLE, (), self.name, detail=missing)
@@ -169,7 +172,7 @@ class EnhspPlanner:
                 )
             options = {} if self.params is None else {"params": {"params": self.params}}
             with ups.OneshotPlanner(name="enhsp", **options) as planner:
-                result = planner.solve(problem, timeout=timeout_s)
+                result = planner.solve(problem, timeout=max(0.001, deadline.left()))
         elapsed = time.perf_counter() - t0
         if result.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY) and result.plan is not None:
             text = "\n".join(

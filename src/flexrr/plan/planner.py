@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
+from flexrr.deadline import Deadline, OutOfTime, deadline_of
 from flexrr.plan.allocate import plan_then_allocate
 from flexrr.plan.costs import Budgets, budgets
 from flexrr.plan.heuristic import NumericRelaxation, PlanningGoal, planning_goal
@@ -76,11 +77,11 @@ ALLOCATE_SHARE = 0.75
 _RELAXED: dict[int, RelaxedTask] = {}
 
 
-def relaxed_task(task: Task) -> RelaxedTask:
+def relaxed_task(task: Task, deadline: Deadline | None = None) -> RelaxedTask:
     """The planning view of ``task``, compiled once and cached while the task lives."""
     cached = _RELAXED.get(id(task))
     if cached is None or cached.task is not task:
-        cached = RelaxedTask(task)
+        cached = RelaxedTask(task, deadline)
         if len(_RELAXED) > 8:
             _RELAXED.clear()
         _RELAXED[id(task)] = cached
@@ -93,52 +94,62 @@ def plan(
     goal: Goal | None = None,
     *,
     search: str = "gbfs",
-    timeout_s: float = 60.0,
+    timeout_s: float | Deadline = 60.0,
     max_nodes: int | None = None,
     progress: Callable[[int, float], None] | None = None,
 ) -> PlanResult:
-    """Find a plan from ``state`` (default: the initial state) to ``goal`` (default: the task's goal)."""
+    """Find a plan from ``state`` (default: the initial state) to ``goal`` (default: the task's goal).
+
+    ``timeout_s`` is the budget in seconds from now, or the caller's
+    :class:`~flexrr.deadline.Deadline`; it covers the whole call, the
+    compilation of the planning view included.
+    """
     if search not in SEARCHES:
         raise ValueError(f"unknown search '{search}' (known: {', '.join(SEARCHES)})")
-    relaxed = relaxed_task(task)
-    start = task.init if state is None else state
-    target = planning_goal(relaxed, task.goal if goal is None else goal)
+    deadline = deadline_of(timeout_s)
+    t0 = time.perf_counter()
+    try:
+        return _plan(task, state, goal, search, deadline, max_nodes, progress)
+    except OutOfTime:
+        return PlanResult(PlanStatus.TIMEOUT, (), f"builtin-{search}", time_s=time.perf_counter() - t0)
+
+
+def _plan(
+    task: Task,
+    state: State | None,
+    goal: Goal | None,
+    search: str,
+    deadline: Deadline,
+    max_nodes: int | None,
+    progress: Callable[[int, float], None] | None,
+) -> PlanResult:
     wanted = task.goal if goal is None else goal
     if wanted.blocked:
         return PlanResult(
             PlanStatus.UNSOLVABLE, (), "builtin", detail=f"goal cannot hold: {wanted.blocked[0]}"
         )
+    deadline.check()
+    relaxed = relaxed_task(task, deadline)
+    start = task.init if state is None else state
+    target = planning_goal(relaxed, wanted)
     if search == "gbfs":
         spend = budgets(relaxed, target, start.values)
         if spend:
-            return _budgeted(task, relaxed, start, wanted, target, spend, timeout_s, max_nodes, progress)
-        result = _gbfs(relaxed, start, target, timeout_s, max_nodes, progress)
-    elif search == "wastar":
-        result = best_first(
-            relaxed,
-            start,
-            target,
-            NumericRelaxation(relaxed, target, "hff", consumption=False),
-            key=weighted(2.0),
-            lazy=False,
-            preferred=False,
-            timeout_s=timeout_s,
-            max_nodes=max_nodes,
-            progress=progress,
-        )
-    else:
-        result = best_first(
-            relaxed,
-            start,
-            target,
-            NumericRelaxation(relaxed, target, "hadd"),
-            key=weighted(1.0),
-            lazy=False,
-            preferred=False,
-            timeout_s=timeout_s,
-            max_nodes=max_nodes,
-            progress=progress,
-        )
+            return _budgeted(task, relaxed, start, wanted, target, spend, deadline, max_nodes, progress)
+        return _result(_gbfs(relaxed, start, target, deadline, max_nodes, progress), search)
+    weight, kind = (2.0, "hff") if search == "wastar" else (1.0, "hadd")
+    result = best_first(
+        relaxed,
+        start,
+        target,
+        NumericRelaxation(relaxed, target, kind),
+        key=weighted(weight),
+        lazy=False,
+        preferred=False,
+        deadline=deadline,
+        max_nodes=max_nodes,
+        progress=progress,
+    )
     return _result(result, search)
 
 
@@ -146,7 +157,7 @@ def _gbfs(
     relaxed: RelaxedTask,
     start: State,
     target: PlanningGoal,
-    timeout_s: float,
+    deadline: Deadline,
     max_nodes: int | None,
     progress: Callable[[int, float], None] | None,
 ) -> SearchResult:
@@ -162,7 +173,7 @@ def _gbfs(
         key=greedy,
         lazy=True,
         preferred=True,
-        timeout_s=timeout_s,
+        deadline=deadline,
         max_nodes=max_nodes,
         progress=progress,
         dominance=dominance,
@@ -176,14 +187,14 @@ def _budgeted(
     goal: Goal,
     target: PlanningGoal,
     spend: Budgets,
-    timeout_s: float,
+    deadline: Deadline,
     max_nodes: int | None,
     progress: Callable[[int, float], None] | None,
 ) -> PlanResult:
     """Complete search (short), plan-then-allocate, complete search (the rest): see the module's docstring."""
     t0 = time.perf_counter()
-    deadline = t0 + timeout_s
-    probe = _gbfs(relaxed, start, target, min(PROBE_S, PROBE_SHARE * timeout_s), max_nodes, progress)
+    probe_s = min(PROBE_S, PROBE_SHARE * deadline.left())
+    probe = _gbfs(relaxed, start, target, deadline.within(probe_s), max_nodes, progress)
     if probe.status is not SearchStatus.TIMEOUT:
         return _result(probe, "gbfs")
     outcome = plan_then_allocate(
@@ -193,7 +204,7 @@ def _budgeted(
         goal,
         target,
         spend,
-        t0 + ALLOCATE_SHARE * timeout_s,
+        deadline.share(ALLOCATE_SHARE),
         progress,
         max_nodes=nodes_left(max_nodes, probe.expanded),
     )
@@ -207,7 +218,7 @@ def _budgeted(
             PlanStatus.SOLVED, outcome.plan, "builtin-gbfs", *work, time.perf_counter() - t0, outcome.detail
         )
     left = nodes_left(max_nodes, probe.expanded + outcome.expanded)
-    rest = _gbfs(relaxed, start, target, max(0.0, deadline - time.perf_counter()), left, progress)
+    rest = _gbfs(relaxed, start, target, deadline, left, progress)
     result = _result(rest, "gbfs")
     return PlanResult(
         result.status,

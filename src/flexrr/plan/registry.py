@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol
 
+from flexrr.deadline import Deadline
 from flexrr.plan.external import CommandPlanner, EnhspPlanner
 from flexrr.plan.planner import PlanResult, plan
 from flexrr.task.task import Goal, State, Task
@@ -13,11 +14,11 @@ Progress = Callable[[int, float], None]
 
 
 class Planner(Protocol):
-    """Find a plan from ``state`` to ``goal`` within ``timeout_s``."""
+    """Find a plan from ``state`` to ``goal`` within ``timeout_s`` (seconds, or a :class:`Deadline`)."""
 
     name: str
 
-    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult: ...
+    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float | Deadline) -> PlanResult: ...
 
 
 class BuiltinPlanner:
@@ -28,7 +29,7 @@ class BuiltinPlanner:
         self.progress = progress
         self.name = f"builtin-{search}"
 
-    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float) -> PlanResult:
+    def solve(self, task: Task, state: State, goal: Goal, timeout_s: float | Deadline) -> PlanResult:
         return plan(task, state, goal, search=self.search, timeout_s=timeout_s, progress=self.progress)
 
 

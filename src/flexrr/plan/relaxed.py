@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from flexrr.deadline import Deadline
 from flexrr.task import expr as x
 from flexrr.task.task import GroundAction, GroundModality, Task
 
@@ -57,7 +58,9 @@ class Operator:
 class RelaxedTask:
     """Operators of a task and the static data its heuristics use, compiled once per task."""
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, deadline: Deadline | None = None) -> None:
+        """Compile ``task``; with a ``deadline``, :class:`~flexrr.deadline.OutOfTime` once it has passed."""
+        clock = deadline if deadline is not None else Deadline.none()
         self.task = task
         self.forms: list[Form] = []
         self.form_ids: dict[tuple[object, bool], int] = {}
@@ -69,6 +72,9 @@ class RelaxedTask:
                 if modality.blocked:
                     continue
                 self.operators.append(self._operator(len(self.operators), action, modality))
+                if (len(self.operators) & 63) == 0:
+                    clock.check()
+        clock.check()
         nfl = len(task.fluents)
         self.can_increase = [False] * nfl
         self.can_decrease = [False] * nfl
@@ -106,6 +112,7 @@ class RelaxedTask:
                 )
             )
         self.groups = len(groups)
+        clock.check()
         # operators by the fluents they increment by a constant, or change otherwise
         self.increments_of: dict[int, list[tuple[Operator, float]]] = {}
         self.complex_of: dict[int, list[Operator]] = {}

@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
+from flexrr.deadline import Deadline
 from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal, form_need
 from flexrr.plan.relaxed import Operator, RelaxedTask
 from flexrr.task import expr as x
@@ -251,7 +252,7 @@ def best_first(
     key: Key = greedy,
     lazy: bool = True,
     preferred: bool = True,
-    timeout_s: float = 60.0,
+    deadline: Deadline | None = None,
     max_nodes: int | None = None,
     progress: Callable[[int, float], None] | None = None,
     costs: Sequence[float] | None = None,
@@ -286,7 +287,7 @@ def best_first(
     of the other.
     """
     t0 = time.perf_counter()
-    deadline = t0 + timeout_s
+    clock = deadline if deadline is not None else Deadline.none()
     tol = relaxed.task.tolerance
     hs: list[Heuristic] = list(heuristics) if isinstance(heuristics, Sequence) else [heuristics]
     up, down = relaxed.directions(start.values)
@@ -385,7 +386,7 @@ def best_first(
                 break
             if max_nodes is not None and expanded >= max_nodes:
                 raise _Budget
-            if (expanded & 63) == 0 and time.perf_counter() > deadline:
+            if clock.expired():  # every expansion: one evaluation may take tens of ms on large tasks
                 raise _Budget
             _, _, _, g, state = heapq.heappop(open_lists[which])
             state_key = key_of(state)
@@ -435,6 +436,8 @@ def best_first(
                 if lazy:
                     values = [e.h for e in evaluations]
                 else:
+                    if clock.expired():
+                        raise _Budget
                     child_evals = evaluate(child)
                     evaluated += 1
                     if any(e.h == math.inf for e in child_evals):

@@ -13,10 +13,11 @@ import multiprocessing as mp
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from queue import Empty
 from typing import Any
 
+from flexrr.deadline import Deadline, OutOfTime, deadline_of
 from flexrr.recon.backends import DEFAULT_BACKEND, Backend, registry
 from flexrr.recon.dmap import Dmap, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Objective, ReconResult, Request
@@ -51,13 +52,13 @@ def _portfolio(instance: DmapInstance, request: Request, names: tuple[str, ...])
     The solvers' modules are imported before forking, so that no worker pays
     for importing z3 or HiGHS on its own.
     """
-    deadline = time.monotonic() + request.timeout_s
+    deadline = request.deadline
     _preload(names)
     ctx = mp.get_context("fork")
     queue: Any = ctx.Queue()
     procs = []
     # the workers stop a little early, so that their answers are in before the portfolio's budget ends
-    inner = replace(request, timeout_s=max(0.0, 0.95 * (deadline - time.monotonic()) - 0.02))
+    inner = replace(request, deadline=deadline.within(0.95 * deadline.left() - 0.02))
     for name in names:
         proc = ctx.Process(target=_worker, args=(name, instance, inner, queue), daemon=True)
         proc.start()
@@ -66,9 +67,9 @@ def _portfolio(instance: DmapInstance, request: Request, names: tuple[str, ...])
     pending = len(procs)
     wants_optimum = request.minimal_change or request.objective is not None
     try:
-        while pending and time.monotonic() < deadline:
+        while pending and not deadline.expired():
             try:
-                answer, name = queue.get(timeout=max(0.01, deadline - time.monotonic()))
+                answer, name = queue.get(timeout=max(0.001, deadline.left()))
             except Empty:
                 break
             pending -= 1
@@ -213,7 +214,7 @@ def _with_reserve(
     state: State,
     factors: Sequence[float],
     *,
-    deadline: float,
+    deadline: Deadline,
     backend: str | Backend,
     minimal_change: bool,
     objective: tuple[str, x.NumExpr, str] | None,
@@ -232,8 +233,7 @@ def _with_reserve(
     for level in (level for level in RESERVE_LEVELS if level > kept):
         tight = reserve_task(task, trace, [f * level for f in factors])
         assert tight is not None  # the plan keeps less than this level, so there is a reserve
-        left = deadline - time.perf_counter()
-        if left <= 0:
+        if deadline.expired():
             return None
         spared = reconfigure(
             tight,
@@ -241,7 +241,7 @@ def _with_reserve(
             step,
             state,
             backend=backend,
-            timeout_s=left,
+            timeout_s=deadline,
             minimal_change=minimal_change,
             objective=objective,
             most_slack=most_slack,
@@ -265,15 +265,14 @@ def _most_slack(
     state: State,
     answer: BackendAnswer,
     changed: int,
-    deadline: float,
+    deadline: Deadline,
 ) -> tuple[Plan, BackendAnswer] | None:
     """The reconfiguration with at most ``changed`` changes that leaves the goals the most room, if found in time."""
     expression = slack_objective(task, final, state)
-    left = deadline - time.perf_counter()
-    if expression is None or left <= 0 or answer.assignment is None:
+    if expression is None or deadline.expired() or answer.assignment is None:
         return None
     request = Request(
-        timeout_s=left,
+        deadline=deadline,
         minimal_change=False,
         objective=objective_over(instance, task, "minimize", expression, "slack"),
         start=answer.assignment,
@@ -301,7 +300,7 @@ def reconfigure(
     state: State,
     *,
     backend: str | Backend = DEFAULT_BACKEND,
-    timeout_s: float = 30.0,
+    timeout_s: float | Deadline = 30.0,
     minimal_change: bool = True,
     objective: tuple[str, x.NumExpr, str] | None = None,
     dmap: Dmap | None = None,
@@ -325,8 +324,44 @@ def reconfigure(
     is none, one that meets the goals as they are. With a reserve, a *valid*
     plan that keeps less of it than it could is reconfigured too
     (``RECONFIGURED``); ``ALREADY_VALID`` when no reconfiguration keeps
-    more.
+    more. ``timeout_s`` (seconds from now, or the caller's
+    :class:`~flexrr.deadline.Deadline`) covers the whole call: prediction,
+    model building, solving and the simulator's check; ``TIMEOUT`` when it
+    passes first.
     """
+    deadline = deadline_of(timeout_s)
+    call = _Call(task, plan, step, state, backend, minimal_change, objective, dmap, most_slack, reserve)
+    try:
+        return _reconfigure(call, deadline)
+    except OutOfTime:
+        name = backend if isinstance(backend, str) else backend.name
+        return ReconResult(Answer.TIMEOUT, None, name, detail="the budget ran out before an answer")
+
+
+@dataclass(frozen=True, slots=True)
+class _Call:
+    """The arguments of one :func:`reconfigure` call."""
+
+    task: Task
+    plan: Plan
+    step: int
+    state: State
+    backend: str | Backend
+    minimal_change: bool
+    objective: tuple[str, x.NumExpr, str] | None
+    dmap: Dmap | None
+    most_slack: bool
+    reserve: float | Sequence[float]
+
+
+def _reconfigure(call: _Call, deadline: Deadline) -> ReconResult:
+    task, plan, step, state, backend = call.task, call.plan, call.step, call.state, call.backend
+    minimal_change, objective, most_slack, reserve = (
+        call.minimal_change,
+        call.objective,
+        call.most_slack,
+        call.reserve,
+    )
     wall0, cpu0 = time.perf_counter(), _cpu()
     backend_name = backend if isinstance(backend, str) else backend.name
     prediction = predict(task, plan, state, step)
@@ -339,7 +374,7 @@ def reconfigure(
             step,
             state,
             factors,
-            deadline=wall0 + timeout_s,
+            deadline=deadline,
             backend=backend,
             minimal_change=minimal_change,
             objective=objective,
@@ -352,11 +387,12 @@ def reconfigure(
     if prediction.status is Status.INVALID:
         detail = prediction.failure.describe() if prediction.failure else ""
         return ReconResult(Answer.INVALID, None, backend_name, detail=detail)
-    model = dmap if dmap is not None else Dmap(task, plan)
+    deadline.check()
+    model = call.dmap if call.dmap is not None else Dmap(task, plan)
     instance = model.at(step, state)
     # the budget covers the whole call: what the prediction and the model's update took is spent
-    left = max(0.0, timeout_s - (time.perf_counter() - wall0))
-    request = Request(timeout_s=left, minimal_change=minimal_change)
+    deadline.check()
+    request = Request(deadline=deadline, minimal_change=minimal_change)
     if objective is not None:
         direction, expression, text = objective
         request = replace(request, objective=objective_over(instance, task, direction, expression, text))
@@ -381,9 +417,7 @@ def reconfigure(
         return ReconResult(Answer.UNSUPPORTED, None, used, detail=detail, stats=stats)
     changed = _changes(plan, new_plan, step)
     if most_slack and minimal_change and objective is None and answer.optimal:
-        roomier = _most_slack(
-            task, plan, instance, check.final_state, state, answer, changed, wall0 + timeout_s
-        )
+        roomier = _most_slack(task, plan, instance, check.final_state, state, answer, changed, deadline)
         if roomier is not None:
             new_plan, answer = roomier
             used = f"{used}+milp"

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 
+from flexrr.deadline import Deadline
 from flexrr.task import expr as x
 from flexrr.task.plan import Plan
 
@@ -33,7 +34,7 @@ class Objective:
 
 @dataclass(frozen=True, slots=True)
 class Request:
-    """What a backend is asked: within ``timeout_s``, any / fewest-changes / optimal assignment.
+    """What a backend is asked: by ``deadline``, any / fewest-changes / optimal assignment.
 
     ``start`` is an assignment known to be valid (choice indices per remaining
     step), which a backend may start from (a MILP start, a first incumbent).
@@ -41,7 +42,7 @@ class Request:
     backend reads it: the slack tie-break of :func:`~flexrr.recon.reconfigure.reconfigure`).
     """
 
-    timeout_s: float = 30.0
+    deadline: Deadline = field(default_factory=lambda: Deadline.after(30.0))
     minimal_change: bool = True
     objective: Objective | None = None
     start: tuple[int, ...] | None = None

@@ -18,6 +18,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from itertools import product
 
+from flexrr.deadline import Deadline
 from flexrr.lang import model as m
 from flexrr.lang.write import atom_text, condition_text, effect_text, fluent_text
 from flexrr.task import expr as x
@@ -357,8 +358,18 @@ def _context(domain: m.Domain, problem: m.Problem) -> _Context:
     )
 
 
-def ground(domain: m.Domain, problem: m.Problem, *, tolerance: float = DEFAULT_TOLERANCE) -> Task:
-    """Ground ``problem`` into a task with the reachable ground actions only."""
+def ground(
+    domain: m.Domain,
+    problem: m.Problem,
+    *,
+    tolerance: float = DEFAULT_TOLERANCE,
+    deadline: Deadline | None = None,
+) -> Task:
+    """Ground ``problem`` into a task with the reachable ground actions only.
+
+    With a ``deadline``, raises :class:`~flexrr.deadline.OutOfTime` once it has passed.
+    """
+    clock = deadline if deadline is not None else Deadline.none()
     ctx = _context(domain, problem)
     facts = _Facts()
     for a in problem.init_atoms:
@@ -381,6 +392,8 @@ def ground(domain: m.Domain, problem: m.Problem, *, tolerance: float = DEFAULT_T
                 if key in seen:
                     continue
                 seen.add(key)
+                if (len(seen) & 15) == 0:
+                    clock.check()
                 ga = ctx.action(join.action, args, strict=True, tol=tolerance)
                 if ga is None:
                     continue
@@ -388,6 +401,7 @@ def ground(domain: m.Domain, problem: m.Problem, *, tolerance: float = DEFAULT_T
                 binding = {p.name: v for p, v in zip(join.action.parameters, args, strict=True)}
                 for atom in join.action.add:
                     new_atoms.append((atom.predicate, ctx.bind(atom.args, binding)))
+        clock.check()
         fresh = {pred for pred, args in new_atoms if facts.add(pred, args)}
         if not fresh:
             break

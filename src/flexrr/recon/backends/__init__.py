@@ -13,7 +13,7 @@ from flexrr.recon.result import BackendAnswer, Request
 
 
 class Backend(Protocol):
-    """Solve a DMAP instance within ``request.timeout_s`` (to within 10 %)."""
+    """Solve a DMAP instance by ``request.deadline`` (to within 10 %)."""
 
     name: str
 

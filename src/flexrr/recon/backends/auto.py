@@ -22,7 +22,6 @@ An objective (§7.4) goes to the MILP first: the search proves optima slowly.
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 
 from flexrr.recon.backends.milp import MilpBackend
@@ -59,23 +58,21 @@ class AutoBackend:
             return BackendAnswer(
                 Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
             )
-        deadline = time.perf_counter() + request.timeout_s
+        deadline = request.deadline
         first: BackendAnswer | None = None
         if request.objective is None:
             first = SearchBackend(node_limit=self.search_nodes).solve(instance, request)
             if definitive(first, request):
                 return _tagged(first, "search")
         found = first if first is not None and first.status is Answer.RECONFIGURED else None
-        left = deadline - time.perf_counter()
-        if left <= 0:
+        if deadline.expired():
             return _tagged(found, "search") if found else BackendAnswer(Answer.TIMEOUT, detail="budget spent")
         start = found.assignment if found else None
         nodes = first.nodes if first is not None else 0
-        second = MilpBackend().solve(instance, replace(request, timeout_s=left, start=start))
+        second = MilpBackend().solve(instance, replace(request, start=start))
         if second.status is not Answer.UNSUPPORTED:
             if second.status is Answer.TIMEOUT and found is not None:
                 return _tagged(found, "search", 0)
             return _tagged(second, "milp", nodes)
-        left = deadline - time.perf_counter()
-        third = SearchBackend().solve(instance, replace(request, timeout_s=max(0.0, left)))
+        third = SearchBackend().solve(instance, request)
         return _tagged(third, "search", nodes)

@@ -34,12 +34,12 @@ from __future__ import annotations
 import math
 import os
 import sys
-import time
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from flexrr.deadline import Deadline
 from flexrr.recon.dmap import STRICT_MARGIN, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 from flexrr.task import expr as x
@@ -78,7 +78,7 @@ class MilpBackend:
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
             )
-        deadline = time.perf_counter() + request.timeout_s
+        deadline = request.deadline
         try:
             model = _build(instance, request)
         except _Unsupported as exc:
@@ -331,7 +331,7 @@ def _highs() -> Any:
 
 
 class _Solver:
-    def __init__(self, inst: DmapInstance, request: Request, model: _Model, deadline: float) -> None:
+    def __init__(self, inst: DmapInstance, request: Request, model: _Model, deadline: Deadline) -> None:
         import highspy
         import numpy as np
 
@@ -448,7 +448,7 @@ class _Solver:
         """Solve; re-check the assignment by simulation and cut it off if only tolerances made it feasible."""
         hs, h = self.hs, self.h
         while True:
-            left = self.deadline - time.perf_counter()
+            left = self.deadline.left()
             if left <= 0:
                 return BackendAnswer(Answer.TIMEOUT, detail="time limit reached before solving")
             h.setOptionValue("time_limit", left)

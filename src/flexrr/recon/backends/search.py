@@ -29,7 +29,6 @@ from __future__ import annotations
 import bisect
 import math
 import sys
-import time
 from collections.abc import Sequence
 
 from flexrr.recon.dmap import Choice, DmapInstance
@@ -221,7 +220,7 @@ class _Search:
         self.request = request
         self.node_limit = node_limit if node_limit is not None else sys.maxsize
         self.tol = inst.tolerance
-        self.deadline = time.perf_counter() + request.timeout_s
+        self.deadline = request.deadline
         self.nodes = 0
         layers = _layers(inst)
         self.bounds = [
@@ -315,7 +314,7 @@ class _Search:
 
     def dfs(self, k: int, values: tuple[float, ...], changes: int) -> None:
         self.nodes += 1
-        if self.nodes > self.node_limit or (self.nodes & 255 == 0 and time.perf_counter() > self.deadline):
+        if self.nodes > self.node_limit or (self.nodes & 255 == 0 and self.deadline.expired()):
             raise _Timeout
         inst = self.inst
         if k == inst.steps:

@@ -13,10 +13,10 @@ that an exact answer also passes the float simulation.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from typing import Any
 
+from flexrr.deadline import Deadline, OutOfTime
 from flexrr.recon.dmap import STRICT_MARGIN, Condition, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 from flexrr.task import expr as x
@@ -71,15 +71,6 @@ def _comparison(z3: Any, c: Condition, layer: Sequence[Any], tol: float) -> Any:
     return e == 0
 
 
-class _OutOfTime(Exception):
-    pass
-
-
-def _ms_left(deadline: float) -> int:
-    """Milliseconds until ``deadline``, at least 1 (z3's timeouts are in ms; 0 would mean none)."""
-    return max(1, int((deadline - time.perf_counter()) * 1000))
-
-
 class SmtBackend:
     name = "smt"
 
@@ -98,7 +89,7 @@ class SmtBackend:
             if request.objective is None:
                 return self._fewest(z3, instance, request)
             return self._optimise(z3, instance, request)
-        except _OutOfTime:
+        except OutOfTime:
             return BackendAnswer(Answer.TIMEOUT, detail="the budget ran out while building the encoding")
 
     def _fewest(self, z3: Any, inst: DmapInstance, request: Request) -> BackendAnswer:
@@ -109,17 +100,16 @@ class SmtBackend:
         ``Optimize`` on the same encoding is 10-100x slower on the §7.3 suites.)
         """
         ctx = z3.main_ctx()
-        deadline = time.perf_counter() + request.timeout_s
+        deadline = request.deadline
         solver = z3.Solver(ctx=ctx)
         mods, _, _ = self._encode(z3, ctx, inst, solver, track=False, deadline=deadline)
         changes = _changes(z3, ctx, mods, inst.current)
         best: tuple[int, ...] | None = None
         while True:
-            left_ms = int((deadline - time.perf_counter()) * 1000)
-            if left_ms <= 0:
+            if deadline.expired():
                 result = z3.unknown
             else:
-                solver.set("timeout", left_ms)
+                solver.set("timeout", deadline.ms_left())
                 result = solver.check()
             if result == z3.sat:
                 model = solver.model()
@@ -134,9 +124,8 @@ class SmtBackend:
             if result == z3.unsat:
                 if best is not None:
                     return BackendAnswer(Answer.RECONFIGURED, best, True, detail="fewest changes proven")
-                timeout_ms = _ms_left(deadline)
                 return BackendAnswer(
-                    Answer.INFEASIBLE, conflict=self._core(z3, inst, timeout_ms), detail="unsat"
+                    Answer.INFEASIBLE, conflict=self._core(z3, inst, deadline), detail="unsat"
                 )
             if best is not None:
                 return BackendAnswer(Answer.RECONFIGURED, best, False, detail="budget ran out")
@@ -146,11 +135,10 @@ class SmtBackend:
         """The objective's optimum, then the fewest changes, with z3's ``Optimize`` (lexicographic)."""
         assert request.objective is not None
         ctx = z3.main_ctx()
-        deadline = time.perf_counter() + request.timeout_s
+        deadline = request.deadline
         solver = z3.Optimize(ctx=ctx)
         mods, _, final = self._encode(z3, ctx, inst, solver, track=False, deadline=deadline)
-        timeout_ms = _ms_left(deadline)
-        solver.set("timeout", timeout_ms)
+        solver.set("timeout", deadline.ms_left())
         objective = _expr(z3, request.objective.expr, final)
         if request.objective.direction == "minimize":
             solver.minimize(objective)
@@ -167,14 +155,13 @@ class SmtBackend:
             value = float(v.as_fraction()) if z3.is_rational_value(v) else float(v.as_decimal(12).rstrip("?"))
             return BackendAnswer(Answer.RECONFIGURED, assignment, True, value)
         if result == z3.unsat:
-            left_ms = _ms_left(deadline)
-            return BackendAnswer(Answer.INFEASIBLE, conflict=self._core(z3, inst, left_ms), detail="unsat")
+            return BackendAnswer(Answer.INFEASIBLE, conflict=self._core(z3, inst, deadline), detail="unsat")
         return BackendAnswer(Answer.TIMEOUT, detail=str(solver.reason_unknown()))
 
     def _encode(
-        self, z3: Any, ctx: Any, inst: DmapInstance, solver: Any, track: bool, deadline: float = math.inf
+        self, z3: Any, ctx: Any, inst: DmapInstance, solver: Any, track: bool, deadline: Deadline
     ) -> tuple[list[Any], dict[str, str], list[Any]]:
-        """Assert the DMAP into ``solver``; raises _OutOfTime if building it outlasts ``deadline``."""
+        """Assert the DMAP into ``solver``; raises OutOfTime if building it outlasts ``deadline``."""
         tol = inst.tolerance
         layer: list[Any] = [_num(z3, v) for v in inst.initial]
         mods: list[Any] = []
@@ -189,8 +176,7 @@ class SmtBackend:
                 solver.add(constraint)
 
         for k, options in enumerate(inst.choices):
-            if time.perf_counter() > deadline:
-                raise _OutOfTime
+            deadline.check()
             step = inst.start + k
             m = z3.Int(f"m{step}", ctx) if len(options) > 1 else None
             if m is not None:
@@ -219,20 +205,21 @@ class SmtBackend:
             add(_comparison(z3, cond, layer, tol), f"goal: {cond.text}")
         return mods, tracked, layer
 
-    def _core(self, z3: Any, inst: DmapInstance, timeout_ms: int) -> tuple[str, ...]:
+    def _core(self, z3: Any, inst: DmapInstance, deadline: Deadline) -> tuple[str, ...]:
         """Re-solve with tracked constraints and name the ones in an (approximately minimal) unsat core.
 
-        Within ``timeout_ms``; none are named if that is not enough.
+        By ``deadline``; none are named if that is not enough.
         """
         ctx = z3.main_ctx()
-        deadline = time.perf_counter() + timeout_ms / 1000
         solver = z3.Solver(ctx=ctx)
         solver.set("core.minimize", True)
         try:
             _, tracked, _ = self._encode(z3, ctx, inst, solver, track=True, deadline=deadline)
-        except _OutOfTime:
+        except OutOfTime:
             return ()
-        solver.set("timeout", _ms_left(deadline))
+        if deadline.expired():
+            return ()
+        solver.set("timeout", deadline.ms_left())
         if solver.check() != z3.unsat:
             return ()
         return tuple(sorted(tracked[str(b)] for b in solver.unsat_core()))

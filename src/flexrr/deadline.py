@@ -1,0 +1,137 @@
+"""Time budgets: one :class:`Deadline`, started when a command or a library call starts, passed down.
+
+A budget covers the whole answer — loading, grounding, model building,
+search, checking. The CLI creates the deadline as the command starts and
+hands it to every phase; a library call (:func:`flexrr.plan.planner.plan`,
+:func:`flexrr.recon.reconfigure.reconfigure`) creates one from its
+``timeout_s`` unless it is given one. Phases that loop check
+:meth:`Deadline.check` often (it raises :class:`OutOfTime`); solvers are
+given :meth:`Deadline.left`. The entry points turn :class:`OutOfTime` into
+their ``timeout`` answer.
+
+:func:`budget` is the one check of a budget given by a user: a positive,
+finite number of seconds (NaN, zero, negative or infinite budgets are usage
+errors).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+from flexrr.errors import UsageError
+
+Clock = Callable[[], float]
+
+
+class OutOfTime(Exception):
+    """The deadline passed before the answer was complete."""
+
+
+def budget(value: float, name: str = "--timeout") -> float:
+    """``value`` if it is a usable budget in seconds, else a :class:`UsageError` naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise UsageError(f"{name} must be a number of seconds")
+    if not math.isfinite(value) or value <= 0:
+        raise UsageError(f"{name} must be a positive, finite number of seconds (got {value!r})")
+    return float(value)
+
+
+def seconds(text: str) -> float:
+    """An argparse ``type`` for a budget: a positive, finite number of seconds (else exit 2 with usage)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text[:40]!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(
+            f"a budget must be a positive, finite number of seconds, not {text[:40]!r}"
+        )
+    return value
+
+
+@dataclass(frozen=True, slots=True)
+class Deadline:
+    """A point in time on ``clock`` (monotonic seconds) by which an answer is due."""
+
+    at: float
+    clock: Clock = field(default=time.perf_counter, compare=False)
+
+    @classmethod
+    def after(cls, seconds: float, clock: Clock = time.perf_counter) -> Deadline:
+        """The deadline ``seconds`` from now (``math.inf``: none)."""
+        if math.isnan(seconds):
+            raise ValueError("a budget cannot be NaN")
+        return cls(clock() + max(0.0, seconds), clock)
+
+    @classmethod
+    def none(cls) -> Deadline:
+        return cls(math.inf)
+
+    def left(self) -> float:
+        """Seconds until the deadline, never negative."""
+        return max(0.0, self.at - self.clock())
+
+    def expired(self) -> bool:
+        return self.clock() >= self.at
+
+    def check(self) -> None:
+        """Raise :class:`OutOfTime` when the deadline has passed."""
+        if self.clock() >= self.at:
+            raise OutOfTime
+
+    def within(self, seconds: float) -> Deadline:
+        """The earlier of this deadline and ``seconds`` from now (a phase's share of the budget)."""
+        return Deadline(min(self.at, self.clock() + max(0.0, seconds)), self.clock)
+
+    def share(self, fraction: float) -> Deadline:
+        """The point ``fraction`` of the time left from now (0 < fraction <= 1)."""
+        now = self.clock()
+        if math.isinf(self.at):
+            return self
+        return Deadline(now + fraction * max(0.0, self.at - now), self.clock)
+
+    def ms_left(self) -> int:
+        """Whole milliseconds left, at least 1 (solvers' timeouts in ms take 0 as "none")."""
+        left = self.left()
+        return 2**31 - 1 if math.isinf(left) else max(1, min(2**31 - 1, int(left * 1000)))
+
+
+def deadline_of(timeout: float | Deadline) -> Deadline:
+    """The deadline of a library call: the caller's, or ``timeout`` seconds from now."""
+    return timeout if isinstance(timeout, Deadline) else Deadline.after(timeout)
+
+
+@contextmanager
+def alarm(deadline: Deadline, grace_s: float = 0.0) -> Iterator[None]:
+    """Raise :class:`OutOfTime` in the main thread when ``deadline`` (+ ``grace_s``) passes.
+
+    The backstop of a command's budget for what cannot check the clock itself
+    (the Lark parser reading one large file); a no-op off the main thread, for
+    an infinite deadline, or where ``setitimer`` does not exist.
+    """
+    usable = (
+        hasattr(signal, "setitimer")
+        and threading.current_thread() is threading.main_thread()
+        and math.isfinite(deadline.at)
+    )
+    if not usable:
+        yield
+        return
+
+    def ring(signum: int, frame: object) -> None:
+        raise OutOfTime
+
+    previous = signal.signal(signal.SIGALRM, ring)
+    signal.setitimer(signal.ITIMER_REAL, max(1e-4, deadline.left() + grace_s))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
