@@ -215,6 +215,8 @@ def plan_then_allocate(
 
     ``max_nodes`` bounds the expansions of all the searches together.
     """
+    if deadline.left() <= 0.05:
+        return Outcome(None, 0, 0, 0, "no time left for a skeleton")
     skeleton = skeleton_goal(relaxed, target, spend)
     loose = Goal(frozenset(skeleton.atoms), frozenset(skeleton.neg_atoms), skeleton.conditions)
     key = skeleton_key(relaxed, skeleton, spend)

@@ -134,9 +134,13 @@ def _plan(
     target = planning_goal(relaxed, wanted)
     if search == "gbfs":
         spend = budgets(relaxed, target, start.values)
+        deadline.check()
+        dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target))
+        deadline.check()
+        complete = _Complete(relaxed, target, dominance, progress)
         if spend:
-            return _budgeted(task, relaxed, start, wanted, target, spend, deadline, max_nodes, progress)
-        return _result(_gbfs(relaxed, start, target, deadline, max_nodes, progress), search)
+            return _budgeted(task, complete, start, wanted, spend, deadline, max_nodes)
+        return _result(complete.search(start, deadline, max_nodes), search)
     weight, kind = (2.0, "hff") if search == "wastar" else (1.0, "hadd")
     result = best_first(
         relaxed,
@@ -153,61 +157,61 @@ def _plan(
     return _result(result, search)
 
 
-def _gbfs(
-    relaxed: RelaxedTask,
-    start: State,
-    target: PlanningGoal,
-    deadline: Deadline,
-    max_nodes: int | None,
-    progress: Callable[[int, float], None] | None,
-) -> SearchResult:
+@dataclass(frozen=True, slots=True)
+class _Complete:
     """The complete greedy search: lazy GBFS on h_FF with helpful actions, and sound numeric dominance."""
-    # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
-    # solves fewer problems within 60 s than plain h_FF, so it is not the default
-    dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target))
-    return best_first(
-        relaxed,
-        start,
-        target,
-        [NumericRelaxation(relaxed, target, "hff", consumption=False)],
-        key=greedy,
-        lazy=True,
-        preferred=True,
-        deadline=deadline,
-        max_nodes=max_nodes,
-        progress=progress,
-        dominance=dominance,
-    )
+
+    relaxed: RelaxedTask
+    target: PlanningGoal
+    dominance: list[tuple[int, float]]
+    progress: Callable[[int, float], None] | None
+
+    def search(self, start: State, deadline: Deadline, max_nodes: int | None) -> SearchResult:
+        # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
+        # solves fewer problems within 60 s than plain h_FF, so it is not the default
+        return best_first(
+            self.relaxed,
+            start,
+            self.target,
+            [NumericRelaxation(self.relaxed, self.target, "hff", consumption=False)],
+            key=greedy,
+            lazy=True,
+            preferred=True,
+            deadline=deadline,
+            max_nodes=max_nodes,
+            progress=self.progress,
+            dominance=self.dominance,
+        )
 
 
 def _budgeted(
     task: Task,
-    relaxed: RelaxedTask,
+    complete: _Complete,
     start: State,
     goal: Goal,
-    target: PlanningGoal,
     spend: Budgets,
     deadline: Deadline,
     max_nodes: int | None,
-    progress: Callable[[int, float], None] | None,
 ) -> PlanResult:
     """Complete search (short), plan-then-allocate, complete search (the rest): see the module's docstring."""
     t0 = time.perf_counter()
     probe_s = min(PROBE_S, PROBE_SHARE * deadline.left())
-    probe = _gbfs(relaxed, start, target, deadline.within(probe_s), max_nodes, progress)
+    probe = complete.search(start, deadline.within(probe_s), max_nodes)
     if probe.status is not SearchStatus.TIMEOUT:
         return _result(probe, "gbfs")
+    deadline.check()
     outcome = plan_then_allocate(
         task,
-        relaxed,
+        complete.relaxed,
         start,
         goal,
-        target,
+        complete.target,
         spend,
         deadline.share(ALLOCATE_SHARE),
-        progress,
+        complete.progress,
         max_nodes=nodes_left(max_nodes, probe.expanded),
     )
+    deadline.check()
     work = (
         probe.expanded + outcome.expanded,
         probe.generated + outcome.generated,
@@ -218,7 +222,7 @@ def _budgeted(
             PlanStatus.SOLVED, outcome.plan, "builtin-gbfs", *work, time.perf_counter() - t0, outcome.detail
         )
     left = nodes_left(max_nodes, probe.expanded + outcome.expanded)
-    rest = _gbfs(relaxed, start, target, deadline, left, progress)
+    rest = complete.search(start, deadline, left)
     result = _result(rest, "gbfs")
     return PlanResult(
         result.status,

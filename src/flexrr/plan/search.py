@@ -288,6 +288,8 @@ def best_first(
     """
     t0 = time.perf_counter()
     clock = deadline if deadline is not None else Deadline.none()
+    if clock.expired():
+        return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
     tol = relaxed.task.tolerance
     hs: list[Heuristic] = list(heuristics) if isinstance(heuristics, Sequence) else [heuristics]
     up, down = relaxed.directions(start.values)
