@@ -1,0 +1,226 @@
+"""Time budgets hold end to end (issue #16): one Deadline from the command's start, checked in every phase.
+
+No test asserts a tight wall-clock bound: the clock is counted or faked, and
+the few wall-clock checks leave seconds of room.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+
+from conftest import run_cli, run_json
+from flexrr.deadline import Deadline, OutOfTime, alarm, budget
+from flexrr.errors import UsageError
+from flexrr.plan.planner import PlanStatus, plan
+from flexrr.plan.relaxed import RelaxedTask
+from flexrr.recon.backends import BACKEND_NAMES
+from flexrr.recon.reconfigure import reconfigure
+from flexrr.recon.result import Answer
+from flexrr.task.ground import ground
+from recon_cases import generated_case
+
+
+class Ticks:
+    """A fake clock: every reading advances it by ``step`` seconds, and the readings are counted."""
+
+    def __init__(self, step: float = 1.0) -> None:
+        self.now = 0.0
+        self.step = step
+        self.reads = 0
+
+    def __call__(self) -> float:
+        self.reads += 1
+        self.now += self.step
+        return self.now
+
+
+# ---------------------------------------------------------------- the Deadline type
+
+
+def test_deadline_counts_down_on_its_clock() -> None:
+    clock = Ticks(1.0)
+    d = Deadline.after(10.0, clock)  # read 1: now 1, due at 11
+    assert d.at == 11.0
+    assert d.left() == 9.0  # read 2: now 2
+    assert not d.expired()
+    assert d.within(2.0).at == 6.0  # now 4 + 2
+    assert d.within(100.0).at == 11.0  # now 5; never later than the deadline itself
+    assert d.share(0.5).at == 8.5  # now 6, half of the 5 s left
+    assert d.ms_left() == 4000  # now 7
+    for _ in range(5):
+        clock()
+    assert d.expired() and d.left() == 0.0
+    with pytest.raises(OutOfTime):
+        d.check()
+
+
+def test_no_deadline_never_expires() -> None:
+    d = Deadline.none()
+    assert not d.expired() and d.left() == math.inf and d.ms_left() == 2**31 - 1
+    d.check()
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf, -1.0, 0.0])
+def test_budgets_must_be_positive_and_finite(value: float) -> None:
+    with pytest.raises(UsageError):
+        budget(value, "--timeout")
+    assert budget(0.25) == 0.25
+
+
+def test_a_nan_budget_is_refused_by_the_library() -> None:
+    with pytest.raises(ValueError):
+        Deadline.after(math.nan)
+
+
+COMMANDS = {
+    "plan --timeout": ("plan", "rover", "fig6-2", "--timeout"),
+    "reconfigure --timeout": ("reconfigure", "zenotravel", "fig6-7", "fig6-7", "--step", "3", "--timeout"),
+    "run --recon-budget": ("run", "rover", "fig6-2", "fig6-2", "--recon-budget"),
+    "run --replan-budget": ("run", "rover", "fig6-2", "fig6-2", "--replan-budget"),
+}
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "-1", "0", "soon"])
+def test_every_budget_flag_refuses_unusable_budgets(command: str, value: str) -> None:
+    *words, flag = COMMANDS[command]
+    code, _, err = run_cli(*words, f"{flag}={value}")
+    assert code == 2, err
+    assert "budget" in err or "seconds" in err
+    assert "Traceback" not in err
+
+
+# ---------------------------------------------------------------- every phase checks the clock
+
+
+@pytest.fixture(scope="module")
+def rover40() -> tuple[Any, Any]:
+    return generated_case("rover", 40, 1)
+
+
+def test_grounding_checks_the_clock_often_and_stops(rover40: tuple[Any, Any]) -> None:
+    task, _ = rover40
+    counting = Ticks(0.0)
+    ground(task.domain, task.problem, deadline=Deadline(math.inf, counting))
+    assert counting.reads >= len(task.actions) // 16  # at least every 16 ground actions
+    clock = Ticks(1.0)
+    with pytest.raises(OutOfTime):
+        ground(task.domain, task.problem, deadline=Deadline(20.0, clock))
+    assert clock.reads <= 21  # stopped at the first reading past the deadline
+
+
+def test_the_relaxed_task_checks_the_clock_while_it_is_built(rover40: tuple[Any, Any]) -> None:
+    task, _ = rover40
+    clock = Ticks(1.0)
+    with pytest.raises(OutOfTime):
+        RelaxedTask(task, Deadline(3.0, clock))
+    assert clock.reads <= 4
+
+
+def test_search_checks_the_clock_at_every_expansion(rover40: tuple[Any, Any]) -> None:
+    task, _ = rover40
+    plan(task, timeout_s=60.0)  # compile the planning view once, outside the fake clock
+    for limit in (5.0, 40.0):
+        clock = Ticks(1.0)
+        result = plan(task, timeout_s=Deadline(limit, clock))
+        assert result.status is PlanStatus.TIMEOUT
+        assert result.expanded <= limit  # one reading at least per expansion
+
+
+def test_an_expired_deadline_is_answered_timeout_at_once(rover40: tuple[Any, Any]) -> None:
+    task, steps = rover40
+    gone = Deadline(0.0)
+    t0 = time.perf_counter()
+    assert plan(task, timeout_s=gone).status is PlanStatus.TIMEOUT
+    for backend in BACKEND_NAMES:
+        assert (
+            reconfigure(task, steps, 0, task.init, backend=backend, timeout_s=gone).status is Answer.TIMEOUT
+        )
+    assert time.perf_counter() - t0 < 10.0  # generous: no backend searched
+
+
+def test_z3_is_given_the_time_left(rover40: tuple[Any, Any], monkeypatch: pytest.MonkeyPatch) -> None:
+    z3 = pytest.importorskip("z3")
+    task, steps = rover40
+    given: list[int] = []
+    original: Callable[..., Any] = z3.Solver.set
+
+    def spy(self: Any, *args: Any, **kwargs: Any) -> Any:
+        if args and args[0] == "timeout":
+            given.append(int(args[1]))
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(z3.Solver, "set", spy)
+    reconfigure(task, steps, 0, task.init, backend="smt", timeout_s=5.0)
+    assert given and all(0 < ms <= 5000 for ms in given)
+
+
+def test_highs_is_given_the_time_left(rover40: tuple[Any, Any], monkeypatch: pytest.MonkeyPatch) -> None:
+    from flexrr.recon.backends import milp
+
+    task, steps = rover40
+    given: list[float] = []
+    original = milp._Solver.optimise
+
+    def spy(self: Any) -> Any:
+        before = self.h.setOptionValue
+
+        def record(name: str, value: Any) -> Any:
+            if name == "time_limit":
+                given.append(float(value))
+            return before(name, value)
+
+        self.h.setOptionValue = record
+        return original(self)
+
+    monkeypatch.setattr(milp._Solver, "optimise", spy)
+    reconfigure(task, steps, 0, task.init, backend="milp", timeout_s=5.0)
+    assert given and all(0 < s <= 5.0 for s in given)
+
+
+# ---------------------------------------------------------------- the command's clock starts with the command
+
+
+def slow_loading(monkeypatch: pytest.MonkeyPatch, seconds: float) -> None:
+    """Make reading a problem take ``seconds`` of uninterruptible-looking work (a sleep)."""
+    import flexrr.loading
+
+    original = flexrr.loading.load_problem
+
+    def slow(*args: Any, **kwargs: Any) -> Any:
+        time.sleep(seconds)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(flexrr.loading, "load_problem", slow)
+
+
+def test_plan_counts_loading_in_its_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    slow_loading(monkeypatch, 5.0)
+    t0 = time.perf_counter()
+    code, doc = run_json("plan", "rover", "fig6-2", "--timeout", "0.3", "--quiet")
+    assert code == 1 and doc["status"] == "timeout", doc
+    assert time.perf_counter() - t0 < 4.0  # the command stopped at its budget, not after the 5 s read
+
+
+def test_reconfigure_counts_loading_in_its_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    slow_loading(monkeypatch, 5.0)
+    t0 = time.perf_counter()
+    args = ("reconfigure", "zenotravel", "fig6-7", "fig6-7", "--state", "fig6-8", "--step", "3")
+    code, doc = run_json(*args, "--timeout", "0.3", "--backend", "smt")
+    assert code == 1 and doc["answer"] == "timeout", doc
+    assert time.perf_counter() - t0 < 4.0
+
+
+def test_the_alarm_stops_what_cannot_check_the_clock() -> None:
+    t0 = time.perf_counter()
+    with pytest.raises(OutOfTime), alarm(Deadline.after(0.2)):
+        time.sleep(5.0)
+    assert time.perf_counter() - t0 < 4.0
+    with alarm(Deadline.after(0.5)):
+        pass
+    time.sleep(0.7)  # the alarm was disarmed on leaving: nothing rings
