@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -235,3 +238,130 @@ def test_scaling_down_by_zero_makes_the_action_inapplicable_everywhere() -> None
         assert "(never)" not in names
         kernels = compute_kernels(task, plan)  # type: ignore[arg-type]
         assert classify(kernels, task.init, 0) is prediction.status
+
+
+# ---------------------------------------------------------------- PDDL 2.1: only assign may change an undefined fluent
+
+_UNDEF_DOMAIN = """(define (domain undef) (:requirements :typing :fluents)
+ (:predicates (done))
+ (:functions (a) (u) (b))
+ (:action go :parameters () :precondition (and) :effect (done)
+  :modalities ((bump :precondition (and) :effect ({bump}))
+               (plain :precondition (and) :effect (increase (a) 1)))))"""
+
+
+def _undef_task(bump: str, init: str = "(= (a) 0) (= (b) 0)") -> object:
+    from flexrr.lang.load import domain_from_text, problem_from_text
+    from flexrr.task.ground import ground
+
+    domain = domain_from_text(_UNDEF_DOMAIN.format(bump=bump))
+    problem = problem_from_text(
+        f"(define (problem p) (:domain undef) (:init {init}) (:goal (and (done) (>= (a) 0))))", domain
+    )
+    return ground(domain, problem)
+
+
+@pytest.mark.parametrize(
+    "bump, runs",
+    [
+        ("increase (u) 1", False),  # (u) is undefined: PDDL 2.1 makes this an error
+        ("decrease (u) 1", False),
+        ("scale-up (u) 2", False),
+        ("assign (u) 1", True),  # an assignment gives it a value
+        ("scale-down (a) (b)", False),  # SPEC §3: scaling down by zero
+        ("increase (a) (b)", True),
+    ],
+)
+def test_the_simulator_the_planner_the_kernels_and_recon_agree_on_what_cannot_run(
+    bump: str, runs: bool
+) -> None:
+    """A step that changes an undefined fluent other than by assign, or scales down by zero, cannot run.
+
+    The simulator, the predictor, the planner's successors, the kernels and ReCon agree: the plan in
+    modality ``bump`` is valid exactly when the step can run; when it cannot, every ReCon backend
+    reconfigures it to ``plain``.
+    """
+    from flexrr.kernel.monitor import classify
+    from flexrr.kernel.regress import compute_kernels
+    from flexrr.lang.planfile import parse_plan_text
+    from flexrr.plan.planner import plan as find_plan
+    from flexrr.plan.planner import relaxed_task
+    from flexrr.plan.search import applicable
+    from flexrr.recon.backends import BACKEND_NAMES
+    from flexrr.recon.reconfigure import reconfigure
+    from flexrr.recon.result import Answer
+    from flexrr.task.plan import bind_plan
+
+    task: Any = _undef_task(bump)
+    plan = bind_plan(task, parse_plan_text("(go) @bump"))
+    step = plan[0]
+    assert is_applicable(task, task.init, step.action, step.modality) is runs
+    prediction = predict(task, plan, task.init)
+    assert prediction.valid is runs
+    assert predict(task, plan, task.init, trace=True).status is prediction.status  # the slow path agrees
+    if not runs:
+        assert prediction.status is Status.PARTIALLY_VALID and prediction.failure is not None
+        assert prediction.failure.step == 0
+    mods = {op.modality.name for op in applicable(relaxed_task(task), task.init)}
+    assert ("bump" in mods) is runs and "plain" in mods
+    assert classify(compute_kernels(task, plan), task.init, 0) is prediction.status
+    found = find_plan(task, timeout_s=10.0)
+    assert predict(task, found.plan, task.init).valid
+    for backend in BACKEND_NAMES:
+        result = reconfigure(task, plan, 0, task.init, backend=backend, timeout_s=10.0)
+        if runs:
+            assert result.status is Answer.ALREADY_VALID, (backend, result)
+        else:
+            assert result.status is Answer.RECONFIGURED, (backend, result)
+            assert result.plan is not None and result.plan[0].modality.name == "plain"
+
+
+def test_an_undefined_fluent_assigned_first_can_then_be_increased() -> None:
+    from flexrr.kernel.monitor import classify
+    from flexrr.kernel.regress import compute_kernels
+    from flexrr.lang.load import domain_from_text, problem_from_text
+    from flexrr.lang.planfile import parse_plan_text
+    from flexrr.task.ground import ground
+    from flexrr.task.plan import bind_plan
+
+    text = """(define (domain seq) (:requirements :fluents) (:predicates (done)) (:functions (u))
+     (:action init :parameters () :precondition (and) :effect (assign (u) 0))
+     (:action bump :parameters () :precondition (and) :effect (and (done) (increase (u) 1))))"""
+    domain = domain_from_text(text)
+    problem = problem_from_text(
+        "(define (problem p) (:domain seq) (:init) (:goal (and (done) (>= (u) 1))))", domain
+    )
+    task = ground(domain, problem)
+    for plan_text, valid in (("(init)\n(bump)", True), ("(bump)", False), ("(init)\n(bump)\n(bump)", True)):
+        plan = bind_plan(task, parse_plan_text(plan_text))
+        prediction = predict(task, plan)
+        assert prediction.valid is valid, plan_text
+        assert classify(compute_kernels(task, plan), task.init, 0) is prediction.status
+
+
+INVALID = Path(__file__).parent / "invalid"
+ERRORS_BASE = Path(__file__).parent / "errors" / "base"
+
+
+@pytest.mark.parametrize(
+    "problem, state",
+    [(INVALID / "undefined_fluent.pddl", None), (ERRORS_BASE / "problem.pddl", INVALID / "null_power.json")],
+    ids=["problem leaves it undefined", "state leaves it undefined"],
+)
+def test_a_step_reading_a_fluent_the_input_leaves_undefined_is_an_invalid_plan(
+    problem: Path, state: Path | None
+) -> None:
+    """Not bad input (exit 2) but a plan that is not valid: exit 1, status invalid and why, JSON on stdout."""
+    from conftest import run_cli
+
+    args = ["validate", str(ERRORS_BASE / "domain.pddl"), str(problem), str(ERRORS_BASE / "plan.plan")]
+    if state is not None:
+        args += ["--state", str(state)]
+    code, out, err = run_cli(*args, "--json")
+    assert code == 1, err
+    doc = json.loads(out)
+    assert doc["status"] == "invalid"
+    assert doc["failure"]["step"] == 0 and doc["failure"]["kind"] == "undefined"
+    assert doc["failure"]["undefined"] == ["(power r1)"]
+    code, out, _ = run_cli(*args)
+    assert code == 1 and "invalid" in out and "(power r1)" in out

@@ -79,30 +79,30 @@ def _number(value: float | None) -> str:
 
 def _check_undefined_input(
     prediction: Prediction, start_state: State, task: Task, lines: list[PlanLine], plan_path: str, source: str
-) -> None:
-    """An undefined fluent that the plan reads and the input never defined is bad input (exit 2)."""
+) -> Prediction:
+    """The prediction, made ``invalid`` when a plan step reads a fluent the input never defined.
+
+    No modality can give such a step a value to read (PDDL 2.1: the step cannot run), so the plan is
+    not valid (exit 1, with the failure). A goal that reads a fluent nothing defines is bad input (exit 2).
+    """
+    from dataclasses import replace
+
     for reason in task.goal.blocked:  # a static fluent the goal reads is undefined
         if reason.endswith("which is undefined"):
             raise InputError(source, *section_position(source, "goal"), f"the goal: {reason} in {source}")
     failure = prediction.failure
     if failure is None or failure.kind != "undefined" or not failure.undefined:
-        return
+        return prediction
     never = [f for f in failure.undefined if task.value(start_state, f) is None]
     if not never:
-        return
+        return prediction
     if failure.step is None:
         raise InputError(
             source,
             *section_position(source, "goal"),
             f"the goal reads {', '.join(never)}, which {source} leaves undefined",
         )
-    pos = lines[failure.step].pos
-    raise InputError(
-        plan_path,
-        pos.line,
-        pos.column,
-        f"step {failure.step} {failure.action} reads {', '.join(never)}, which {source} leaves undefined",
-    )
+    return replace(prediction, status=Status.INVALID, failure=replace(failure, undefined=tuple(never)))
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -111,7 +111,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     if not 0 <= args.from_step <= len(plan):
         raise UsageError(f"--from-step {args.from_step} is outside the plan (0..{len(plan)})")
     prediction = predict(task, plan, state, args.from_step, trace=args.trace)
-    _check_undefined_input(prediction, state, task, lines, plan_path, source)
+    prediction = _check_undefined_input(prediction, state, task, lines, plan_path, source)
     if args.json:
         doc: dict[str, Any] = {
             "status": prediction.status.value,

@@ -115,6 +115,8 @@ def regress_num(task: Task, kernel: NumKernel, step: Step, index: int) -> NumKer
         defined |= pre.expr.fluents()
     for eff in effects:
         defined |= eff.expr.fluents()
+        if eff.op != "assign":  # PDDL 2.1: only assign may change an undefined fluent
+            defined.add(eff.target)
     defined.update(f for f in kernel.defined if f not in redefined)
     # Divisions: each right-hand side, each needed fluent's new value, each later division, must be defined.
     candidates: list[NumExpr] = [eff.expr for eff in effects if has_division(eff.expr)]

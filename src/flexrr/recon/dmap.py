@@ -152,6 +152,23 @@ class DmapInstance:
                 return None
         return tuple(values)
 
+    def reads_undefined(self) -> bool:
+        """True when a choice or the goal reads a variable that is undefined (``nan``) in the observation."""
+        unknown = {k for k, v in enumerate(self.initial) if math.isnan(v)}
+        if not unknown:
+            return False
+        exprs: list[x.NumExpr] = [c.expr for c in self.goal]
+        for options in self.choices:
+            for choice in options:
+                exprs.extend(c.expr for c in choice.conditions)
+                exprs.extend(e for _, e in choice.effects)
+        return any(e.fluents() & unknown for e in exprs)
+
+    @property
+    def defined_initial(self) -> tuple[float, ...]:
+        """The observation with undefined variables at 0: for encodings, when none is read (:meth:`reads_undefined`)."""
+        return tuple(0.0 if math.isnan(v) else v for v in self.initial)
+
     def changes(self, assignment: Sequence[int]) -> int:
         """How many steps ``assignment`` puts in another modality than the plan's."""
         return sum(1 for j, c in zip(assignment, self.current, strict=True) if j != c)
@@ -220,6 +237,8 @@ class Dmap:
         tol = task.tolerance
         invariant = len(task.fluents) - len(changed)
 
+        # variables certainly undefined before the step: undefined in the observation, assigned by no step yet
+        undefined = {index[f] for f in variables if math.isnan(state.values[f])}
         pruned = decided = 0
         infeasible: str | None = None
         choices: list[tuple[Choice, ...]] = []
@@ -233,7 +252,7 @@ class Dmap:
             cur = -1
             touched: set[int] = set()
             for mod in options:
-                if mod.blocked:
+                if mod.blocked or _cannot_run(mod, index, values, undefined):
                     pruned += 1
                     continue
                 conds: list[Condition] = []
@@ -261,6 +280,7 @@ class Dmap:
             if not kept and infeasible is None:
                 infeasible = f"no modality of step {start + offset} {step.action.name} can run"
             numeric_variables += len(touched)
+            undefined -= touched  # some modality kept gives them a value (it reads nothing undefined)
             choices.append(tuple(kept))
             current.append(cur)
 
@@ -303,6 +323,42 @@ class Dmap:
             stats=stats,
             fixed_final=tuple(math.nan if f in index else v for f, v in enumerate(final)),
         )
+
+
+def _cannot_run(
+    mod: _CompiledModality, index: dict[int, int], values: Sequence[float], undefined: set[int]
+) -> bool:
+    """True when ``mod`` certainly cannot run at its step (PDDL 2.1, SPEC §3), whatever the other choices.
+
+    It cannot when it reads a fluent that is certainly undefined — a
+    variable in ``undefined``, or a fixed value that is ``nan`` in the layer
+    ``values`` — (a transition reads what its right-hand side reads and,
+    unless it is an assignment, its own fluent: ``increase`` of an undefined
+    fluent is an error), or when a transition divides by a fixed zero
+    (``scale-down`` by zero, ``/`` by zero).
+    """
+
+    def unknown(f: int) -> bool:
+        k = index.get(f)
+        return k in undefined if k is not None else math.isnan(values[f])
+
+    if any(unknown(f) for c in mod.conditions for f in c.expr.fluents()):
+        return True
+    return any(
+        any(unknown(f) for f in e.fluents()) or _divides_by_zero(x.project(e, index, values))
+        for _, e in mod.transitions
+    )
+
+
+def _divides_by_zero(e: x.NumExpr) -> bool:
+    """A projected expression that is undefined whatever the variables: ``nan``, or a division by a fixed 0."""
+    if isinstance(e, x.Linear):
+        return e.is_constant and math.isnan(e.const)
+    if e.op == "/":
+        den = e.args[1]
+        if isinstance(den, x.Linear) and den.is_constant and (den.const == 0.0 or math.isnan(den.const)):
+            return True
+    return any(_divides_by_zero(a) for a in e.args)
 
 
 def _identity(f: int) -> x.NumExpr:

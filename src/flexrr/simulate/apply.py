@@ -2,7 +2,10 @@
 
 PDDL 2.1 semantics: every numeric effect reads the state before the action;
 an atom both added and deleted ends true; an undefined value read by a
-condition or an effect makes the action inapplicable.
+condition or an effect makes the action inapplicable, and so does an
+``increase``, ``decrease``, ``scale-up`` or ``scale-down`` of an undefined
+fluent (only ``assign`` may give an undefined fluent a value) and a
+``scale-down`` by zero (SPEC §3).
 """
 
 from __future__ import annotations
@@ -52,6 +55,8 @@ def numeric_violation(task: Task, state: State, modality: GroundModality) -> Vio
         if not cond.holds(values, tol):
             return _condition_violation(task, state, cond)
     for eff in modality.effects:
+        if eff.op != "assign" and math.isnan(values[eff.target]):
+            return Violation("undefined", eff.text, (task.fluents[eff.target],))
         value = eff.expr.evaluate(values)
         if math.isnan(value):
             return Violation("undefined", eff.text, _undefined_read(task, state, eff.expr.fluents()))

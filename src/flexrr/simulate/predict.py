@@ -106,8 +106,8 @@ def predict(
                 Status.INVALID, failure, current, tuple(states) if states is not None else None, start
             )
         # Numeric part: ``ok`` is the inline form of ``numeric_violation(...) is None`` (a
-        # precondition fails, an effect reads an undefined value or scales down by zero); the
-        # slow path says why.
+        # precondition fails, an effect reads an undefined value, changes an undefined fluent other
+        # than by assign, or scales down by zero); the slow path says why.
         # Every right-hand side is read before any effect is applied.
         ok = True
         if check:
@@ -122,7 +122,7 @@ def predict(
         if len(effects) == 1:  # the common case, without a list of right-hand sides
             effect = effects[0]
             r = effect.expr.evaluate(values)
-            if check and (not ok or r != r or (r == 0.0 and effect.op == "scale-down")):  # r != r: nan
+            if check and (not ok or _unsound(effect.op, values[effect.target], r)):
                 numeric_failure = _numeric_failure(task, atoms, values, index, step)
                 check = numeric_failure is None
             _apply_effect(values, effect.op, effect.target, r)
@@ -130,7 +130,7 @@ def predict(
             rhs = [e.expr.evaluate(values) for e in effects]
             if check and ok:
                 for e, r in zip(effects, rhs, strict=True):
-                    if r != r or (r == 0.0 and e.op == "scale-down"):  # nan, or scaling down by zero
+                    if _unsound(e.op, values[e.target], r):
                         ok = False
                         break
             if check and not ok:
@@ -178,6 +178,12 @@ def _numeric_failure(
     if violation is None:
         return None
     return Failure(index, step.text(), violation.kind, violation.condition, violation.undefined)
+
+
+def _unsound(op: str, old: float, r: float) -> bool:
+    """An effect that makes its action inapplicable: an undefined right-hand side ``r``, a change other
+    than ``assign`` of an undefined ``old`` value, or a scale-down by zero (``x != x``: nan)."""
+    return r != r or (old != old and op != "assign") or (r == 0.0 and op == "scale-down")
 
 
 def _apply_effect(values: list[float], op: str, target: int, r: float) -> None:

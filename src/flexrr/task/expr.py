@@ -186,8 +186,10 @@ class NumEffect:
 
 def effect_undefined(effect: NumEffect, values: Sequence[float]) -> bool:
     """True when ``effect`` cannot be applied in ``values``: its right-hand side is undefined (``nan``: an
-    undefined fluent read, a division by zero), or it scales down by zero (PDDL 2.1: the action is then
-    inapplicable)."""
+    undefined fluent read, a division by zero), it changes an undefined fluent other than by ``assign``,
+    or it scales down by zero (PDDL 2.1: the action is then inapplicable)."""
+    if effect.op != "assign" and math.isnan(values[effect.target]):
+        return True
     value = effect.expr.evaluate(values)
     return math.isnan(value) or (effect.op == "scale-down" and value == 0.0)
 

@@ -74,7 +74,7 @@ class MilpBackend:
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="non-linear constraints (use the smt or search backend)"
             )
-        if any(math.isnan(v) for v in instance.initial):
+        if instance.reads_undefined():
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
             )
@@ -188,7 +188,7 @@ class _Builder:
 
     def build(self) -> _Model:
         inst, model = self.inst, self.model
-        layer: list[Form] = [(v, {}) for v in inst.initial]
+        layer: list[Form] = [(v, {}) for v in inst.defined_initial]
         for k, options in enumerate(inst.choices):
             cols: list[int | None] = [None] if len(options) == 1 else list(model.choice(len(options)))
             model.choice_columns.append(cols)
@@ -458,13 +458,14 @@ class _Solver:
                 # every column is determined by the binaries, so the MILP cannot be unbounded
                 detail = "MILP infeasible" + (f" after {self.cuts} no-good cut(s)" if self.cuts else "")
                 return BackendAnswer(Answer.INFEASIBLE, detail=detail)
-            if h.getInfo().primal_solution_status != 2:
+            empty = status == hs.HighsModelStatus.kModelEmpty  # no column: every step has one modality left
+            if not empty and h.getInfo().primal_solution_status != 2:
                 return BackendAnswer(Answer.TIMEOUT, detail=h.modelStatusToString(status))
-            values = list(h.getSolution().col_value)
+            values = [] if empty else list(h.getSolution().col_value)
             assignment = tuple(_chosen(cols, values) for cols in self.model.choice_columns)
             final = self.inst.simulate(assignment)
             if final is not None:
-                optimal = status == hs.HighsModelStatus.kOptimal
+                optimal = empty or status == hs.HighsModelStatus.kOptimal
                 value = None
                 if self.request.objective is not None:
                     value = self.request.objective.expr.evaluate(final)

@@ -12,7 +12,6 @@ that an exact answer also passes the float simulation.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -81,7 +80,7 @@ class SmtBackend:
             return BackendAnswer(
                 Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
             )
-        if any(math.isnan(v) for v in instance.initial):
+        if instance.reads_undefined():
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
             )
@@ -163,7 +162,7 @@ class SmtBackend:
     ) -> tuple[list[Any], dict[str, str], list[Any]]:
         """Assert the DMAP into ``solver``; raises OutOfTime if building it outlasts ``deadline``."""
         tol = inst.tolerance
-        layer: list[Any] = [_num(z3, v) for v in inst.initial]
+        layer: list[Any] = [_num(z3, v) for v in inst.defined_initial]
         mods: list[Any] = []
         tracked: dict[str, str] = {}
 
