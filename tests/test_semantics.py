@@ -8,6 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from flexrr.simulate.apply import applicable_modalities, apply, is_applicable
 from flexrr.simulate.predict import Status, predict
@@ -365,3 +367,56 @@ def test_a_step_reading_a_fluent_the_input_leaves_undefined_is_an_invalid_plan(
     assert doc["failure"]["undefined"] == ["(power r1)"]
     code, out, _ = run_cli(*args)
     assert code == 1 and "invalid" in out and "(power r1)" in out
+
+
+_MIXED_DOMAIN = """(define (domain mixed) (:requirements :typing :fluents)
+ (:predicates (done))
+ (:functions (a) (u) (b))
+ (:action s1 :parameters () :precondition (and) :effect (done)
+  :modalities ((grow :precondition (and) :effect (increase (u) 1))
+               (set :precondition (and) :effect (assign (u) (a)))
+               (halve :precondition (and) :effect (scale-down (a) (b)))))
+ (:action s2 :parameters () :precondition (and) :effect (done)
+  :modalities ((use :precondition (>= (u) 0) :effect (decrease (a) 1))
+               (skip :precondition (and) :effect (increase (b) 1)))))"""
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    values=st.lists(st.sampled_from([math.nan, 0.0, 1.0, -1.0, 2.0]), min_size=3, max_size=3),
+    modalities=st.tuples(st.sampled_from(["grow", "set", "halve"]), st.sampled_from(["use", "skip"])),
+)
+def test_recon_agrees_with_the_predictor_on_undefined_and_zero_values(
+    values: list[float], modalities: tuple[str, str]
+) -> None:
+    """Every backend: reconfigured plans are valid by the predictor, with the fewest changes; 'infeasible'
+    only when no modalities make the plan valid (brute force) — on states with undefined fluents and zeros."""
+    from flexrr.lang.load import domain_from_text, problem_from_text
+    from flexrr.lang.planfile import parse_plan_text
+    from flexrr.recon.backends import BACKEND_NAMES
+    from flexrr.recon.reconfigure import reconfigure
+    from flexrr.recon.result import Answer
+    from flexrr.task.ground import ground
+    from flexrr.task.plan import bind_plan
+    from recon_cases import brute_force
+
+    domain = domain_from_text(_MIXED_DOMAIN)
+    problem = problem_from_text(
+        "(define (problem p) (:domain mixed) (:init (= (a) 1) (= (b) 1) (= (u) 0)) (:goal (and (done) (>= (a) -5))))",
+        domain,
+    )
+    task = ground(domain, problem)
+    state = State(task.init.atoms, tuple(values))
+    plan = bind_plan(task, parse_plan_text(f"(s1) @{modalities[0]}\n(s2) @{modalities[1]}"))
+    best = brute_force(task, plan, 0, state)
+    for backend in BACKEND_NAMES:
+        result = reconfigure(task, plan, 0, state, backend=backend, timeout_s=10.0)
+        if best is None:
+            assert result.status in (Answer.INFEASIBLE, Answer.UNSUPPORTED), (backend, result)
+        elif best == 0:
+            assert result.status is Answer.ALREADY_VALID, (backend, result)
+        else:
+            assert result.status in (Answer.RECONFIGURED, Answer.UNSUPPORTED), (backend, result)
+            if result.status is Answer.RECONFIGURED:
+                assert result.plan is not None and predict(task, result.plan, state).valid
+                assert result.changed == best, (backend, result)
