@@ -12,10 +12,12 @@ median repair CPU, stability of Table 7.1; the six time buckets of §7.3;
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import platform
 import statistics
 import subprocess
 import time
+import urllib.parse
 from collections import Counter
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -53,6 +55,21 @@ class CampaignResult:
     keys: list[tuple[str, str]] = field(default_factory=list)
 
 
+def _editable_source() -> Path | None:
+    """The source folder of an editable install of flexrr, as pip recorded it (PEP 610), else None."""
+    try:
+        text = importlib.metadata.distribution("flexrr").read_text("direct_url.json")
+        doc = json.loads(text) if text else {}
+    except (importlib.metadata.PackageNotFoundError, ValueError):
+        return None
+    url = doc.get("url", "") if isinstance(doc, dict) else ""
+    if not (isinstance(doc.get("dir_info"), dict) and doc["dir_info"].get("editable")) or not url.startswith(
+        "file://"
+    ):
+        return None
+    return Path(urllib.parse.unquote(urllib.parse.urlparse(url).path))
+
+
 def versions() -> dict[str, str]:
     """The versions that produced a result: flexrr (and its git commit when run from a checkout), Python, solvers."""
 
@@ -69,8 +86,8 @@ def versions() -> dict[str, str]:
         "highspy": dist("highspy"),
         "platform": platform.platform(),
     }
-    root = Path(__file__).resolve().parents[3]
-    if (root / ".git").exists():
+    root = _editable_source()
+    if root is not None and (root / ".git").exists():
         try:
             commit = subprocess.run(
                 ["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
