@@ -105,9 +105,10 @@ def _solve(args: argparse.Namespace, planner: Planner, deadline: Deadline) -> tu
     try:
         with alarm(deadline):  # the backstop for what cannot check the clock (parsing one large file)
             loaded = load_task(args.domain, args.problem, args.state, deadline=deadline)
-            result = planner.solve(loaded.task, loaded.state, loaded.task.goal, deadline)
-            if result.status is not PlanStatus.SOLVED:
-                return result, None
-            return result, predict(loaded.task, result.plan, loaded.state).status is Status.VALID
+        result = planner.solve(loaded.task, loaded.state, loaded.task.goal, deadline)  # checks it itself
+        if result.status is not PlanStatus.SOLVED:
+            return result, None
+        deadline.check()
+        return result, predict(loaded.task, result.plan, loaded.state).status is Status.VALID
     except OutOfTime:
         return PlanResult(PlanStatus.TIMEOUT, (), planner.name, detail="the budget ran out"), None

@@ -79,8 +79,7 @@ def cmd_reconfigure(args: argparse.Namespace) -> int:
     if not 0 <= args.reserve <= 10:
         raise UsageError("--reserve must be between 0 and 10")
     try:
-        with alarm(deadline):  # the backstop for what cannot check the clock (parsing one large file)
-            result, plan = _reconfigure(args, deadline)
+        result, plan = _reconfigure(args, deadline)
     except OutOfTime:
         result, plan = ReconResult(Answer.TIMEOUT, None, args.backend, detail="the budget ran out"), None
     if args.json:
@@ -94,9 +93,10 @@ def _reconfigure(args: argparse.Namespace, deadline: Deadline) -> tuple[ReconRes
     """Load the files and reconfigure, all by ``deadline``: (ReCon's answer, the plan it started from)."""
     from flexrr.loading import load_plan, load_task
 
-    loaded = load_task(args.domain, args.problem, args.state, deadline=deadline)
-    task, state = loaded.task, loaded.state
-    plan, _, _ = load_plan(task, args.domain, args.plan)
+    with alarm(deadline):  # the backstop for what cannot check the clock (parsing one large file)
+        loaded = load_task(args.domain, args.problem, args.state, deadline=deadline)
+        task, state = loaded.task, loaded.state
+        plan, _, _ = load_plan(task, args.domain, args.plan)
     if not 0 <= args.step <= len(plan):
         raise UsageError(f"--step {args.step} is outside the plan (0..{len(plan)})")
     objective = None

@@ -27,6 +27,7 @@ from lark.exceptions import (
     VisitError,
 )
 
+from flexrr.deadline import OutOfTime
 from flexrr.errors import InputError
 from flexrr.lang import syntax as s
 
@@ -280,8 +281,8 @@ def parse_text(text: str, path: str = "<string>") -> s.SDomain | s.SProblem:
         raise _syntax_error(parser, exc, path, text) from None
     try:
         node = _Builder(path).transform(tree)
-    except VisitError as exc:  # the builder's own located errors come back wrapped
-        if isinstance(exc.orig_exc, InputError):
+    except VisitError as exc:  # the builder's own located errors come back wrapped, and a deadline passing
+        if isinstance(exc.orig_exc, (InputError, OutOfTime)):
             raise exc.orig_exc from None
         raise
     assert isinstance(node, (s.SDomain, s.SProblem))

@@ -39,7 +39,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from flexrr.deadline import Deadline
+from flexrr.deadline import Deadline, OutOfTime
 from flexrr.recon.dmap import STRICT_MARGIN, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 from flexrr.task import expr as x
@@ -83,6 +83,8 @@ class MilpBackend:
             model = _build(instance, request)
         except _Unsupported as exc:
             return BackendAnswer(Answer.UNSUPPORTED, detail=str(exc))
+        except OutOfTime:
+            return BackendAnswer(Answer.TIMEOUT, detail="the budget ran out while building the MILP")
         if model.infeasible is not None:
             return BackendAnswer(
                 Answer.INFEASIBLE, conflict=(model.infeasible,), detail="interval propagation"
@@ -190,6 +192,7 @@ class _Builder:
         inst, model = self.inst, self.model
         layer: list[Form] = [(v, {}) for v in inst.defined_initial]
         for k, options in enumerate(inst.choices):
+            self.request.deadline.check()
             cols: list[int | None] = [None] if len(options) == 1 else list(model.choice(len(options)))
             model.choice_columns.append(cols)
             self.costs(k, cols)
