@@ -147,6 +147,10 @@ def library_rows(case: Case, budgets: tuple[float, ...]) -> list[Row]:
 
     loaded = load(case.domain, case.problem, case.plan)
     task = loaded.task
+    # a long-lived task, as in the CLI: without this a full collection of the heap (0.4 s on these
+    # tasks) may land inside any call, a pause of Python's that no budget check can shorten
+    gc.collect()
+    gc.freeze()
     rows = []
     for t in budgets:
         planner_module._RELAXED.clear()  # the call pays for compiling its planning view

@@ -21,13 +21,15 @@ import math
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 from flexrr.errors import UsageError
 
 Clock = Callable[[], float]
+T = TypeVar("T")
 
 
 class OutOfTime(Exception):
@@ -96,6 +98,13 @@ class Deadline:
         if math.isinf(self.at):
             return self
         return Deadline(now + fraction * max(0.0, self.at - now), self.clock)
+
+    def ticking(self, items: Iterable[T], every: int = 256) -> Iterator[T]:
+        """``items``, checking the deadline before the first and then every ``every`` of them."""
+        for k, item in enumerate(items):
+            if k % every == 0:
+                self.check()
+            yield item
 
     def ms_left(self) -> int:
         """Whole milliseconds left, at least 1 (solvers' timeouts in ms take 0 as "none")."""

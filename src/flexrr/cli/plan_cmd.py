@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 from typing import Any
@@ -105,6 +106,7 @@ def _solve(args: argparse.Namespace, planner: Planner, deadline: Deadline) -> tu
     try:
         with alarm(deadline):  # the backstop for what cannot check the clock (parsing one large file)
             loaded = load_task(args.domain, args.problem, args.state, deadline=deadline)
+        gc.freeze()  # the task lives as long as the command: no full collection of it inside the budget
         result = planner.solve(loaded.task, loaded.state, loaded.task.goal, deadline)  # checks it itself
         if result.status is not PlanStatus.SOLVED:
             return result, None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 from typing import Any
@@ -97,6 +98,7 @@ def _reconfigure(args: argparse.Namespace, deadline: Deadline) -> tuple[ReconRes
         loaded = load_task(args.domain, args.problem, args.state, deadline=deadline)
         task, state = loaded.task, loaded.state
         plan, _, _ = load_plan(task, args.domain, args.plan)
+    gc.freeze()  # the task lives as long as the command: no full collection of it inside the budget
     if not 0 <= args.step <= len(plan):
         raise UsageError(f"--step {args.step} is outside the plan (0..{len(plan)})")
     objective = None

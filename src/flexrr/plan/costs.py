@@ -21,6 +21,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from flexrr.deadline import Deadline
 from flexrr.plan.heuristic import PlanningGoal
 from flexrr.plan.relaxed import RelaxedTask
 from flexrr.task.expr import apply_effects
@@ -41,7 +42,9 @@ class Budgets:
         return bool(self.forms)
 
 
-def likely_directions(relaxed: RelaxedTask, values: Sequence[float]) -> tuple[list[bool], list[bool]]:
+def likely_directions(
+    relaxed: RelaxedTask, values: Sequence[float], deadline: Deadline | None = None
+) -> tuple[list[bool], list[bool]]:
     """Which fluents operators raise and lower: :meth:`RelaxedTask.directions`, sharpened by a guess.
 
     Where the sound analysis cannot sign a state-dependent change, its sign
@@ -51,9 +54,9 @@ def likely_directions(relaxed: RelaxedTask, values: Sequence[float]) -> tuple[li
     assignment, or a change that is zero or undefined in ``values``, may go
     either way.
     """
-    sound_up, sound_down = relaxed.directions(values)
+    sound_up, sound_down = relaxed.directions(values, deadline)
     up, down = relaxed.increment_directions()
-    for op in relaxed.operators:
+    for op in (deadline or Deadline.none()).ticking(relaxed.operators):
         for e in op.modality.effects:
             if e.target not in op.complex_targets:
                 continue
@@ -71,9 +74,11 @@ def likely_directions(relaxed: RelaxedTask, values: Sequence[float]) -> tuple[li
     )
 
 
-def budgets(relaxed: RelaxedTask, goal: PlanningGoal, values: Sequence[float]) -> Budgets:
+def budgets(
+    relaxed: RelaxedTask, goal: PlanningGoal, values: Sequence[float], deadline: Deadline | None = None
+) -> Budgets:
     """The goal forms that operators seem only to lower from ``values`` (:func:`likely_directions`)."""
-    up, down = likely_directions(relaxed, values)
+    up, down = likely_directions(relaxed, values, deadline)
     forms: list[int] = []
     slack: list[float] = []
     for f in dict.fromkeys(goal.forms):

@@ -26,6 +26,7 @@ problem's ``:metric`` is not used.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -133,9 +134,9 @@ def _plan(
     start = task.init if state is None else state
     target = planning_goal(relaxed, wanted)
     if search == "gbfs":
-        spend = budgets(relaxed, target, start.values)
+        spend = budgets(relaxed, target, start.values, deadline)
         deadline.check()
-        dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target))
+        dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target), deadline)
         deadline.check()
         complete = _Complete(relaxed, target, dominance, progress)
         if spend:
@@ -169,6 +170,8 @@ class _Complete:
     def search(self, start: State, deadline: Deadline, max_nodes: int | None) -> SearchResult:
         # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
         # solves fewer problems within 60 s than plain h_FF, so it is not the default
+        if deadline.expired():
+            return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
         return best_first(
             self.relaxed,
             start,

@@ -74,11 +74,10 @@ class RelaxedTask:
                 self.operators.append(self._operator(len(self.operators), action, modality))
                 if (len(self.operators) & 63) == 0:
                     clock.check()
-        clock.check()
         nfl = len(task.fluents)
         self.can_increase = [False] * nfl
         self.can_decrease = [False] * nfl
-        for op in self.operators:
+        for op in clock.ticking(self.operators):
             for f, k in op.increments:
                 if k > 0:
                     self.can_increase[f] = True
@@ -89,7 +88,7 @@ class RelaxedTask:
         # operators indexed by one precondition atom, to generate successors quickly
         self.by_atom: dict[int, list[Operator]] = {}
         self.no_atom_pre: list[Operator] = []
-        for op in self.operators:
+        for op in clock.ticking(self.operators):
             if op.pre_atoms:
                 self.by_atom.setdefault(min(op.pre_atoms), []).append(op)
             else:
@@ -97,7 +96,7 @@ class RelaxedTask:
         # operators with identical numeric effects form a group: to the relaxation they are the same achiever
         groups: dict[object, int] = {}
         self.group_of: list[int] = []
-        for op in self.operators:
+        for op in clock.ticking(self.operators):
             self.group_of.append(
                 groups.setdefault(
                     (
@@ -112,18 +111,17 @@ class RelaxedTask:
                 )
             )
         self.groups = len(groups)
-        clock.check()
         # operators by the fluents they increment by a constant, or change otherwise
         self.increments_of: dict[int, list[tuple[Operator, float]]] = {}
         self.complex_of: dict[int, list[Operator]] = {}
-        for op in self.operators:
+        for op in clock.ticking(self.operators):
             for f, k in op.increments:
                 self.increments_of.setdefault(f, []).append((op, k))
             for f in op.complex_targets:
                 self.complex_of.setdefault(f, []).append(op)
         # every operator of a ground action (its modalities), by the action's identity
         self.modalities_of: dict[int, list[Operator]] = {}
-        for op in self.operators:
+        for op in clock.ticking(self.operators):
             self.modalities_of.setdefault(id(op.action), []).append(op)
         # effects that cannot be undefined in a state without undefined values (no division, no scaling
         # down by a value that may be zero)
@@ -132,9 +130,10 @@ class RelaxedTask:
                 isinstance(e.expr, x.Linear) and (e.op != "scale-down" or e.expr.is_constant)
                 for e in op.modality.effects
             )
-            for op in self.operators
+            for op in clock.ticking(self.operators)
         ]
         self._contrib_cache: dict[int, list[tuple[int, float]]] = {}
+        self._directions: tuple[tuple[float, ...], tuple[bool, ...], tuple[bool, ...]] | None = None
         self._complex_cache: dict[int, list[tuple[int, Operator]]] = {}
 
     def form_id(self, form: Form) -> int:
@@ -206,8 +205,13 @@ class RelaxedTask:
         self._complex_cache[form] = out
         return out
 
-    def directions(self, values: Sequence[float]) -> tuple[list[bool], list[bool]]:
+    def directions(
+        self, values: Sequence[float], deadline: Deadline | None = None
+    ) -> tuple[list[bool], list[bool]]:
         """Which fluents can increase and which can decrease in any run from ``values``.
+
+        Remembered for the last ``values`` asked (every search from one state asks again); with a
+        ``deadline``, :class:`~flexrr.deadline.OutOfTime` once it has passed.
 
         Constant increments say it directly. A state-dependent increment
         ``increase f e`` only increases f when e can never be negative: a
@@ -215,6 +219,10 @@ class RelaxedTask:
         start ≥ 0 and whose every effect keeps them so: a non-negative
         increment or assignment, or a decrement by k guarded by ``f ≥ k``).
         """
+        key = tuple(values)
+        if self._directions is not None and self._directions[0] == key:
+            return list(self._directions[1]), list(self._directions[2])
+        clock = deadline if deadline is not None else Deadline.none()
         nonneg = {f for f, v in enumerate(values) if v >= 0}
 
         def nonneg_expr(e: x.NumExpr) -> bool:
@@ -234,7 +242,7 @@ class RelaxedTask:
         changed = True
         while changed:
             changed = False
-            for op in self.operators:
+            for op in clock.ticking(self.operators):
                 for e in op.modality.effects:
                     f = e.target
                     if f not in nonneg:
@@ -252,7 +260,7 @@ class RelaxedTask:
                         nonneg.discard(f)
                         changed = True
         up, down = self.increment_directions()
-        for op in self.operators:
+        for op in clock.ticking(self.operators):
             for e in op.modality.effects:
                 if e.target not in op.complex_targets:
                     continue
@@ -262,6 +270,7 @@ class RelaxedTask:
                     down[e.target] = True
                 else:
                     up[e.target] = down[e.target] = True
+        self._directions = (key, tuple(up), tuple(down))
         return up, down
 
     def increment_directions(self) -> tuple[list[bool], list[bool]]:

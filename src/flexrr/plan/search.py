@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
-from flexrr.deadline import Deadline
+from flexrr.deadline import Deadline, OutOfTime
 from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal, form_need
 from flexrr.plan.relaxed import Operator, RelaxedTask
 from flexrr.task import expr as x
@@ -121,7 +121,9 @@ def relevant_fluents(relaxed: RelaxedTask, goal: PlanningGoal) -> tuple[int, ...
     return tuple(sorted(relevant))
 
 
-def sound_dominance(relaxed: RelaxedTask, goal: PlanningGoal, key: Sequence[int]) -> list[tuple[int, float]]:
+def sound_dominance(
+    relaxed: RelaxedTask, goal: PlanningGoal, key: Sequence[int], deadline: Deadline | None = None
+) -> list[tuple[int, float]]:
     """Key fluents of which more (+1) or less (-1) never hurts: dominance that keeps the search complete.
 
     A fluent qualifies when every precondition and goal condition reads it
@@ -146,7 +148,7 @@ def sound_dominance(relaxed: RelaxedTask, goal: PlanningGoal, key: Sequence[int]
 
     for f in goal.forms:
         note(f)
-    for op in relaxed.operators:
+    for op in (deadline or Deadline.none()).ticking(relaxed.operators):
         for f in op.pre_conds:
             note(f)
         for e in op.modality.effects:
@@ -292,7 +294,10 @@ def best_first(
         return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
     tol = relaxed.task.tolerance
     hs: list[Heuristic] = list(heuristics) if isinstance(heuristics, Sequence) else [heuristics]
-    up, down = relaxed.directions(start.values)
+    try:
+        up, down = relaxed.directions(start.values, clock)
+    except OutOfTime:
+        return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, time.perf_counter() - t0, math.inf)
     dead_forms = [f for f in goal.forms if relaxed.can_only_decrease(f, up, down)]
 
     def doomed(state: State) -> bool:
@@ -349,6 +354,8 @@ def best_first(
     first = evaluate(start)
     evaluated += 1
     h_init = first[0].h
+    if clock.expired():
+        return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 1, time.perf_counter() - t0, h_init)
     parents[key_of(start)] = (None, (), 0.0)
     if any(e.h == math.inf for e in first) or doomed(start):
         return SearchResult(SearchStatus.UNSOLVABLE, (), 0, 0, 1, time.perf_counter() - t0, h_init)
