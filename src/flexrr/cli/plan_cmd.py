@@ -15,7 +15,7 @@ from flexrr.errors import UsageError
 from flexrr.plan.planner import SEARCHES, PlanResult, PlanStatus
 from flexrr.plan.registry import PLANNER_NAMES, Planner, make_planner
 from flexrr.simulate.predict import Status, predict
-from flexrr.task.plan import plan_text
+from flexrr.task.plan import ipc_plan_text, plan_text
 
 
 def add_parser(sub: Any) -> None:
@@ -43,6 +43,11 @@ def add_parser(sub: Any) -> None:
         "--timeout", type=seconds, default=60.0, metavar="S", help="time budget in seconds (default 60)"
     )
     p.add_argument("-o", "--output", metavar="PLAN", help="also write the plan to this file")
+    p.add_argument(
+        "--ipc",
+        action="store_true",
+        help="write the plan in the IPC/VAL form: flattened names such as (drive_cruise r1 a b), no @modality",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_plan)
@@ -65,7 +70,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     result, valid = _solve(args, planner, deadline)
-    text = plan_text(result.plan)
+    text = ipc_plan_text(result.plan) if args.ipc else plan_text(result.plan)
     if args.output and result.status is PlanStatus.SOLVED:
         try:
             with open(args.output, "w", encoding="utf-8") as fh:

@@ -404,10 +404,18 @@ def sleep_job(job: Job) -> dict[str, Any]:
 #: Campaign → job function (``sleep`` is for tests of the runner).
 JOB_FUNCTIONS: dict[str, JobFunction] = {
     "competence": competence_job,
+    "competence-tight": competence_job,
     "scaling": scaling_job,
     "optimise": scaling_job,
     "kernel-replanning": kernel_job,
+    "acts": lambda job: _acts_job(job),
 }
+
+
+def _acts_job(job: Job) -> dict[str, Any]:
+    from flexrr.experiment.acts import acts_job
+
+    return acts_job(job)
 
 
 def run_job(job: Job) -> dict[str, Any]:

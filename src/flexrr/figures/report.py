@@ -12,16 +12,27 @@ from __future__ import annotations
 
 import html
 import math
+import re
 import statistics
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 from flexrr.figures import summary
-from flexrr.figures.compare import OrderingCheck, StatedCheck, Verdict, config_label, describe, unit_of
+from flexrr.figures.compare import (
+    MIN_CASES,
+    OrderingCheck,
+    StatedCheck,
+    Verdict,
+    config_label,
+    describe,
+    unit_of,
+)
 from flexrr.figures.query import CAMPAIGNS, CampaignData, CampaignInfo
 from flexrr.figures.thesis import (
     EXPERIMENT_BY_CAMPAIGN,
+    FIGURES,
     GROUPS,
     TABLE_7_1,
     TABLE_7_1_ROWS,
@@ -41,6 +52,7 @@ img { max-width: 100%; border: 1px solid #ddd; }
 .reversed { color: #b00020; font-weight: bold; }
 .equal { color: #7a6000; }
 .agrees { color: #1b6e1b; }
+.few { color: #555; }
 small { color: #555; }
 """
 
@@ -65,6 +77,14 @@ def _a(text: object) -> str:
     return html.escape(str(text), quote=True)
 
 
+_ABSOLUTE = re.compile(r"(?<![\w.])/(?:[^\s/'\"]+/)+([^\s/'\"]+)")
+
+
+def without_paths(text: str) -> str:
+    """``text`` with every absolute path cut to its last part (a page must not show the machine's folders)."""
+    return _ABSOLUTE.sub(r"\1", text)
+
+
 def _info_html(info: CampaignInfo | None, smoke: bool) -> str:
     if info is None:
         return "<p class='missing'>No <code>campaigns</code> row: the command and versions are unknown.</p>"
@@ -79,7 +99,7 @@ def _info_html(info: CampaignInfo | None, smoke: bool) -> str:
         )
     )
     return (
-        f"<p>Command ({'smoke' if smoke else 'full'} run): <code>{_e(info.command)}</code><br>"
+        f"<p>Command ({'smoke' if smoke else 'full'} run): <code>{_e(without_paths(info.command))}</code><br>"
         f"Budget scale: {info.budget_scale:g} · started {_e(info.started_at)} · {state}<br>"
         f"Versions: {versions}</p>"
     )
@@ -143,6 +163,53 @@ def competence_headline_html(data: CampaignData) -> str:
     )
 
 
+#: The §7.2 campaign on the generators' own bounds (``flexrr bench competence --suite tight``).
+TIGHT = "competence-tight"
+_CONFIGS_7_2 = ("flex-rr", "flex-r", "flex-replan")
+
+
+def _thesis_competence() -> dict[str, str]:
+    """The competence values the thesis states, by metric key (``competence/zenotravel/flex-rr`` → ``100 %``)."""
+    return {k: v.label() for spec in FIGURES for k, v in spec.stated.items() if k.startswith("competence/")}
+
+
+def suites_html(slack: CampaignData | None, tight: CampaignData | None) -> str:
+    """§7.2 on both suites side by side: competence per test set and configuration, with n, beside the thesis'."""
+    if tight is None:
+        return (
+            "<p><small>Only the slack suite is in the database; <code>flexrr bench competence --suite tight</code> "
+            "(same <code>--db</code>) adds the generators' own bounds, shown beside it here.</small></p>"
+        )
+    suites = [(name, d) for name, d in (("slack bounds", slack), ("generators' tight bounds", tight)) if d]
+    thesis = _thesis_competence()
+    head = "<tr><th rowspan='2'>test set</th>" + "".join(
+        f"<th colspan='{len(_CONFIGS_7_2)}'>{_e(name)}{' (smoke)' if d.smoke else ''}</th>"
+        for name, d in suites
+    )
+    head += f"<th colspan='{len(_CONFIGS_7_2)}'>thesis</th></tr><tr>"
+    head += (
+        "".join(f"<th>{_e(config_label(c))}</th>" for _ in range(len(suites) + 1) for c in _CONFIGS_7_2)
+        + "</tr>"
+    )
+    rows = []
+    for group, label in GROUPS:
+        cells = []
+        for _, d in suites:
+            for c in _CONFIGS_7_2:
+                r = summary.competence(d.runs, group, c)
+                cells.append(f"<td>{_cell(r.value, '%')} <small>({r.successes}/{r.total})</small></td>")
+        cells += [f"<td>{_e(thesis.get(f'competence/{group}/{c}', '–'))}</td>" for c in _CONFIGS_7_2]
+        rows.append(f"<tr><td>{_e(label)}</td>{''.join(cells)}</tr>")
+    return (
+        "<h3 id='suites'>§7.2 on both suites</h3><p>The slack suite re-draws the goals' bounds so that a "
+        "reconfiguration meets them with room for the noise; the tight suite keeps the generators' own bounds, "
+        "where once the noise has eaten the gap only a replan (or nothing) can reach the goal. Where FLEX-R "
+        "equals FLEX-RR, reconfiguration alone suffices; where FLEX-R falls below it, the replanner earns its "
+        "place, as in the thesis' FLEX-R &lt; FLEX-RR rows.</p>"
+        f"<table class='suites'>{head}{''.join(rows)}</table>"
+    )
+
+
 def buckets_headline_html(data: CampaignData) -> str:
     """Per domain and backend (§7.3/§7.4): cases, share answered within the limit, share very fast, median time."""
     rows = []
@@ -199,12 +266,15 @@ def _stated_html(checks: Sequence[StatedCheck]) -> str:
     for c in checks:
         ours = "–" if c.ours is None else format_value(c.ours, unit_of(c.key))
         match = {True: "in range", False: "outside", None: "not measured"}[c.matched]
+        if c.few and c.ours is not None:
+            match = f"too few cases to judge (fewer than {MIN_CASES})"
         rows.append(
             f"<tr><td>{_e(describe(c.key))}</td><td>{_e(c.stated.label())}</td><td>{_e(ours)}</td>"
+            f"<td>{'–' if c.n is None else c.n}</td>"
             f"<td>{match}</td><td><small>{_e(c.stated.source)}: “{_e(c.stated.quote)}”</small></td></tr>"
         )
     return (
-        "<table><tr><th>quantity</th><th>thesis</th><th>flexrr</th><th></th><th>source</th></tr>"
+        "<table><tr><th>quantity</th><th>thesis</th><th>flexrr</th><th>n</th><th>verdict</th><th>source</th></tr>"
         + "".join(rows)
         + "</table>"
     )
@@ -247,7 +317,7 @@ def table_7_1_html(data: CampaignData) -> str:
             value = "" if mean.value is None else f" data-value='{mean.value!r}'"
             cells.append(
                 f"<td data-row='{row}' data-group='{group}'{value}>{ours}<br>"
-                f"<small>thesis {_e(thesis.label()) if thesis else '##'}</small></td>"
+                f"<small>{'thesis ' + _e(thesis.label()) if thesis else 'no value in the thesis'}</small></td>"
             )
         rows.append(f"<tr><th>{_e(label)}</th>{''.join(cells)}</tr>")
     return f"<table id='table-7-1'><tr><th></th>{head}</tr>{''.join(rows)}</table>"
@@ -298,8 +368,74 @@ def _experiment_html(
     return "\n".join(parts)
 
 
+_ORDERING_VERDICT = {
+    Verdict.AGREES: "agrees",
+    Verdict.REVERSED: "disagrees in direction",
+    Verdict.EQUAL: "no difference",
+    Verdict.FEW: "too few cases to judge",
+    Verdict.MISSING: "not measured",
+}
+
+
+def _stated_verdict(c: StatedCheck) -> tuple[str, str]:
+    if c.ours is None:
+        return "not measured", "missing"
+    if c.few:
+        return "too few cases to judge", "few"
+    return ("in range", "agrees") if c.matched else ("outside", "reversed")
+
+
+def _check_rows(where: str, stated: Sequence[StatedCheck], orderings: Sequence[OrderingCheck]) -> list[str]:
+    rows = []
+    for c in stated:
+        ours = "–" if c.ours is None else format_value(c.ours, unit_of(c.key))
+        verdict, css = _stated_verdict(c)
+        rows.append(
+            f"<td>{_e(describe(c.key))}</td><td>{_e(c.stated.label())}</td><td>{_e(ours)}</td>"
+            f"<td>{'–' if c.n is None else c.n}</td><td class='{css}'>{verdict}</td>"
+        )
+    for o in orderings:
+        unit = unit_of(o.greater_key)
+        values = " vs ".join("–" if v is None else format_value(v, unit) for v in (o.greater, o.lesser))
+        css = "few" if o.verdict is Verdict.FEW else o.verdict.value
+        rows.append(
+            f"<td>{_e(o.ordering.claim)}</td><td>claimed</td><td>{_e(values)}</td>"
+            f"<td>{'–' if o.n is None else o.n}</td><td class='{_a(css)}'>{_ORDERING_VERDICT[o.verdict]}</td>"
+        )
+    return rows
+
+
+def summary_table_html(figures: Sequence[Rendered], orderings: Sequence[OrderingCheck]) -> str:
+    """One table of every figure and table of Ch. 7-9: each value or ordering the thesis states, ours, n, verdict."""
+    body = []
+    items = [
+        (f"Fig. {r.spec.number}", f"fig{r.spec.number}", r.spec.caption, r.stated, r.skipped) for r in figures
+    ]
+    items.insert(
+        next((k for k, r in enumerate(figures) if r.spec.campaign != "competence"), len(figures)),
+        ("Table 7.1", "table7.1", "The Stability measured for each domain", (), None),
+    )
+    for where, anchor, caption, stated, skipped in items:
+        mine = [o for o in orderings if o.ordering.where == where]
+        empty = f"skipped: {skipped}" if skipped else "the thesis gives the shape only: no value to compare"
+        rows = _check_rows(where, stated, mine) or [f"<td colspan='5'><small>{_e(empty)}</small></td>"]
+        head = f"<td rowspan='{len(rows)}'><a href='#{_a(anchor)}'>{_e(where)}</a><br><small>{_e(caption)}</small></td>"
+        body.append(f"<tr>{head}{rows[0]}</tr>" + "".join(f"<tr>{r}</tr>" for r in rows[1:]))
+    body.append(
+        "<tr><td>Ch. 9 (ActS)</td><td colspan='5'><small>not a campaign here: a run under ActS gets the shape of "
+        "Fig. 9.7 in its run report (<code>flexrr report</code>)</small></td></tr>"
+    )
+    return (
+        "<h2 id='summary'>Every figure and table, ours beside the thesis'</h2>"
+        f"<p><small>n: the cases behind our value (the smaller side of an ordering); below {MIN_CASES} no verdict "
+        "is given.</small></p><table class='summary'><tr><th>figure</th><th>what the thesis states</th>"
+        "<th>thesis</th><th>flexrr</th><th>n</th><th>verdict</th></tr>" + "".join(body) + "</table>"
+    )
+
+
 def _summary_row(campaign: str, data: CampaignData | None) -> str:
-    link = f"<td><a href='#{_a(campaign)}'>{_e(campaign)}</a></td>"
+    anchor = "suites" if campaign == TIGHT else campaign
+    link = f"<td><a href='#{_a(anchor)}'>{_e(campaign)}</a></td>"
     if data is None:
         return f"<tr>{link}<td colspan='3' class='missing'>not in the database</td></tr>"
     state = "complete" if data.info is not None and data.info.complete else "incomplete"
@@ -315,6 +451,7 @@ def index_html(
 ) -> str:
     """The whole report page."""
     reversed_ = [c for c in orderings if c.verdict is Verdict.REVERSED]
+    few = sum(c.verdict is Verdict.FEW for c in orderings)
     summary_rows = "".join(_summary_row(c, data.get(c)) for c in CAMPAIGNS)
     disagreements = (
         "<ul>" + "".join(f"<li class='reversed'>{_e(c.sentence())}</li>" for c in reversed_) + "</ul>"
@@ -331,16 +468,25 @@ def index_html(
         )
         for campaign in CAMPAIGNS
     )
+    if "competence" in data or TIGHT in data:  # §7.2 on both suites, before the next campaign
+        both = suites_html(data.get("competence"), data.get(TIGHT))
+        cut = sections.find("<h2 id='scaling'>")
+        sections = sections + both if cut < 0 else sections[:cut] + both + "\n" + sections[cut:]
+    if TIGHT in data:
+        summary_rows += _summary_row(TIGHT, data[TIGHT])
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
 <title>flexrr: Chapters 7 and 8 of the thesis, reproduced</title>
 <style>{STYLE}</style></head><body>
 <h1>flexrr: Chapters 7 and 8 of the thesis, reproduced</h1>
-<p>Each figure and table of Ch. 7 and §8.5, drawn from <code>{_e(db)}</code> by <code>flexrr figures</code>,
+<p>Each figure and table of Ch. 7 and §8.5, drawn from <code>{_e(Path(db).name)}</code> by <code>flexrr figures</code>,
 beside the values the thesis' text states ({_e(THESIS)}). Where the text gives only a plot, the figure says so;
 nothing is read off the thesis' plots.</p>
 <table><tr><th>campaign</th><th>run</th><th>rows</th><th>state</th></tr>{summary_rows}</table>
+{summary_table_html(figures, orderings)}
 <h2>Where our numbers disagree with the thesis in direction</h2>
+<p><small>A verdict needs at least {MIN_CASES} cases on each side; below that a check says
+"too few cases to judge" and gives n. {few} check(s) have too few cases here.</small></p>
 {disagreements}
 {sections}
 </body></html>

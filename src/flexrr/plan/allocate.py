@@ -211,10 +211,7 @@ def plan_then_allocate(
     rounds: int = ROUNDS,
     max_nodes: int | None = None,
 ) -> Outcome:
-    """Try each skeleton configuration in turn until one allocates; see the module's docstring.
-
-    ``max_nodes`` bounds the expansions of all the searches together.
-    """
+    """Try each skeleton configuration until one allocates (module docstring); ``max_nodes``: all searches."""
     if deadline.left() <= 0.05:
         return Outcome(None, 0, 0, 0, "no time left for a skeleton")
     skeleton = skeleton_goal(relaxed, target, spend)
