@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from flexrr import domains
+from flexrr.deadline import Deadline
 from flexrr.errors import InputError
 from flexrr.lang.load import load_domain, load_problem
 from flexrr.lang.model import Domain, Problem
@@ -56,18 +57,25 @@ def load_task(
     state: str | Path | None = None,
     tolerance: float = DEFAULT_TOLERANCE,
     strict: bool = False,
+    deadline: Deadline | None = None,
 ) -> Loaded:
     """Load and ground ``domain`` and ``problem`` (names of shipped files or paths), from ``state`` if given.
 
     A state that lacks static facts of the problem (a road, a distance) is
     taken as it is — grounding follows it — with a warning in
     :attr:`Loaded.warnings`; with ``strict`` it is an :class:`InputError`.
+    With a ``deadline``, raises :class:`~flexrr.deadline.OutOfTime` once it has passed (checked between
+    the files and while grounding).
     """
+    clock = deadline if deadline is not None else Deadline.none()
+    clock.check()
     domain_path = domains.resolve_domain(str(domain))
     dom = load_domain(domain_path)
+    clock.check()
     problem_path = domains.resolve_in(domain_path, str(problem), "problem")
     prob = load_problem(problem_path, dom)
-    task = ground(dom, prob, tolerance=tolerance)
+    clock.check()
+    task = ground(dom, prob, tolerance=tolerance, deadline=clock)
     if state is None:
         return Loaded(dom, prob, task, task.init, domain_path, problem_path)
     state_path = domains.resolve_in(domain_path, str(state), "state")
@@ -75,7 +83,7 @@ def load_task(
     warnings = _missing_statics(task, obs, state_path, strict)
     start = state_from_observation(task, obs)
     if start is None:  # the observation changes what grounding took as static: ground from it
-        task = ground(dom, problem_from_observation(prob, obs), tolerance=tolerance)
+        task = ground(dom, problem_from_observation(prob, obs), tolerance=tolerance, deadline=clock)
         start = task.init
     return Loaded(dom, prob, task, start, domain_path, problem_path, state_path, warnings=warnings)
 

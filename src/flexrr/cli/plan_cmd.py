@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 from typing import Any
 
 from rich.console import Console
 
+from flexrr.deadline import Deadline, OutOfTime, alarm, seconds
 from flexrr.errors import UsageError
-from flexrr.plan.planner import SEARCHES, PlanStatus
-from flexrr.plan.registry import PLANNER_NAMES, make_planner
+from flexrr.plan.planner import SEARCHES, PlanResult, PlanStatus
+from flexrr.plan.registry import PLANNER_NAMES, Planner, make_planner
 from flexrr.simulate.predict import Status, predict
 from flexrr.task.plan import ipc_plan_text, plan_text
 
@@ -38,7 +40,7 @@ def add_parser(sub: Any) -> None:
         help="for --planner cmd: e.g. 'enhsp -o {domain} -f {problem}' ({plan}: a file it writes)",
     )
     p.add_argument(
-        "--timeout", type=float, default=60.0, metavar="S", help="time budget in seconds (default 60)"
+        "--timeout", type=seconds, default=60.0, metavar="S", help="time budget in seconds (default 60)"
     )
     p.add_argument("-o", "--output", metavar="PLAN", help="also write the plan to this file")
     p.add_argument(
@@ -52,11 +54,7 @@ def add_parser(sub: Any) -> None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from flexrr.cli.main import load_task
-
-    if args.timeout <= 0:
-        raise UsageError("--timeout must be positive")
-    task, state, _ = load_task(args.domain, args.problem, args.state)
+    deadline = Deadline.after(args.timeout)  # the budget covers the whole command from here
     err = Console(stderr=True, highlight=False)
 
     def progress(expanded: int, best_h: float) -> None:
@@ -71,10 +69,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    result = planner.solve(task, state, task.goal, args.timeout)
-    valid = None
-    if result.status is PlanStatus.SOLVED:
-        valid = predict(task, result.plan, state).status is Status.VALID
+    result, valid = _solve(args, planner, deadline)
     text = ipc_plan_text(result.plan) if args.ipc else plan_text(result.plan)
     if args.output and result.status is PlanStatus.SOLVED:
         try:
@@ -107,3 +102,22 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 f"{result.planner}: {result.status.value}" + (f" ({result.detail})" if result.detail else "")
             )
     return 0 if result.status is PlanStatus.SOLVED and valid else 1
+
+
+def _solve(args: argparse.Namespace, planner: Planner, deadline: Deadline) -> tuple[PlanResult, bool | None]:
+    """Load, plan and check the plan within ``deadline``: (result, valid by the predictor when solved)."""
+    from flexrr.loading import load_task
+
+    try:
+        with alarm(deadline):  # the backstop for what cannot check the clock (parsing one large file)
+            loaded = load_task(args.domain, args.problem, args.state, deadline=deadline)
+            for warning in loaded.warnings:
+                print(warning, file=sys.stderr)
+        gc.freeze()  # the task lives as long as the command: no full collection of it inside the budget
+        result = planner.solve(loaded.task, loaded.state, loaded.task.goal, deadline)  # checks it itself
+        if result.status is not PlanStatus.SOLVED:
+            return result, None
+        deadline.check()
+        return result, predict(loaded.task, result.plan, loaded.state).status is Status.VALID
+    except OutOfTime:
+        return PlanResult(PlanStatus.TIMEOUT, (), planner.name, detail="the budget ran out"), None

@@ -145,6 +145,7 @@ class Selection:
     limit: int | None = None
     budget_scale: float = 1.0
     suite: str = "slack"  # the §7.2 suite (SUITES); other campaigns have one
+    benchmarks: str | None = None  # kernel-replanning: a folder with zenotravel-numeric/ (None: shipped)
 
     @property
     def scale(self) -> float:
@@ -589,8 +590,8 @@ def kernel_jobs(selection: Selection) -> list[Job]:
             patch, scratch = budgets[config]
             params = {
                 "problem": problem,
-                # a --benchmarks folder travels with the job (a Dask worker does not see the CLI's environment)
-                "benchmarks": os.environ.get("FLEXRR_BENCHMARKS"),
+                # a --benchmarks folder travels with the job (None: the problems shipped with flexrr)
+                "benchmarks": selection.benchmarks,
                 "patch_budget_s": patch,
                 "scratch_budget_s": scratch,
                 "plan_budget_s": plan_budget,

@@ -34,12 +34,12 @@ from __future__ import annotations
 import math
 import os
 import sys
-import time
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from flexrr.deadline import Deadline, OutOfTime
 from flexrr.recon.dmap import STRICT_MARGIN, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 from flexrr.task import expr as x
@@ -74,15 +74,17 @@ class MilpBackend:
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="non-linear constraints (use the smt or search backend)"
             )
-        if any(math.isnan(v) for v in instance.initial):
+        if instance.reads_undefined():
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
             )
-        deadline = time.perf_counter() + request.timeout_s
+        deadline = request.deadline
         try:
             model = _build(instance, request)
         except _Unsupported as exc:
             return BackendAnswer(Answer.UNSUPPORTED, detail=str(exc))
+        except OutOfTime:
+            return BackendAnswer(Answer.TIMEOUT, detail="the budget ran out while building the MILP")
         if model.infeasible is not None:
             return BackendAnswer(
                 Answer.INFEASIBLE, conflict=(model.infeasible,), detail="interval propagation"
@@ -188,8 +190,9 @@ class _Builder:
 
     def build(self) -> _Model:
         inst, model = self.inst, self.model
-        layer: list[Form] = [(v, {}) for v in inst.initial]
+        layer: list[Form] = [(v, {}) for v in inst.defined_initial]
         for k, options in enumerate(inst.choices):
+            self.request.deadline.check()
             cols: list[int | None] = [None] if len(options) == 1 else list(model.choice(len(options)))
             model.choice_columns.append(cols)
             self.costs(k, cols)
@@ -331,7 +334,7 @@ def _highs() -> Any:
 
 
 class _Solver:
-    def __init__(self, inst: DmapInstance, request: Request, model: _Model, deadline: float) -> None:
+    def __init__(self, inst: DmapInstance, request: Request, model: _Model, deadline: Deadline) -> None:
         import highspy
         import numpy as np
 
@@ -448,7 +451,7 @@ class _Solver:
         """Solve; re-check the assignment by simulation and cut it off if only tolerances made it feasible."""
         hs, h = self.hs, self.h
         while True:
-            left = self.deadline - time.perf_counter()
+            left = self.deadline.left()
             if left <= 0:
                 return BackendAnswer(Answer.TIMEOUT, detail="time limit reached before solving")
             h.setOptionValue("time_limit", left)
@@ -458,13 +461,14 @@ class _Solver:
                 # every column is determined by the binaries, so the MILP cannot be unbounded
                 detail = "MILP infeasible" + (f" after {self.cuts} no-good cut(s)" if self.cuts else "")
                 return BackendAnswer(Answer.INFEASIBLE, detail=detail)
-            if h.getInfo().primal_solution_status != 2:
+            empty = status == hs.HighsModelStatus.kModelEmpty  # no column: every step has one modality left
+            if not empty and h.getInfo().primal_solution_status != 2:
                 return BackendAnswer(Answer.TIMEOUT, detail=h.modelStatusToString(status))
-            values = list(h.getSolution().col_value)
+            values = [] if empty else list(h.getSolution().col_value)
             assignment = tuple(_chosen(cols, values) for cols in self.model.choice_columns)
             final = self.inst.simulate(assignment)
             if final is not None:
-                optimal = status == hs.HighsModelStatus.kOptimal
+                optimal = empty or status == hs.HighsModelStatus.kOptimal
                 value = None
                 if self.request.objective is not None:
                     value = self.request.objective.expr.evaluate(final)
