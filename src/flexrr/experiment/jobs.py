@@ -409,7 +409,14 @@ JOB_FUNCTIONS: dict[str, JobFunction] = {
     "optimise": scaling_job,
     "kernel-replanning": kernel_job,
     "acts": lambda job: _acts_job(job),
+    "planner": lambda job: _planner_job(job),
 }
+
+
+def _planner_job(job: Job) -> dict[str, Any]:
+    from flexrr.experiment.planner_bench import planner_job
+
+    return planner_job(job)
 
 
 def _acts_job(job: Job) -> dict[str, Any]:

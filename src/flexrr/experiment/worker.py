@@ -100,6 +100,47 @@ def main() -> int:
     return 0
 
 
+def _descendants(pid: int) -> list[int]:
+    """Every process below ``pid`` (from /proc; empty where there is no /proc)."""
+    children: dict[int, list[int]] = {}
+    try:
+        entries = os.listdir("/proc")
+    except OSError:
+        return []
+    for entry in entries:
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            continue
+        children.setdefault(ppid, []).append(int(entry))
+    out: list[int] = []
+    stack = [pid]
+    while stack:
+        for child in children.get(stack.pop(), ()):
+            out.append(child)
+            stack.append(child)
+    return out
+
+
+def kill_tree(pid: int) -> None:
+    """SIGKILL the process group of ``pid`` and every process below it.
+
+    Unified Planning starts ENHSP's JVM in a session of its own, out of
+    reach of a group kill: the group is stopped first (it can start nothing
+    new), then each descendant is killed by pid, then the group.
+    """
+    with contextlib.suppress(OSError):
+        os.killpg(pid, signal.SIGSTOP)
+    for p in _descendants(pid):
+        with contextlib.suppress(OSError):
+            os.kill(p, signal.SIGKILL)
+    with contextlib.suppress(OSError):
+        os.killpg(pid, signal.SIGKILL)
+
+
 def worker_env() -> dict[str, str]:
     env = dict(os.environ)
     env["PYTHONHASHSEED"] = env.get("FLEXRR_WORKER_HASHSEED", "0")
@@ -151,12 +192,11 @@ class WorkerProcess:
                 os.killpg(proc.pid, signal.SIGKILL)
 
     def kill(self) -> None:
-        """SIGKILL the worker's whole process group and reap it (from the thread that owns the worker)."""
+        """SIGKILL the worker's whole process tree and reap it (from the thread that owns the worker)."""
         proc = self.proc
         if proc is None:
             return
-        with contextlib.suppress(OSError):
-            os.killpg(proc.pid, signal.SIGKILL)
+        kill_tree(proc.pid)
         with contextlib.suppress(OSError):
             proc.kill()
         with contextlib.suppress(Exception):
