@@ -47,38 +47,22 @@ OPTIONS: tuple[tuple[str, dict[str, object]], ...] = (
 )
 
 
-def selection(args: argparse.Namespace, parser: argparse.ArgumentParser) -> tuple[list[str], list[str]]:
-    ipc: list[str] = []
-    gen: list[str] = []
-    for name in args.domains or ["ipc", "generated"]:
-        if name in ("ipc", "generated"):
-            (ipc if name == "ipc" else gen).extend(pb.IPC_DOMAINS if name == "ipc" else pb.GEN_SETS)
-        elif name in pb.IPC_DOMAINS or name in pb.GEN_SETS:
-            (ipc if name in pb.IPC_DOMAINS else gen).append(name)
-        else:
-            parser.error(f"unknown problem set '{name}' (known: {SETS}, ipc, generated)")
-    return list(dict.fromkeys(ipc)), list(dict.fromkeys(gen))
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bench/planner.py", description=__doc__.splitlines()[0])
     for flag, kwargs in OPTIONS:
         parser.add_argument(flag, **kwargs)  # type: ignore[arg-type]
     args = parser.parse_args(argv)
-    planners = [p.strip() for p in args.planners.split(",") if p.strip()]
-    if unknown := [p for p in planners if p not in pb.PLANNERS]:
-        parser.error(f"unknown planner '{unknown[0]}' (known: {', '.join(pb.PLANNERS)})")
-    planners, notes = pb.available(planners)
-    if not planners:
-        parser.error("no planner left to run")
-    ipc, gen = selection(args, parser)
     budget = args.budget if args.budget is not None else (5.0 if args.smoke else 60.0)
     gen_budget = args.gen_budget if args.gen_budget is not None else (5.0 if args.smoke else 10.0)
     try:
+        planners, notes = pb.available([p.strip() for p in args.planners.split(",") if p.strip()])
+        ipc, gen = pb.problem_sets(args.domains or ["ipc", "generated"])
         numbers = [1, 2] if args.smoke else pb.parse_problems(args.problems)
         cases = pb.ipc_cases(args.benchmarks, ipc, numbers, budget, args.keep_either)
     except ValueError as exc:
         parser.error(str(exc))
+    if not planners:
+        parser.error("no planner left to run")
     generated, why = pb.generated_cases(gen, args.gen_seeds, gen_budget, args.smoke)
     if why:
         print(f"bench/planner.py: {why}", file=sys.stderr)

@@ -154,6 +154,21 @@ def without_either(text: str) -> tuple[str, list[str]]:
     return _EITHER.sub(lambda m: "-or-".join(m.group(1).lower().split()), body), names
 
 
+def problem_sets(names: Sequence[str]) -> tuple[list[str], list[str]]:
+    """The IPC folders and generated sets that ``names`` (sets, ``ipc``, ``generated``) select, in order."""
+    ipc: list[str] = []
+    gen: list[str] = []
+    for name in names:
+        if name == "ipc" or name in IPC_DOMAINS:
+            ipc.extend(IPC_DOMAINS if name == "ipc" else (name,))
+        elif name == "generated" or name in GEN_SETS:
+            gen.extend(GEN_SETS if name == "generated" else (name,))
+        else:
+            known = ", ".join([*IPC_DOMAINS, *GEN_SETS])
+            raise ValueError(f"unknown problem set '{name}' (known: {known}, ipc, generated)")
+    return list(dict.fromkeys(ipc)), list(dict.fromkeys(gen))
+
+
 def parse_problems(spec: str) -> list[int]:
     """``p01-p10``, ``1-5,7``, ``p03`` → problem numbers."""
     out: list[int] = []
@@ -418,6 +433,8 @@ def progress_line(cases: Sequence[Case]) -> Progress:
 
 def available(planners: Sequence[str]) -> tuple[list[str], list[str]]:
     """The planners that can run here, and notes on those that cannot and on ENHSP's parameters."""
+    if unknown := [p for p in planners if p not in PLANNERS]:
+        raise ValueError(f"unknown planner '{unknown[0]}' (known: {', '.join(PLANNERS)})")
     notes: list[str] = []
     kept = list(planners)
     missing = enhsp_available()
