@@ -410,7 +410,14 @@ JOB_FUNCTIONS: dict[str, JobFunction] = {
     "kernel-replanning": kernel_job,
     "acts": lambda job: _acts_job(job),
     "planner": lambda job: _planner_job(job),
+    "recon-scaling": lambda job: _scaling_bench_job(job),
 }
+
+
+def _scaling_bench_job(job: Job) -> dict[str, Any]:
+    from flexrr.experiment.scaling_bench import scaling_bench_job
+
+    return scaling_bench_job(job)
 
 
 def _planner_job(job: Job) -> dict[str, Any]:
