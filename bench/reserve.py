@@ -4,7 +4,8 @@ Every §7.2 case (``flexrr.experiment.cases.competence_cases``: ZenoTravel
 81, DriverLog 60, Rover 45 medium + 36 hard) is supervised under FLEX-RR
 with the campaign's noise, seeds and budgets (the thesis' × ``--budget-scale``),
 once per reserve in ``--reserves`` (standard deviations of the model error
-observed so far; ``flexrr.supervise.deviation``), in ``--workers`` processes.
+observed so far; ``flexrr.supervise.deviation``), as the campaign ``reserve``
+in ``--workers`` worker processes (rows in a SQLite store: ``--db`` resumes).
 Per domain and reserve it prints competence, mean stability of the
 successes, reconfigurations (impasse and proactive), replans, the median
 proactive CPU per run, and the failing cases.
@@ -21,30 +22,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
-from collections import defaultdict
-from dataclasses import replace
-from multiprocessing import Pool
-from typing import Any
+import tempfile
+from pathlib import Path
 
-from flexrr.experiment.cases import COMPETENCE_DOMAINS, Job, Selection, jobs_for
-from flexrr.experiment.jobs import competence_job
+from flexrr.experiment import reserve_bench
+from flexrr.experiment.campaign import run_campaign
+from flexrr.experiment.cases import COMPETENCE_DOMAINS, Selection
+from flexrr.experiment.runner import LocalRunner
+from flexrr.experiment.store import Store
 from flexrr.supervise.loop import RESERVE
-
-
-def run(job: Job) -> dict[str, Any]:
-    row = competence_job(job)
-    return {
-        "group": job.domain + (f" {job.variant}" if job.variant else ""),
-        "reserve": job.params["reserve"],
-        "case": job.case_id,
-        "success": row["outcome"] == "success",
-        "stability": row["stability"],
-        "reconfigurations": row["reconfigurations"],
-        "replans": row["replans"],
-        "proactive_cpu_s": row["stats"]["proactive"]["cpu_s"],
-    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -54,36 +41,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--budget-scale", type=float, default=0.1)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument(
+        "--db", type=Path, help="SQLite store of the runs (default: a temporary file); resumes"
+    )
     args = parser.parse_args(argv)
-    base = [
-        j
-        for j in jobs_for(
-            "competence", Selection(domains=tuple(args.domains), budget_scale=args.budget_scale)
-        )
-        if j.config == "flex-rr"
-    ]
-    jobs = [replace(j, params={**j.params, "reserve": r}) for r in args.reserves for j in base]
-    with Pool(args.workers) as pool:
-        rows = pool.map(run, jobs, chunksize=1)
-    table: dict[tuple[str, float], list[dict[str, Any]]] = defaultdict(list)
-    for row in rows:
-        table[(row["group"], row["reserve"])].append(row)
-    summary = []
-    for (group, reserve), rs in table.items():
-        ok = [r for r in rs if r["success"]]
-        summary.append(
-            {
-                "group": group,
-                "reserve": reserve,
-                "solved": len(ok),
-                "cases": len(rs),
-                "stability": statistics.fmean(r["stability"] for r in ok) if ok else None,
-                "reconfigurations": sum(r["reconfigurations"] for r in rs),
-                "replans": sum(r["replans"] for r in rs),
-                "proactive_cpu_median_s": statistics.median(r["proactive_cpu_s"] for r in rs),
-                "failed": sorted(r["case"] for r in rs if not r["success"]),
-            }
-        )
+    selection = Selection(domains=tuple(args.domains), budget_scale=args.budget_scale)
+    jobs = reserve_bench.reserve_jobs(selection, args.reserves)
+    with tempfile.TemporaryDirectory() as tmp, Store(args.db or Path(tmp) / "reserve.sqlite") as store:
+        command = " ".join(sys.argv)
+        run_campaign(reserve_bench.CAMPAIGN, selection, store, LocalRunner(args.workers), command, jobs=jobs)
+        stored = {(r["case_id"], r["config"]): r for r in store.runs(reserve_bench.CAMPAIGN, False)}
+    summary = reserve_bench.summarise(jobs, stored)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
         sys.stdout.write("\n")

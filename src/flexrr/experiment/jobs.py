@@ -411,6 +411,7 @@ JOB_FUNCTIONS: dict[str, JobFunction] = {
     "acts": lambda job: _acts_job(job),
     "planner": lambda job: _planner_job(job),
     "recon-scaling": lambda job: _scaling_bench_job(job),
+    "reserve": competence_job,  # bench/reserve.py: FLEX-RR at several reserve sizes
 }
 
 

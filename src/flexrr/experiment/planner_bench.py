@@ -43,11 +43,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from flexrr.experiment.campaign import run_campaign
+from flexrr.experiment.campaign import Runner, run_campaign
 from flexrr.experiment.cases import Job, Selection
-from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
-from flexrr.experiment.worker import worker_env
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.lang.planfile import parse_plan_text
 from flexrr.plan.external import EnhspPlanner, enhsp_available
@@ -397,7 +395,7 @@ def run_planners(
     planners: Sequence[str],
     grace: float,
     store: Store,
-    runner: LocalRunner,
+    runner: Runner,
     smoke: bool = False,
     progress: Progress | None = None,
 ) -> list[Run]:
@@ -472,7 +470,7 @@ def meta(
         "machine": platform.platform(),
         "enhsp_params": {"enhsp": "-h hadd -s gbfs (UP default)", **ENHSP_PARAMS},
         "started": time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(time.time() - wall)),
-        "pythonhashseed": worker_env()["PYTHONHASHSEED"],
+        "pythonhashseed": os.environ.get("FLEXRR_WORKER_HASHSEED", "0"),  # the workers'
         "notes": (either if rewritten else []) + list(notes),
     }
 
