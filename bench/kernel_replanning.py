@@ -174,34 +174,19 @@ def run_case(
         return row
     step, state = found
     row.failed_at = step
-    row.kernel = _repair(
-        kernel_replan(
-            task,
-            plan_,
-            step,
-            state,
-            kernels,
-            timeout_s=args.kernel_timeout,
-            scratch_timeout_s=args.scratch_timeout,
-        ),
+    budgets = {"timeout_s": args.kernel_timeout, "scratch_timeout_s": args.scratch_timeout}
+    row.kernel = _repair(kernel_replan(task, plan_, step, state, kernels, **budgets), task, state)
+    plus = kernel_replan(
         task,
+        plan_,
+        step,
         state,
+        kernels,
+        **budgets,
+        lookahead=args.lookahead,
+        shortcut_window=args.shortcut_window,
     )
-    row.kernel_plus = _repair(
-        kernel_replan(
-            task,
-            plan_,
-            step,
-            state,
-            kernels,
-            timeout_s=args.kernel_timeout,
-            scratch_timeout_s=args.scratch_timeout,
-            lookahead=args.lookahead,
-            shortcut_window=args.shortcut_window,
-        ),
-        task,
-        state,
-    )
+    row.kernel_plus = _repair(plus, task, state)
     row.scratch = _repair(
         replan_from_scratch(task, state, timeout_s=args.scratch_timeout), task, state, args.shortcut_window
     )

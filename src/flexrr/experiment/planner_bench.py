@@ -740,24 +740,35 @@ def print_report(
 
 
 def _print_exceptions(summary: dict[str, Any], planners: Sequence[str]) -> None:
-    if summary["differences"]:
-        print("Problems where the planners disagree on success:")
-        for d in summary["differences"]:
-            print(f"  {d['domain']}/{d['problem']}: " + "; ".join(f"{p}: {d[p]}" for p in planners))
-        print()
-    if summary["invalid_plans"]:
-        print("INVALID plans (counted as failures):")
-        for d in summary["invalid_plans"]:
-            print(f"  {d['domain']}/{d['problem']} {d['planner']}: {d['prediction']}, {d['failure']}")
-        print()
-    else:
-        print("Every plan found was replayed with flexrr's predictor from the initial state: all valid.")
-        print()
-    if summary["refuted_unsolvable"]:
-        print("'Unsolvable' answers refuted by another planner's valid plan:")
-        for d in summary["refuted_unsolvable"]:
-            print(f"  {d['domain']}/{d['problem']} {d['planner']}: {d['detail']}")
-        print()
+    def where(d: dict[str, Any]) -> str:
+        return f"  {d['domain']}/{d['problem']}"
+
+    listings: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
+        (
+            "differences",
+            "Problems where the planners disagree on success:",
+            lambda d: "; ".join(f"{p}: {d[p]}" for p in planners),
+        ),
+        (
+            "invalid_plans",
+            "INVALID plans (counted as failures):",
+            lambda d: f"{d['planner']}: {d['prediction']}, {d['failure']}",
+        ),
+        (
+            "refuted_unsolvable",
+            "'Unsolvable' answers refuted by another planner's valid plan:",
+            lambda d: f"{d['planner']}: {d['detail']}",
+        ),
+    )
+    for key, title, line in listings:
+        if summary[key]:
+            print(title)
+            for d in summary[key]:
+                print(where(d) + (": " if key == "differences" else " ") + line(d))
+            print()
+        elif key == "invalid_plans":
+            print("Every plan found was replayed with flexrr's predictor from the initial state: all valid.")
+            print()
 
 
 # --------------------------------------------------------------------------- main
