@@ -142,7 +142,8 @@ def without_either(text: str) -> tuple[str, list[str]]:
         names.append(new)
     # parents before children
     ordered: list[str] = []
-    frontier = ["object"]
+    roots = set(parent.values()) - set(parent)  # "object", and any parent declared without one
+    frontier = ["object", *sorted(roots - {"object"})]
     while frontier:
         nxt = [t for t in parent if parent[t] in frontier and t not in ordered]
         ordered.extend(nxt)

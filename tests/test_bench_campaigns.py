@@ -1,0 +1,101 @@
+"""The bench scripts' campaigns: planner and scaling jobs, their rows, resuming, and the worker's tree kill."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from flexrr.experiment import planner_bench as pb
+from flexrr.experiment import reserve_bench
+from flexrr.experiment import scaling_bench as sb
+from flexrr.experiment.campaign import run_campaign
+from flexrr.experiment.cases import Selection
+from flexrr.experiment.jobs import run_job
+from flexrr.experiment.runner import LocalRunner
+from flexrr.experiment.store import Store
+from flexrr.experiment.worker import kill_tree
+
+
+def test_either_types_become_named_supertypes() -> None:
+    text = "(define (domain d) (:types person aircraft - movable city) (:predicates (at ?x - (either person aircraft) ?c - city)))"
+    out, names = pb.without_either(text)
+    assert names == ["person-or-aircraft"]
+    assert "person-or-aircraft - movable" in out and "person - person-or-aircraft" in out
+    assert "either" not in out
+
+
+def test_problem_sets_and_planners_are_checked() -> None:
+    assert pb.problem_sets(["ipc", "gen-rover", "rovers-numeric"]) == (list(pb.IPC_DOMAINS), ["gen-rover"])
+    assert pb.parse_problems("p01-p03,7") == [1, 2, 3, 7]
+    with pytest.raises(ValueError, match="unknown problem set"):
+        pb.problem_sets(["nowhere"])
+    with pytest.raises(ValueError, match="unknown planner"):
+        pb.available(["fast-downward"])
+
+
+def test_a_planner_job_replays_its_plan() -> None:
+    cases, why = pb.generated_cases(["gen-zenotravel"], 1, 5.0, smoke=True)
+    assert why is None and len(cases) == 1
+    (job,) = pb.planner_jobs(cases, ["builtin"], grace=1.0, smoke=True)
+    row = run_job(job)
+    run = pb.run_from_row(cases[0], {**row, "wall_s": 0.1})
+    assert run.outcome in ("solved", "unsolvable", "timeout"), row
+    if run.solved:
+        assert run.raw["valid"] is True and run.length == row["final_length"] > 0
+
+
+def test_a_killed_job_is_a_killed_run() -> None:
+    case = pb.Case("ipc2002", "rovers-numeric", "p01", "", "", 5.0)
+    row = {"config": "builtin", "outcome": "timeout", "stats": None, "reason": "killed", "wall_s": 66.0}
+    run = pb.run_from_row(case, row)
+    assert (run.outcome, run.time_s, run.raw["status"]) == ("killed", 66.0, "killed")
+
+
+def test_scaling_rows_are_stored_and_a_second_run_resumes(tmp_path: Path) -> None:
+    choice = sb.Choice(("rover",), ("search",), 10.0, False, False, True)
+    jobs = sb.scaling_bench_jobs(choice)[:2]
+    with Store(tmp_path / "s.sqlite") as store:
+        first = run_campaign(sb.CAMPAIGN, Selection(smoke=True), store, LocalRunner(1), "test", jobs=jobs)
+        again = run_campaign(sb.CAMPAIGN, Selection(smoke=True), store, LocalRunner(1), "test", jobs=jobs)
+        rows = [sb.row_of(r) for r in store.runs(sb.CAMPAIGN, True)]
+    assert (first.ran, again.ran, again.skipped) == (2, 0, 2)
+    assert all(r.answer in sb.ANSWERED and r.seconds > 0 and r.variables > 0 for r in rows)
+    assert {sb.bucket(r.seconds, True) for r in rows} <= {name for name, _ in sb.BUCKETS}
+
+
+def test_reserve_jobs_are_one_per_reserve() -> None:
+    jobs = reserve_bench.reserve_jobs(Selection(domains=("zenotravel",), limit=2), [0.0, 3.0])
+    assert [j.params["reserve"] for j in jobs] == [0.0, 0.0, 3.0, 3.0]
+    assert len({j.key for j in jobs}) == 4 and all(j.campaign == "reserve" for j in jobs)
+
+
+def test_kill_tree_reaches_a_process_in_another_session() -> None:
+    code = (
+        "import subprocess, sys, time\n"
+        "p = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'], start_new_session=True)\n"
+        "print(p.pid, flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    parent = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, start_new_session=True
+    )
+    assert parent.stdout is not None
+    child = int(parent.stdout.readline())
+    kill_tree(parent.pid)
+    parent.wait(timeout=10)
+    for _ in range(50):
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            break
+        with open(f"/proc/{child}/stat") as f:
+            if f.read().rsplit(")", 1)[1].split()[0] == "Z":
+                break  # killed, waiting for init to reap it
+        time.sleep(0.1)
+    else:
+        pytest.fail("the process in its own session survived")
