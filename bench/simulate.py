@@ -467,18 +467,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
             "Needs unified-planning: pip install -e '.[bench]'."
         ),
     )
-    parser.add_argument(
-        "--quick",
-        action="store_true",
-        help="small subset (longest plan per trajectory domain, IPC p20s), fewer repeats; < 1 min",
-    )
-    parser.add_argument("--json", action="store_true", help="print the results as JSON on stdout (no table)")
-    parser.add_argument(
-        "--benchmarks",
-        type=Path,
-        default=DEFAULT_BENCHMARKS,
-        help=f"benchmark corpus folder (default: {DEFAULT_BENCHMARKS})",
-    )
+    add = parser.add_argument
+    quick = "small subset (longest plan per trajectory domain, IPC p20s), fewer repeats; < 1 min"
+    add("--quick", action="store_true", help=quick)
+    add("--json", action="store_true", help="print the results as JSON on stdout (no table)")
+    corpus = f"benchmark corpus folder (default: {DEFAULT_BENCHMARKS})"
+    add("--benchmarks", type=Path, default=DEFAULT_BENCHMARKS, help=corpus)
     parser.add_argument(
         "--per-domain",
         type=int,
