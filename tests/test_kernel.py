@@ -11,7 +11,6 @@ the kernel's classification is the predictor's.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import random
@@ -27,7 +26,6 @@ from hypothesis import strategies as st
 import flexrr.cli.main as cli
 from conftest import BENCHMARKS, run_cli
 from flexrr import domains
-from flexrr.cli import kernel_cmd
 from flexrr.kernel.kernel import Comparison, Kernel, KernelSet, NumKernel, PropKernel
 from flexrr.kernel.monitor import check, classify
 from flexrr.kernel.normal import simplify
@@ -807,18 +805,9 @@ def test_replan_from_scratch_is_checked() -> None:
 
 
 @pytest.fixture
-def kernel_cli(monkeypatch: pytest.MonkeyPatch) -> Callable[..., tuple[int, str, str]]:
-    """``flexrr kernel ...`` whether or not the command is registered in ``flexrr.cli.main`` yet."""
-    original = cli.build_parser
-
-    def build() -> argparse.ArgumentParser:
-        parser = original()
-        for action in parser._actions:
-            if isinstance(action, argparse._SubParsersAction) and "kernel" not in action.choices:
-                kernel_cmd.add_parser(action)
-        return parser
-
-    monkeypatch.setattr(cli, "build_parser", build)
+def kernel_cli() -> Callable[..., tuple[int, str, str]]:
+    """``flexrr kernel ...`` (registered in ``flexrr.cli.main.COMMANDS``)."""
+    assert "kernel" in cli.COMMANDS
     return run_cli
 
 

@@ -124,3 +124,26 @@ def load(
         return loaded
     bound, lines, path = load_plan(loaded.task, domain, plan)
     return replace(loaded, plan=bound, plan_lines=lines, plan_path=path)
+
+
+def load_text(
+    domain: str | Path, problem_text: str, plan_text: str | None = None, name: str = "problem"
+) -> Loaded:
+    """Ground a problem given as text on ``domain`` and bind ``plan_text`` (a generated case, a witness).
+
+    ``name`` labels the texts in messages (``name.pddl``, ``name.plan``).
+    """
+    from flexrr.lang.load import problem_from_text
+    from flexrr.lang.planfile import parse_plan_text
+
+    domain_path = domains.resolve_domain(str(domain))
+    dom = load_domain(domain_path)
+    prob = problem_from_text(problem_text, dom, f"{name}.pddl")
+    task = ground(dom, prob)
+    loaded = Loaded(dom, prob, task, task.init, domain_path, f"{name}.pddl")
+    if plan_text is None:
+        return loaded
+    lines = parse_plan_text(plan_text, f"{name}.plan")
+    return replace(
+        loaded, plan=bind_plan(task, lines, name), plan_lines=tuple(lines), plan_path=f"{name}.plan"
+    )

@@ -34,12 +34,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from flexrr.acts.interpret import TimedEvent
-from flexrr.acts.knowledge import Chronicle, Difference, Direction, EventTerm
+from flexrr.acts.knowledge import Chronicle, Direction, EventTerm
+from flexrr.acts.network import minimal_network
 
 log = logging.getLogger(__name__)
 
-Bound = tuple[float, bool]  # (w, strict): t_j - t_i <= w, or < w when strict
-UNBOUNDED: Bound = (math.inf, False)
 MAX_INSTANCES = 10_000
 
 
@@ -51,32 +50,6 @@ class Recognition:
     time: float
     direction: Direction
     emitted: str
-
-
-def _tighter(a: Bound, b: Bound) -> bool:
-    return a[0] < b[0] or (a[0] == b[0] and a[1] and not b[1])
-
-
-def minimal_network(n: int, constraints: Sequence[Difference]) -> list[list[Bound]] | None:
-    """``d[i][j]``: the tightest bound on t_j - t_i that the constraints imply; None when they cannot hold."""
-    d: list[list[Bound]] = [[(0.0, False) if i == j else UNBOUNDED for j in range(n)] for i in range(n)]
-    for c in constraints:
-        if _tighter((c.bound, c.strict), d[c.i][c.j]):
-            d[c.i][c.j] = (c.bound, c.strict)
-    for k in range(n):
-        for i in range(n):
-            dik = d[i][k]
-            if dik[0] == math.inf:
-                continue
-            for j in range(n):
-                dkj = d[k][j]
-                via = (dik[0] + dkj[0], dik[1] or dkj[1])
-                if _tighter(via, d[i][j]):
-                    d[i][j] = via
-    for i in range(n):
-        if _tighter(d[i][i], (0.0, False)):
-            return None
-    return d
 
 
 Times = tuple[float | None, ...]

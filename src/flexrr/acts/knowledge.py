@@ -663,7 +663,7 @@ class _Checker:
 
 def _check_consistent(checker: _Checker, name: Any, n: int, constraints: list[Difference]) -> None:
     """Reject constraints no times can satisfy (a negative cycle of the simple temporal network)."""
-    from flexrr.acts.chronicle import minimal_network
+    from flexrr.acts.network import minimal_network
 
     if minimal_network(n, constraints) is None:
         raise checker.error(name, f"the temporal constraints of chronicle {name} can never all hold")

@@ -14,6 +14,8 @@ from typing import Any
 
 from rich.console import Console
 
+from flexrr.cli.common import need
+
 EXIT_OK = 0
 
 
@@ -35,6 +37,7 @@ def add_parser(sub: Any) -> None:
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
+    need("figures", "matplotlib")
     from flexrr.figures.render import render  # matplotlib takes a second to import: only for this command
 
     result = render(args.db, args.output, smoke=args.smoke)

@@ -19,14 +19,14 @@ from typing import Any
 from rich.console import Console
 from rich.markup import escape
 
-from flexrr.cli import args as cli_args
+from flexrr.cli.common import add_task_arguments
 from flexrr.errors import UsageError
 from flexrr.kernel.kernel import Comparison, Kernel, KernelSet
 from flexrr.kernel.monitor import KernelCheck, check
 from flexrr.kernel.notation import comparison, expression, kernel_lines, lhs_value, number
 from flexrr.kernel.regress import compute_kernels
 from flexrr.kernel.safe import safe_modalities
-from flexrr.task.task import DEFAULT_TOLERANCE, GroundModality, State, Task
+from flexrr.task.task import GroundModality, State, Task
 
 EXIT_OK, EXIT_NO = 0, 1
 
@@ -41,28 +41,16 @@ def add_parser(sub: Any) -> None:
         "(Def. 17) and the safe execution modalities of step I (Def. 18). Exit 0 when the state satisfies the "
         "kernel (or without --state), 1 when it does not, 2 bad input.",
     )
-    p.add_argument("domain", help="domain file or shipped domain name")
-    p.add_argument("problem", help="problem file (or shipped problem name)")
-    p.add_argument("plan", help="plan file")
-    p.add_argument("--state", help="observed state (JSON) taken before step I")
-    p.add_argument(
-        "--strict", action="store_true", help="refuse a --state that lacks the problem's static facts"
-    )
+    add_task_arguments(p, state_help="observed state (JSON) taken before step I")
     p.add_argument(
         "--step", type=int, metavar="I", help="index of the next step to execute (needs --state; default 0)"
-    )
-    p.add_argument(
-        "--tolerance",
-        type=cli_args.number(low=0),
-        default=DEFAULT_TOLERANCE,
-        help=f"tolerance of numeric comparisons (default {DEFAULT_TOLERANCE:g})",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_kernel)
 
 
 def cmd_kernel(args: argparse.Namespace) -> int:
-    from flexrr.cli.main import load_plan, load_task
+    from flexrr.cli.common import load_plan, load_task
 
     if args.step is not None and args.state is None:
         raise UsageError("--step needs --state (the state observed before that step)")

@@ -11,6 +11,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from flexrr.cli.common import add_task_arguments, need_backend
 from flexrr.deadline import Deadline, OutOfTime, alarm, seconds
 from flexrr.errors import UsageError
 from flexrr.lang.expression import parse_expression
@@ -32,14 +33,10 @@ def add_parser(sub: Any) -> None:
         "changes as few modalities as possible. Exit 0 reconfigured or already valid, 1 infeasible, invalid "
         "or timeout, 2 bad input.",
     )
-    p.add_argument("domain", help="domain file or shipped domain name")
-    p.add_argument("problem", help="problem file (or shipped problem name)")
-    p.add_argument("plan", help="plan file")
-    p.add_argument(
-        "--state", help="observed state (JSON) before step I (default: the initial state; needed for I > 0)"
-    )
-    p.add_argument(
-        "--strict", action="store_true", help="refuse a --state that lacks the problem's static facts"
+    add_task_arguments(
+        p,
+        state_help="observed state (JSON) before step I (default: the initial state; needed for I > 0)",
+        tolerance=False,
     )
     p.add_argument(
         "--step",
@@ -85,6 +82,7 @@ def add_parser(sub: Any) -> None:
 
 
 def cmd_reconfigure(args: argparse.Namespace) -> int:
+    need_backend(args.backend)
     deadline = Deadline.after(args.timeout)  # the budget covers the whole command from here
     if args.step != 0 and args.state is None:
         raise UsageError(

@@ -12,8 +12,9 @@ from rich.console import Console
 from rich.table import Table
 
 from flexrr import domains
-from flexrr.cli import acts_cmd
+from flexrr.cli import acts_run
 from flexrr.cli.args import number
+from flexrr.cli.common import need_backend
 from flexrr.deadline import budget, seconds
 from flexrr.errors import UsageError
 from flexrr.lang.planfile import read_plan_file
@@ -85,7 +86,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="in the event log, also give every plan in the IPC/VAL form (plan_ipc: flattened names, no @)",
     )
-    acts_cmd.add_run_options(p)
+    acts_run.add_run_options(p)
 
 
 def add_parsers(sub: Any) -> None:
@@ -163,7 +164,7 @@ class Narrator:
         if kind == "summary":
             return
         if kind == "acts":  # a durative step under ActS (flexrr run --acts)
-            acts_cmd.ActsNarrator(c)(event)
+            acts_run.ActsNarrator(c)(event)
             return
         i = event["executed"]
         status = event["status"]
@@ -232,7 +233,7 @@ def summary_table(summary: RunSummary, title: str = "Run summary") -> Table:
 
 
 def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
-    from flexrr.cli.main import load_plan, load_task
+    from flexrr.cli.common import load_plan, load_task
 
     task, _, _ = load_task(args.domain, args.problem)
     if args.plan is not None:
@@ -264,13 +265,14 @@ def _setup(args: argparse.Namespace) -> tuple[Task, Plan, Config, Any]:
     noise = parse_noise(args.noise)
     check_noise(noise, task)
     if config.acts:  # durative steps under ActS on a terrain (Ch. 9)
-        env: Any = acts_cmd.terrain_environment(task, args.domain, args, noise, events)
+        env: Any = acts_run.terrain_environment(task, args.domain, args, noise, events)
         return task, plan, config, env
     env = SimulatedEnvironment(task, noise, events, seed=args.seed)
     return task, plan, config, env
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    need_backend(args.backend)
     for name in ("recon_budget", "replan_budget"):  # argparse checks them too; the demo builds its own args
         value = getattr(args, name)
         if value is not None:

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 
+from flexrr.cli.common import need_acts
 from flexrr.errors import UsageError
 
 
@@ -67,6 +68,7 @@ def mission_problem(name: str, start: str, end: str, length_m: float, speeds: di
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    need_acts()
     from flexrr.acts.acts import speed_of
     from flexrr.acts.knowledge import load_knowledge
     from flexrr.terrain import store

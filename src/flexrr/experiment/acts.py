@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from flexrr.experiment.cases import Job, Selection
+from flexrr.experiment.job import Job, Selection
 from flexrr.terrain.dem import NOISE_DEGREES_M, Terrain, generate_nominal, real_map
 from flexrr.terrain.missions import CLASSES, Mission, find_missions, random_sites
 from flexrr.terrain.paths import PathPlanner

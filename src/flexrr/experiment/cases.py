@@ -22,12 +22,19 @@ import hashlib
 import json
 import logging
 import os
-from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from flexrr.experiment.job import Job as Job  # re-exported: where campaigns have always found them
+from flexrr.experiment.job import Selection as Selection
 from flexrr.generate import Generated, generate, scaling_suite
+from flexrr.loading import load_text
+
+if TYPE_CHECKING:
+    from flexrr.task.plan import Plan
+    from flexrr.task.task import Task
 
 log = logging.getLogger(__name__)
 
@@ -39,8 +46,6 @@ CAMPAIGNS = ("competence", "scaling", "optimise", "kernel-replanning", "acts")
 SUITES = ("slack", "tight")
 TIGHT_CAMPAIGN = "competence-tight"
 
-#: Extra budget factor of ``--smoke`` (on top of ``--budget-scale``).
-SMOKE_SCALE = 0.05
 #: A job's hard limit: LIMIT_FACTOR × its budget + LIMIT_MARGIN_S seconds (setup, grounding, checks).
 LIMIT_FACTOR = 2.0
 LIMIT_MARGIN_S = 20.0
@@ -81,76 +86,6 @@ NOISE_SEEDS = 20
 
 # How many cases ``--smoke`` keeps per domain (and variant).
 SMOKE_CASES = {"competence": 2, "scaling": 4, "optimise": 4, "kernel-replanning": 2}
-
-
-@dataclass(frozen=True, slots=True)
-class Job:
-    """One (case, configuration) of a campaign: what to run, with which seeds, budgets and hard limit.
-
-    ``params`` holds the budgets and whatever the job function needs beyond
-    the generator arguments (noise specification, tightness, backend, …);
-    ``limit_s`` is the wall time after which the job is killed.
-    """
-
-    campaign: str
-    smoke: bool
-    case_id: str
-    config: str
-    domain: str
-    variant: str
-    limit_s: float
-    size: int | None = None
-    seed: int | None = None
-    noise_seed: int | None = None
-    noise_level: float | None = None
-    plan_length: int | None = None
-    params: Mapping[str, Any] = field(default_factory=dict)
-
-    @property
-    def key(self) -> tuple[str, str]:
-        return (self.case_id, self.config)
-
-    def as_json(self) -> dict[str, Any]:
-        doc = asdict(self)
-        doc["params"] = dict(self.params)
-        return doc
-
-    @classmethod
-    def from_json(cls, doc: Mapping[str, Any]) -> Job:
-        return cls(**{**doc, "params": dict(doc.get("params", {}))})
-
-    def base_row(self) -> dict[str, Any]:
-        """The columns every row of this job has, whatever its outcome."""
-        return {
-            "campaign": self.campaign,
-            "smoke": int(self.smoke),
-            "case_id": self.case_id,
-            "config": self.config,
-            "domain": self.domain,
-            "variant": self.variant,
-            "size": self.size,
-            "seed": self.seed,
-            "noise_seed": self.noise_seed,
-            "noise_level": self.noise_level,
-            "plan_length": self.plan_length,
-        }
-
-
-@dataclass(frozen=True, slots=True)
-class Selection:
-    """What part of a campaign to build: smoke or full, which domains, at most how many cases each."""
-
-    smoke: bool = False
-    domains: tuple[str, ...] | None = None
-    limit: int | None = None
-    budget_scale: float = 1.0
-    suite: str = "slack"  # the §7.2 suite (SUITES); other campaigns have one
-    benchmarks: str | None = None  # kernel-replanning: a folder with zenotravel-numeric/ (None: shipped)
-
-    @property
-    def scale(self) -> float:
-        """The factor applied to the thesis' budgets."""
-        return self.budget_scale * (SMOKE_SCALE if self.smoke else 1.0)
 
 
 def limit_for(budget_s: float) -> float:
@@ -446,18 +381,11 @@ def choose_noise_seed(generated: Generated, spec: str) -> tuple[int, int] | None
     return None
 
 
-def load_generated(generated: Generated) -> tuple[Any, Any]:
+def load_generated(generated: Generated) -> tuple[Task, Plan]:
     """Ground a generated problem on its shipped domain and bind its plan: (task, plan)."""
-    from flexrr import domains
-    from flexrr.lang.load import load_domain, problem_from_text
-    from flexrr.lang.planfile import parse_plan_text
-    from flexrr.task.ground import ground
-    from flexrr.task.plan import bind_plan
-
-    domain = load_domain(domains.resolve_domain(generated.domain))
-    task = ground(domain, problem_from_text(generated.problem_text, domain, f"{generated.name}.pddl"))
-    plan = bind_plan(task, parse_plan_text(generated.plan_text, f"{generated.name}.plan"), generated.name)
-    return task, plan
+    loaded = load_text(generated.domain, generated.problem_text, generated.plan_text, generated.name)
+    assert loaded.plan is not None
+    return loaded.task, loaded.plan
 
 
 def competence_jobs(selection: Selection) -> list[Job]:

@@ -48,6 +48,7 @@ from flexrr.generate._base import rng_for
 from flexrr.lang import model as m
 from flexrr.lang.planfile import parse_plan_text
 from flexrr.lang.write import fluent_text, write_problem
+from flexrr.loading import load_text
 from flexrr.recon.reconfigure import reconfigure, room_objective
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import Status, predict, predicted_trace, rss_of_changes
@@ -83,9 +84,7 @@ def with_slack(
     specification) whose changes the run-time noise perturbs, ``level`` its
     relative standard deviation.
     """
-    from flexrr.experiment.cases import load_generated
-
-    task, plan = load_generated(generated)
+    task, plan = _load(generated)
     if predict(task, plan).status is not Status.PARTIALLY_VALID:
         return None
     goals = [(i, c) for i, g in enumerate(task.problem.goal) if (c := _bounded(g, noised)) is not None]
@@ -112,7 +111,7 @@ def with_slack(
             edge = w - room
             new[i] = math.floor((edge - v * max(0.0, edge - p)) * 100) / 100
     out = apply_bounds(replace(generated, witness_text=_plan_text(witness)), new)
-    task2, plan2 = load_generated(out)
+    task2, plan2 = _load(out)
     if predict(task2, plan2).status is not Status.PARTIALLY_VALID:
         return None
     if not predict(task2, _rebind(task2, witness)).valid:
@@ -140,6 +139,12 @@ def apply_bounds(generated: Generated, bounds: Mapping[int, float]) -> Generated
         replace(problem, goal=tuple(goal))
     )
     return replace(generated, problem_text=text)
+
+
+def _load(generated: Generated) -> tuple[Task, Plan]:
+    loaded = load_text(generated.domain, generated.problem_text, generated.plan_text, generated.name)
+    assert loaded.plan is not None
+    return loaded.task, loaded.plan
 
 
 def _bounded(goal: m.Condition, noised: Collection[str]) -> m.Comparison | None:

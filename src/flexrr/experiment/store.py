@@ -410,7 +410,3 @@ class Store:
                 )
             )
         return out
-
-
-def keys_of(rows: Iterable[Mapping[str, Any]]) -> list[Key]:
-    return [(str(r["case_id"]), str(r["config"])) for r in rows]

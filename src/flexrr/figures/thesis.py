@@ -533,9 +533,6 @@ FIGURES: tuple[FigureSpec, ...] = (
     ),
 )
 
-#: Figure number -> its spec.
-FIGURE_BY_NUMBER: Mapping[str, FigureSpec] = {f.number: f for f in FIGURES}
-
 
 # ---------------------------------------------------------------- orderings the text claims
 

@@ -126,7 +126,6 @@ class NumericRelaxation:
             items.sort()
             self.thresholds[key] = ([tv for tv, _ in items], [f for _, f in items])
         self.goal_atoms = frozenset(goal.atoms)
-        self.goal_forms = frozenset(goal.forms)
 
     def failing(self, values: Sequence[float]) -> dict[int, float]:
         """The watched forms that fail in ``values``, with how much they must still rise."""

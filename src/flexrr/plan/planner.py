@@ -69,7 +69,12 @@ class PlanResult:
     detail: str = ""
 
 
-SEARCHES = ("gbfs", "wastar", "astar")
+#: The built-in searches by name (what each is; the CLI's --search choices).
+SEARCHES: dict[str, str] = {
+    "gbfs": "lazy greedy best-first with helpful actions (the default)",
+    "wastar": "weighted A*, w = 2 with h_ff, eager",
+    "astar": "w = 1 with h_add (not admissible), eager",
+}
 #: With budgets: the first complete search runs for this share of the time budget, at most PROBE_S.
 PROBE_SHARE = 0.1
 PROBE_S = 1.0

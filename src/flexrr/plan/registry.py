@@ -33,19 +33,34 @@ class BuiltinPlanner:
         return plan(task, state, goal, search=self.search, timeout_s=timeout_s, progress=self.progress)
 
 
-PLANNER_NAMES = ("builtin", "enhsp", "cmd")
+def _builtin(search: str, command: str | None, progress: Progress | None) -> Planner:
+    return BuiltinPlanner(search, progress)
+
+
+def _enhsp(search: str, command: str | None, progress: Progress | None) -> Planner:
+    return EnhspPlanner()
+
+
+def _command(search: str, command: str | None, progress: Progress | None) -> Planner:
+    if not command:
+        raise ValueError("the 'cmd' planner needs a command template (--planner-cmd)")
+    return CommandPlanner(command)
+
+
+#: Every planner by name: a factory of (search, command template, progress); the CLI's choices.
+PLANNERS: dict[str, Callable[[str, str | None, Progress | None], Planner]] = {
+    "builtin": _builtin,
+    "enhsp": _enhsp,
+    "cmd": _command,
+}
+PLANNER_NAMES = tuple(PLANNERS)
 
 
 def make_planner(
     name: str, *, search: str = "gbfs", command: str | None = None, progress: Progress | None = None
 ) -> Planner:
-    """A planner by name; ``cmd`` needs the command template."""
-    if name == "builtin":
-        return BuiltinPlanner(search, progress)
-    if name == "enhsp":
-        return EnhspPlanner()
-    if name == "cmd":
-        if not command:
-            raise ValueError("the 'cmd' planner needs a command template (--planner-cmd)")
-        return CommandPlanner(command)
-    raise ValueError(f"unknown planner '{name}' (known: {', '.join(PLANNER_NAMES)})")
+    """A planner by name (:data:`PLANNERS`); ``cmd`` needs the command template."""
+    factory = PLANNERS.get(name)
+    if factory is None:
+        raise ValueError(f"unknown planner '{name}' (known: {', '.join(PLANNERS)})")
+    return factory(search, command, progress)

@@ -285,14 +285,6 @@ class RelaxedTask:
                     down[f] = True
         return up, down
 
-    def has_consumption(self) -> bool:
-        """True when some operator consumes (decrements) a fluent that some precondition reads."""
-        read: set[int] = set()
-        for op in self.operators:
-            for f in op.pre_conds:
-                read |= self.forms[f][0].fluents()
-        return any(k < 0 and f in read for op in self.operators for f, k in op.increments)
-
     def can_only_decrease(
         self, form: int, up: Sequence[bool] | None = None, down: Sequence[bool] | None = None
     ) -> bool:

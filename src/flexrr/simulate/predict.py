@@ -214,11 +214,6 @@ def rss_of_changes(values: Sequence[float | None]) -> float:
     )
 
 
-def is_valid(task: Task, plan: Plan, state: State | None = None, start: int = 0) -> bool:
-    """True when ``plan[start:]`` reaches the goal from ``state`` (Def. 10, valid)."""
-    return predict(task, plan, state, start).valid
-
-
 def goal_fluents(task: Task) -> list[str]:
     """The dynamic fluents the numeric goal reads, in id order (what the report shows)."""
     ids: set[int] = set()

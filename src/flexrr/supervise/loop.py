@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from flexrr.errors import FlexrrError, UsageError
+from flexrr.errors import UsageError
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
 from flexrr.recon.backends import DEFAULT_BACKEND
@@ -531,13 +531,9 @@ def _durative(env: Environment, step: Step) -> bool:
 
 
 def _kernel_support() -> Any:
-    import importlib
+    from flexrr.kernel.support import SupervisorSupport  # only runs that monitor kernels import it
 
-    try:
-        module = importlib.import_module("flexrr.kernel.support")
-    except ImportError as exc:
-        raise FlexrrError(f"kernel monitoring is not available: {exc}") from None
-    return module.SupervisorSupport()
+    return SupervisorSupport()
 
 
 def supervise(

@@ -1,0 +1,84 @@
+"""What a campaign runs: a :class:`Job` (one case × configuration) and the :class:`Selection` it is built from.
+
+Apart from :mod:`flexrr.experiment.cases` (which re-exports both) so that the campaigns' own modules
+(:mod:`flexrr.experiment.acts`, ...) can build jobs without importing the module that dispatches to them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+#: Extra budget factor of ``--smoke`` (on top of ``--budget-scale``).
+SMOKE_SCALE = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Job:
+    """One (case, configuration) of a campaign: what to run, with which seeds, budgets and hard limit.
+
+    ``params`` holds the budgets and whatever the job function needs beyond
+    the generator arguments (noise specification, tightness, backend, …);
+    ``limit_s`` is the wall time after which the job is killed.
+    """
+
+    campaign: str
+    smoke: bool
+    case_id: str
+    config: str
+    domain: str
+    variant: str
+    limit_s: float
+    size: int | None = None
+    seed: int | None = None
+    noise_seed: int | None = None
+    noise_level: float | None = None
+    plan_length: int | None = None
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def key(self) -> tuple[str, str]:
+        return (self.case_id, self.config)
+
+    def as_json(self) -> dict[str, Any]:
+        doc = asdict(self)
+        doc["params"] = dict(self.params)
+        return doc
+
+    @classmethod
+    def from_json(cls, doc: Mapping[str, Any]) -> Job:
+        return cls(**{**doc, "params": dict(doc.get("params", {}))})
+
+    def base_row(self) -> dict[str, Any]:
+        """The columns every row of this job has, whatever its outcome."""
+        return {
+            "campaign": self.campaign,
+            "smoke": int(self.smoke),
+            "case_id": self.case_id,
+            "config": self.config,
+            "domain": self.domain,
+            "variant": self.variant,
+            "size": self.size,
+            "seed": self.seed,
+            "noise_seed": self.noise_seed,
+            "noise_level": self.noise_level,
+            "plan_length": self.plan_length,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Selection:
+    """What part of a campaign to build: smoke or full, which domains, at most how many cases each."""
+
+    smoke: bool = False
+    domains: tuple[str, ...] | None = None
+    limit: int | None = None
+    budget_scale: float = 1.0
+    suite: str = "slack"  # the §7.2 suite (SUITES); other campaigns have one
+    benchmarks: str | None = None  # kernel-replanning: a folder with zenotravel-numeric/ (None: shipped)
+
+    @property
+    def scale(self) -> float:
+        """The factor applied to the thesis' budgets."""
+        return self.budget_scale * (SMOKE_SCALE if self.smoke else 1.0)
