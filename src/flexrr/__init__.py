@@ -10,7 +10,8 @@ The user API, imported on first use so that ``import flexrr`` stays cheap::
 from __future__ import annotations
 
 from importlib import import_module
-from typing import TYPE_CHECKING, Any
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing: `import flexrr` stays cheap
 
 __version__ = "0.1.0"
 
@@ -36,6 +37,8 @@ _EXPORTS = {
 __all__ = ["__version__", *_EXPORTS]
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from flexrr.errors import FlexrrError, InputError  # noqa: F401
     from flexrr.loading import Loaded, load  # noqa: F401
     from flexrr.plan.planner import PlanResult, PlanStatus, plan  # noqa: F401

@@ -10,23 +10,33 @@ imported, so ``flexrr --version`` and ``flexrr validate`` start fast.
 
 from __future__ import annotations
 
-import argparse
 import sys
-from collections.abc import Sequence
 from importlib import import_module
-from typing import NamedTuple
 
 from flexrr import __version__
-from flexrr.cli import args as cli_args
-from flexrr.cli.common import EXIT_INPUT, load_plan, load_task
-from flexrr.errors import FlexrrError, InputError
 
-__all__ = ["COMMANDS", "build_parser", "load_plan", "load_task", "main"]
+TYPE_CHECKING = False  # as in flexrr/__init__.py: typing is not imported for ``flexrr --version``
+
+if TYPE_CHECKING:
+    import argparse
+    from collections.abc import Sequence
+
+    from flexrr.cli import args as cli_args
+
+__all__ = ["COMMANDS", "build_parser", "main"]
+
+EXIT_INPUT = 2
 
 
-class Command(NamedTuple):
-    module: str  # flexrr.cli.<module>: its add_parser(sub) (or add_parsers) defines the command
-    help: str  # the one line of ``flexrr --help``; tests check it equals the module's own
+class Command:
+    """A command's module (``flexrr.cli.<module>``, whose ``add_parser(sub)`` or ``add_parsers`` defines it)
+    and its one line of ``flexrr --help`` (a test checks it equals the module's own)."""
+
+    __slots__ = ("help", "module")
+
+    def __init__(self, module: str, help: str) -> None:
+        self.module = module
+        self.help = help
 
 
 #: Every command, in the order of ``flexrr --help``.
@@ -84,6 +94,8 @@ def build_parser(command: str | None = ALL) -> cli_args.Parser:
     The others are placeholders with their one-line help, so that ``flexrr --help`` lists them
     without importing their modules.
     """
+    from flexrr.cli import args as cli_args
+
     parser = cli_args.Parser(
         prog="flexrr",
         description="Robust execution of plans that consume continuous resources (MMA-PDDL).",
@@ -105,6 +117,12 @@ def build_parser(command: str | None = ALL) -> cli_args.Parser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv == ["--version"]:  # answered before argparse and the commands are imported
+        print(f"flexrr {__version__}")
+        return 0
+    from flexrr.cli import args as cli_args
+    from flexrr.errors import FlexrrError, InputError
+
     parser = build_parser(_chosen(argv))
     try:
         args = cli_args.parse(parser, argv)
