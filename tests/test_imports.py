@@ -159,3 +159,12 @@ def test_a_command_imports_only_its_own_module() -> None:
     loaded = _loaded_after(code)
     assert {m for m in loaded if m.endswith("_cmd")} == {"flexrr.cli.validate_cmd"}
     assert not {"matplotlib", "z3", "scipy", "numpy", "highspy"} & loaded
+
+
+def test_front_door_names_stay_functions_after_the_subpackages_are_imported() -> None:
+    code = (
+        "import flexrr, flexrr.plan.planner, flexrr.supervise.loop\n"
+        "print(flexrr.plan.__module__, flexrr.supervise.__module__, callable(flexrr.load_text))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["flexrr.plan.planner", "flexrr.supervise.loop", "True"]

@@ -17,6 +17,7 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "load": "flexrr.loading",
+    "load_text": "flexrr.loading",
     "Loaded": "flexrr.loading",
     "predict": "flexrr.simulate.predict",
     "Prediction": "flexrr.simulate.predict",
@@ -36,11 +37,18 @@ _EXPORTS = {
 
 __all__ = ["__version__", *_EXPORTS]
 
+# ``plan`` and ``supervise`` are also the names of subpackages, and importing a subpackage for the first
+# time sets it as an attribute here, hiding the function. Import both (their __init__ files are empty)
+# now and drop the attributes, so that ``flexrr.plan`` and ``flexrr.supervise`` stay the functions.
+for _name in ("plan", "supervise"):
+    import_module(f"flexrr.{_name}")
+    globals().pop(_name, None)
+
 if TYPE_CHECKING:
     from typing import Any
 
     from flexrr.errors import FlexrrError, InputError  # noqa: F401
-    from flexrr.loading import Loaded, load  # noqa: F401
+    from flexrr.loading import Loaded, load, load_text  # noqa: F401
     from flexrr.plan.planner import PlanResult, PlanStatus, plan  # noqa: F401
     from flexrr.recon.reconfigure import reconfigure  # noqa: F401
     from flexrr.recon.result import Answer, ReconResult  # noqa: F401
