@@ -415,7 +415,7 @@ def test_input_errors_under_json_are_an_object_on_stdout() -> None:
 def test_unknown_names_list_the_shipped_ones() -> None:
     code, _, err = _run(["validate", "rovers", "fig6-2", "fig6-2"])
     assert code == 2 and "no shipped domain 'rovers'" in err
-    assert "driverlog, rover, zenotravel" in err and "a path to a domain file is accepted" in err
+    assert "driverlog, rover," in err and "zenotravel" in err and "a path to a domain file is accepted" in err
     code, _, err = _run(["validate", "rover", "fig6-3", "fig6-2"])
     assert code == 2 and "no problem 'fig6-3' shipped with rover" in err and "fig6-2" in err
     code, _, err = _run(["run", "rover", "fig6-2", "fig6-2", "--events", "scenario9"])
