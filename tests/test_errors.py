@@ -3,8 +3,9 @@
 Each case in :data:`CASES` is one bad file under ``tests/errors/<kind>/``; the
 other inputs of the command are the small valid files of ``tests/errors/base/``.
 A case names the file the error must be reported in (usually the case file
-itself, but an undefined fluent that the plan reads is reported at the plan
-step that reads it), the exact line and column, and a phrase of the message.
+itself), the exact line and column, and a phrase of the message. A plan step
+that reads a fluent the input leaves undefined is not bad input but a plan
+that is not valid (exit 1): ``tests/invalid/`` and ``test_semantics.py``.
 """
 
 from __future__ import annotations
@@ -99,7 +100,6 @@ CASES: list[Case] = [
     ("problem/is_domain.pddl", "problem", 2, 1, "expected a problem, found a domain"),
     ("problem/negated_init.pddl", "problem", 8, 15, "unexpected '('"),
     ("problem/second_goal.pddl", "problem", 14, 10, "the problem has a second :goal section"),
-    ("problem/undefined_fluent.pddl", "plan", 1, 1, "reads (power r1), which"),
     ("problem/undefined_static_fluent.pddl", "plan", 3, 1, "reads (cost b c), which is undefined"),
     ("problem/unknown_function_init.pddl", "problem", 10, 13, "unknown function 'price'"),
     ("problem/unknown_object_goal.pddl", "problem", 12, 19, "unknown object 'r2'"),
@@ -143,7 +143,6 @@ CASES: list[Case] = [
     ("state/not_ground.json", "state", 2, 13, "is not a ground atom"),
     ("state/not_object.json", "state", 1, 1, "a state is an object"),
     ("state/not_utf8.json", "state", 2, 21, "not UTF-8"),
-    ("state/null_power.json", "plan", 1, 1, "reads (power r1), which"),
     ("state/syntax.json", "state", 5, 5, "invalid JSON: Expecting ',' delimiter"),
     ("state/too_many_digits.json", "state", 4, 19, "invalid JSON: a number with far too many digits"),
     ("state/trailing_comma.json", "state", 7, 3, "invalid JSON"),
@@ -198,7 +197,6 @@ SUBPROCESS_CASES = [
     "domain/unclosed_paren.pddl",
     "domain/function_type.pddl",
     "domain/forall_precondition.pddl",
-    "problem/undefined_fluent.pddl",
     "problem/goal_undefined.pddl",
     "plan/unknown_object.plan",
     "plan/missing.plan",
@@ -415,7 +413,7 @@ def test_input_errors_under_json_are_an_object_on_stdout() -> None:
 def test_unknown_names_list_the_shipped_ones() -> None:
     code, _, err = _run(["validate", "rovers", "fig6-2", "fig6-2"])
     assert code == 2 and "no shipped domain 'rovers'" in err
-    assert "driverlog, rover," in err and "zenotravel" in err and "a path to a domain file is accepted" in err
+    assert "driverlog, rover, rover-acts, zenotravel" in err and "a path to a domain file is accepted" in err
     code, _, err = _run(["validate", "rover", "fig6-3", "fig6-2"])
     assert code == 2 and "no problem 'fig6-3' shipped with rover" in err and "fig6-2" in err
     code, _, err = _run(["run", "rover", "fig6-2", "fig6-2", "--events", "scenario9"])
