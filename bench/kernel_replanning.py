@@ -76,7 +76,7 @@ from flexrr import benchmarks as shipped_benchmarks
 from flexrr.experiment.jobs import execute_with_fuel_noise, with_stations
 from flexrr.kernel.kernel import KernelSet
 from flexrr.kernel.regress import compute_kernels
-from flexrr.kernel.replan import RepairStatus, ReplanResult, kernel_replan, replan_from_scratch
+from flexrr.kernel.replan import RepairStatus, ReplanOptions, ReplanResult, kernel_replan, replan_from_scratch
 from flexrr.kernel.shortcut import shortcut
 from flexrr.lang.load import load_domain, problem_from_text
 from flexrr.lang.model import Domain
@@ -181,8 +181,7 @@ def run_case(
             step,
             state,
             kernels,
-            timeout_s=args.kernel_timeout,
-            scratch_timeout_s=args.scratch_timeout,
+            ReplanOptions(timeout_s=args.kernel_timeout, scratch_timeout_s=args.scratch_timeout),
         ),
         task,
         state,
@@ -194,10 +193,12 @@ def run_case(
             step,
             state,
             kernels,
-            timeout_s=args.kernel_timeout,
-            scratch_timeout_s=args.scratch_timeout,
-            lookahead=args.lookahead,
-            shortcut_window=args.shortcut_window,
+            ReplanOptions(
+                timeout_s=args.kernel_timeout,
+                scratch_timeout_s=args.scratch_timeout,
+                lookahead=args.lookahead,
+                shortcut_window=args.shortcut_window,
+            ),
         ),
         task,
         state,

@@ -33,7 +33,7 @@ from flexrr.kernel.monitor import check, classify
 from flexrr.kernel.normal import simplify
 from flexrr.kernel.notation import comparison, kernel_lines
 from flexrr.kernel.regress import compute_kernels, prepend, reconfigured
-from flexrr.kernel.replan import RepairStatus, kernel_goal, kernel_replan, replan_from_scratch
+from flexrr.kernel.replan import RepairStatus, ReplanOptions, kernel_goal, kernel_replan, replan_from_scratch
 from flexrr.kernel.safe import safe_modalities
 from flexrr.kernel.shortcut import shortcut
 from flexrr.kernel.substitute import compose, substitute
@@ -706,10 +706,7 @@ def test_kernel_replanning_patches_a_fuel_shortage(lookahead: int, window: int) 
         3,
         state,
         kernels,
-        timeout_s=20,
-        scratch_timeout_s=0,
-        lookahead=lookahead,
-        shortcut_window=window,
+        ReplanOptions(timeout_s=20, scratch_timeout_s=0, lookahead=lookahead, shortcut_window=window),
     )
     assert result.status is RepairStatus.PATCHED and result.kernel is not None
     assert [s.action.schema for s in result.patch] == ["refuel"]
@@ -738,7 +735,7 @@ def test_kernel_goal_is_the_kernel() -> None:
 def test_kernel_replanning_on_fig6_9_and_already_valid() -> None:
     task, plan, (_, fig6_9) = shipped("zenotravel")
     kernels = compute_kernels(task, plan)
-    result = kernel_replan(task, plan, 3, fig6_9, kernels, timeout_s=20, scratch_timeout_s=0)
+    result = kernel_replan(task, plan, 3, fig6_9, kernels, ReplanOptions(timeout_s=20, scratch_timeout_s=0))
     assert result.status is RepairStatus.PATCHED and predict(task, result.plan, fig6_9).status is Status.VALID
     nominal = trajectory(task, plan)[3]
     same = kernel_replan(task, plan, 3, nominal, kernels)
@@ -771,11 +768,11 @@ def test_kernel_replanning_falls_back_to_scratch_when_no_kernel_can_be_reached()
     task, slow, state = _late_chain()
     kernels = compute_kernels(task, slow)
     assert classify(kernels, state, 0) is Status.PARTIALLY_VALID
-    result = kernel_replan(task, slow, 0, state, kernels, timeout_s=5, scratch_timeout_s=20)
+    result = kernel_replan(task, slow, 0, state, kernels, ReplanOptions(timeout_s=5, scratch_timeout_s=20))
     assert result.status is RepairStatus.REPLANNED and result.kernel is None
     assert [a.kernel for a in result.attempts] == [0, None] and result.attempts[0].status != "solved"
     assert predict(task, result.plan, state).status is Status.VALID
-    none = kernel_replan(task, slow, 0, state, kernels, timeout_s=5, scratch_timeout_s=0)
+    none = kernel_replan(task, slow, 0, state, kernels, ReplanOptions(timeout_s=5, scratch_timeout_s=0))
     assert none.status is RepairStatus.FAILED and none.plan == ()
 
 
@@ -784,7 +781,7 @@ def test_kernel_replanning_lookahead_skips_ahead() -> None:
     task, slow, state = _late_chain()
     kernels = compute_kernels(task, slow)
     result = kernel_replan(
-        task, slow, 0, state, kernels, timeout_s=20, scratch_timeout_s=0, lookahead=len(slow)
+        task, slow, 0, state, kernels, ReplanOptions(timeout_s=20, scratch_timeout_s=0, lookahead=len(slow))
     )
     if result.status is RepairStatus.PATCHED:
         assert result.kernel is not None and result.kernel > 0

@@ -326,7 +326,7 @@ def kernel_job(job: Job) -> dict[str, Any]:
     import hashlib
 
     from flexrr.kernel.regress import compute_kernels
-    from flexrr.kernel.replan import RepairStatus, kernel_replan, replan_from_scratch
+    from flexrr.kernel.replan import RepairStatus, ReplanOptions, kernel_replan, replan_from_scratch
     from flexrr.simulate.predict import Status, predict
 
     params = dict(job.params)
@@ -363,8 +363,9 @@ def kernel_job(job: Job) -> dict[str, Any]:
             step,
             state,
             kernels,
-            timeout_s=float(params["patch_budget_s"]),
-            scratch_timeout_s=float(params["scratch_budget_s"]),
+            ReplanOptions(
+                timeout_s=float(params["patch_budget_s"]), scratch_timeout_s=float(params["scratch_budget_s"])
+            ),
         )
     else:
         result = replan_from_scratch(task, state, timeout_s=float(params["scratch_budget_s"]))

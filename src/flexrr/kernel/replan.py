@@ -133,32 +133,46 @@ class _Clock:
         return time.perf_counter() - self.wall0
 
 
+@dataclass(frozen=True, slots=True)
+class ReplanOptions:
+    """The budgets and extensions of :func:`kernel_replan`.
+
+    ``timeout_s`` bounds the patch search (all kernels tried together);
+    ``scratch_timeout_s`` bounds the fallback, replanning from scratch
+    (0: no fallback). ``lookahead`` and ``shortcut_window`` (0: off, the
+    thesis) are the extensions described in the module's docstring;
+    ``search`` is the built-in planner's search.
+    """
+
+    timeout_s: float = 10.0
+    scratch_timeout_s: float = 60.0
+    lookahead: int = 0
+    shortcut_window: int = 0
+    search: str = "gbfs"
+
+
+#: The thesis' setting: 10 s for a patch to Kⁱ, 60 s from scratch, no lookahead, no shortcut.
+THESIS = ReplanOptions()
+
+
 def kernel_replan(
     task: Task,
     plan: Plan,
     step: int,
     state: State,
     kernels: KernelSet | None = None,
-    *,
-    timeout_s: float = 10.0,
-    scratch_timeout_s: float = 60.0,
-    lookahead: int = 0,
-    shortcut_window: int = 0,
-    search: str = "gbfs",
+    options: ReplanOptions = THESIS,
 ) -> ReplanResult:
     """Repair ``plan`` at ``step`` from the observed ``state`` by kernel replanning (§8.4.3).
 
-    ``timeout_s`` bounds the patch search (all kernels tried together);
-    ``scratch_timeout_s`` bounds the fallback, replanning from scratch
-    (0: no fallback). ``kernels`` are those of ``plan`` (computed when not
-    given). ``lookahead`` and ``shortcut_window`` (0: off, the thesis) are
-    the extensions described in the module's docstring.
+    ``kernels`` are those of ``plan`` (computed when not given); ``options``
+    give the budgets and the extensions (:class:`ReplanOptions`).
     """
     if not 0 <= step <= len(plan):
         raise ValueError(f"step {step} is outside the plan (0..{len(plan)})")
-    if lookahead < 0:
+    if options.lookahead < 0:
         raise ValueError("lookahead must be at least 0")
-    if shortcut_window < 0:
+    if options.shortcut_window < 0:
         raise ValueError("shortcut_window must be at least 0")
     clock = _Clock()
     ks = compute_kernels(task, plan) if kernels is None else kernels
@@ -168,74 +182,17 @@ def kernel_replan(
         raise ValueError(
             "kernel replanning repairs towards the task's goal: the kernels are for another goal"
         )
-    n = len(plan)
     suffix = plan[step:]
     if classify(ks, state, step) is Status.VALID and predict(task, suffix, state).status is Status.VALID:
         return ReplanResult(
             RepairStatus.ALREADY_VALID, suffix, (), step, (), clock.cpu(), clock.wall(), prepend(ks, (), step)
         )
     attempts: list[Attempt] = []
-    # Candidate kernels K^step … K^(step+lookahead), never the goal itself (that is the fallback).
-    # Each is first checked by the relaxation alone: a dead end (h = ∞) is not searched, which
-    # costs less than the planner's own set-up, and is what a fallback costs before scratch.
-    last = min(n - 1, step + lookahead)
-    candidates: list[tuple[float, int, Goal]] = []
-    for j in range(step, last + 1):
-        kernel = ks.kernels[j]
-        if kernel.impossible is not None:
-            attempts.append(Attempt(j, math.inf, "impossible", 0, 0.0, 0.0))
-            continue
-        goal = kernel_goal(task, kernel, state)
-        t_cpu, t_wall = clock.cpu(), clock.wall()
-        h = _estimate(task, goal, state)
-        if h == math.inf:
-            attempts.append(Attempt(j, h, "dead-end", 0, clock.cpu() - t_cpu, clock.wall() - t_wall))
-            continue
-        candidates.append((h + (n - j), j, goal))
-    candidates.sort(key=lambda c: (c[0], c[1]))
-    for k, (estimate, j, goal) in enumerate(candidates):
-        remaining = timeout_s - clock.wall()
-        if remaining <= 0:
-            break
-        budget = remaining if k == len(candidates) - 1 else remaining / 2
-        t_cpu, t_wall = clock.cpu(), clock.wall()
-        result = planner.plan(task, state, goal, search=search, timeout_s=budget)
-        if result.status is not PlanStatus.SOLVED:
-            attempts.append(
-                Attempt(j, estimate, result.status.value, 0, clock.cpu() - t_cpu, clock.wall() - t_wall)
-            )
-            continue
-        repaired = result.plan + plan[j:]
-        if predict(task, repaired, state).status is not Status.VALID:
-            attempts.append(
-                Attempt(j, estimate, "rejected", len(result.plan), clock.cpu() - t_cpu, clock.wall() - t_wall)
-            )
-            continue
-        attempts.append(
-            Attempt(j, estimate, "solved", len(result.plan), clock.cpu() - t_cpu, clock.wall() - t_wall)
-        )
-        repaired_kernels = prepend(ks, result.plan, j)
-        detail = f"patch of {len(result.plan)} step(s) to K^{j}, then steps {j}..{n - 1} of the old plan"
-        dropped: tuple[int, ...] = ()
-        if shortcut_window > 0:
-            repaired, repaired_kernels, dropped = _shortened(
-                task, repaired, repaired_kernels, state, shortcut_window
-            )
-            if dropped:
-                detail += f"; {len(dropped)} step(s) the kernels show unneeded dropped"
-        return ReplanResult(
-            RepairStatus.PATCHED,
-            repaired,
-            result.plan,
-            j,
-            tuple(attempts),
-            clock.cpu(),
-            clock.wall(),
-            repaired_kernels,
-            detail,
-            dropped,
-        )
-    if scratch_timeout_s <= 0:
+    repair = _Repair(task, plan, step, state, ks, options, clock)
+    patched = repair.patch(repair.candidates(attempts), attempts)
+    if patched is not None:
+        return patched
+    if options.scratch_timeout_s <= 0:
         return ReplanResult(
             RepairStatus.FAILED,
             (),
@@ -247,7 +204,7 @@ def kernel_replan(
             None,
             "no patch found and no budget for replanning from scratch",
         )
-    fallback = replan_from_scratch(task, state, timeout_s=scratch_timeout_s, search=search)
+    fallback = replan_from_scratch(task, state, timeout_s=options.scratch_timeout_s, search=options.search)
     return ReplanResult(
         fallback.status,
         fallback.plan,
@@ -261,6 +218,103 @@ def kernel_replan(
         if fallback.status is RepairStatus.FAILED
         else "no patch found: replanned from scratch",
     )
+
+
+@dataclass(frozen=True, slots=True)
+class _Repair:
+    """One kernel repair: the candidate kernels, then a patch to each in turn."""
+
+    task: Task
+    plan: Plan
+    step: int
+    state: State
+    kernels: KernelSet
+    options: ReplanOptions
+    clock: _Clock
+
+    def candidates(self, attempts: list[Attempt]) -> list[tuple[float, int, Goal]]:
+        """Kernels K^step … K^(step+lookahead) with their estimates, most promising first.
+
+        Never the goal itself (that is the fallback). Each is first checked by
+        the relaxation alone: a dead end (h = ∞) is not searched, which costs
+        less than the planner's own set-up, and is what a fallback costs
+        before scratch.
+        """
+        n = len(self.plan)
+        clock = self.clock
+        last = min(n - 1, self.step + self.options.lookahead)
+        candidates: list[tuple[float, int, Goal]] = []
+        for j in range(self.step, last + 1):
+            kernel = self.kernels.kernels[j]
+            if kernel.impossible is not None:
+                attempts.append(Attempt(j, math.inf, "impossible", 0, 0.0, 0.0))
+                continue
+            goal = kernel_goal(self.task, kernel, self.state)
+            t_cpu, t_wall = clock.cpu(), clock.wall()
+            h = _estimate(self.task, goal, self.state)
+            if h == math.inf:
+                attempts.append(Attempt(j, h, "dead-end", 0, clock.cpu() - t_cpu, clock.wall() - t_wall))
+                continue
+            candidates.append((h + (n - j), j, goal))
+        candidates.sort(key=lambda c: (c[0], c[1]))
+        return candidates
+
+    def patch(
+        self, candidates: list[tuple[float, int, Goal]], attempts: list[Attempt]
+    ) -> ReplanResult | None:
+        """The first patch found within the budget that passes the predictor's check (None: none)."""
+        task, plan, state, clock = self.task, self.plan, self.state, self.clock
+        for k, (estimate, j, goal) in enumerate(candidates):
+            remaining = self.options.timeout_s - clock.wall()
+            if remaining <= 0:
+                break
+            budget = remaining if k == len(candidates) - 1 else remaining / 2
+            t_cpu, t_wall = clock.cpu(), clock.wall()
+            result = planner.plan(task, state, goal, search=self.options.search, timeout_s=budget)
+            if result.status is not PlanStatus.SOLVED:
+                attempts.append(
+                    Attempt(j, estimate, result.status.value, 0, clock.cpu() - t_cpu, clock.wall() - t_wall)
+                )
+                continue
+            repaired = result.plan + plan[j:]
+            if predict(task, repaired, state).status is not Status.VALID:
+                attempts.append(
+                    Attempt(
+                        j, estimate, "rejected", len(result.plan), clock.cpu() - t_cpu, clock.wall() - t_wall
+                    )
+                )
+                continue
+            attempts.append(
+                Attempt(j, estimate, "solved", len(result.plan), clock.cpu() - t_cpu, clock.wall() - t_wall)
+            )
+            return self.patched(result.plan, j, attempts)
+        return None
+
+    def patched(self, patch: Plan, j: int, attempts: list[Attempt]) -> ReplanResult:
+        """The result for ``patch`` to K^j followed by the old suffix, shortened when asked."""
+        n = len(self.plan)
+        repaired = patch + self.plan[j:]
+        repaired_kernels = prepend(self.kernels, patch, j)
+        detail = f"patch of {len(patch)} step(s) to K^{j}, then steps {j}..{n - 1} of the old plan"
+        dropped: tuple[int, ...] = ()
+        if self.options.shortcut_window > 0:
+            repaired, repaired_kernels, dropped = _shortened(
+                self.task, repaired, repaired_kernels, self.state, self.options.shortcut_window
+            )
+            if dropped:
+                detail += f"; {len(dropped)} step(s) the kernels show unneeded dropped"
+        return ReplanResult(
+            RepairStatus.PATCHED,
+            repaired,
+            patch,
+            j,
+            tuple(attempts),
+            self.clock.cpu(),
+            self.clock.wall(),
+            repaired_kernels,
+            detail,
+            dropped,
+        )
 
 
 def _shortened(

@@ -12,7 +12,7 @@ from typing import Any
 from flexrr.kernel.kernel import KernelSet
 from flexrr.kernel.monitor import classify
 from flexrr.kernel.regress import compute_kernels, reconfigured
-from flexrr.kernel.replan import RepairStatus, kernel_replan
+from flexrr.kernel.replan import RepairStatus, ReplanOptions, kernel_replan
 from flexrr.simulate.predict import Prediction, Status, predict
 from flexrr.task.plan import Plan
 from flexrr.task.task import State, Task
@@ -61,10 +61,12 @@ class SupervisorSupport:
             step,
             state,
             self.kernels(task, plan),
-            timeout_s=min(10.0, float(config.replan_budget)),
-            scratch_timeout_s=0.0,
-            lookahead=2,
-            shortcut_window=8,
+            ReplanOptions(
+                timeout_s=min(10.0, float(config.replan_budget)),
+                scratch_timeout_s=0.0,
+                lookahead=2,
+                shortcut_window=8,
+            ),
         )
         if result.status is not RepairStatus.PATCHED:
             return None

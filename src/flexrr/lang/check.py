@@ -10,6 +10,7 @@ an :class:`~flexrr.errors.InputError` at the offending node.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 from flexrr.errors import InputError
 from flexrr.lang import model as m
@@ -384,58 +385,19 @@ class _Checker:
             fields[f.keyword] = f
         if "modalities" in fields and "modality-names" in fields:
             raise self.error(fields["modality-names"].pos, f"action '{sa.name}' declares :modalities twice")
-        params_field = fields.get("parameters")
-        params = self.parameters(params_field.value if params_field else (), f"action '{sa.name}'")  # type: ignore[arg-type]
+        params_field = _field(fields, "parameters", s.SParametersField)
+        params = self.parameters(params_field.value if params_field else (), f"action '{sa.name}'")
         scope = _Scope({p.name: p.types for p in params}, {**self.constants})
-        inline = "modality-names" in fields
-        if inline:
-            for name, pos in fields["modality-names"].value:  # type: ignore[attr-defined]
+        names = _field(fields, "modality-names", s.SModalityNamesField)
+        inline = names is not None
+        if names is not None:
+            for name, pos in names.value:
                 if name in scope.modalities:
                     raise self.error(pos, f"modality '{name}' is declared twice")
                 scope.modalities[name] = pos
-        parts = _Parts()
-        if "precondition" in fields:
-            self.condition(fields["precondition"].value, scope, parts, allow_modalities=inline)  # type: ignore[arg-type]
-        if "effect" in fields:
-            self.effect(fields["effect"].value, scope, parts, allow_modalities=inline)  # type: ignore[arg-type]
-        for key, allow in (("numprecondition", True), ("numeffect", True)):
-            if key in fields:
-                if not inline:
-                    raise self.error(
-                        fields[key].pos, f":{key} needs :modalities (name, ...) in action '{sa.name}'"
-                    )
-                for item in fields[key].value:  # type: ignore[attr-defined]
-                    if key == "numprecondition":
-                        self.condition(item, scope, parts, allow_modalities=allow)
-                    else:
-                        self.effect(item, scope, parts, allow_modalities=allow)
-
-        modalities: list[m.Modality] = []
+        parts = self.action_parts(sa, fields, scope, inline)
         modal_eff_pos: dict[str, list[tuple[m.NumericEffect, s.Pos]]] = {}
-        if "modalities" in fields:
-            defs: tuple[s.SModalityDef, ...] = fields["modalities"].value  # type: ignore[assignment]
-            for d in defs:
-                if any(x.name == d.name for x in modalities):
-                    raise self.error(d.pos, f"modality '{d.name}' is declared twice")
-                sub = _Parts()
-                if d.precondition is not None:
-                    self.condition(d.precondition, scope, sub, modality=d.name)
-                if d.effect is not None:
-                    self.effect(d.effect, scope, sub, modality=d.name)
-                pre = sub.modal_pre.get(d.name, [])
-                effs = sub.modal_eff.get(d.name, [])
-                modal_eff_pos[d.name] = effs
-                modalities.append(m.Modality(d.name, tuple(pre), tuple(e for e, _ in effs)))
-        elif inline:
-            for name in scope.modalities:
-                effs = parts.modal_eff.get(name, [])
-                modal_eff_pos[name] = effs
-                modalities.append(
-                    m.Modality(name, tuple(parts.modal_pre.get(name, [])), tuple(e for e, _ in effs))
-                )
-        else:
-            modalities.append(m.Modality(m.DEFAULT_MODALITY))
-
+        modalities = self.modalities(fields, scope, parts, modal_eff_pos)
         common_targets = {e.fluent for e, _ in parts.effects}
         for name, effs in modal_eff_pos.items():
             for e, pos in effs:
@@ -445,14 +407,13 @@ class _Checker:
                         f"modality '{name}' of action '{sa.name}' changes "
                         f"({e.fluent.function} ...), which a common effect also changes",
                     )
-
         over_all: list[m.Condition] = []
-        if "condition" in fields:
+        condition = _field(fields, "condition", s.SCondsField)
+        if condition is not None:
             oparts = _Parts()
-            for c in fields["condition"].value:  # type: ignore[attr-defined]
+            for c in condition.value:
                 self.condition(c, scope, oparts)
             over_all = [*oparts.literals, *oparts.comparisons]
-
         return m.Action(
             name=sa.name,
             parameters=params,
@@ -465,6 +426,65 @@ class _Checker:
             over_all=tuple(over_all),
             pos=sa.pos,
         )
+
+    def action_parts(self, sa: s.SAction, fields: dict[str, s.SField], scope: _Scope, inline: bool) -> _Parts:
+        """The action's preconditions and effects: common ones, and those labelled by modality (inline)."""
+        parts = _Parts()
+        precondition = _field(fields, "precondition", s.SCondField)
+        if precondition is not None:
+            self.condition(precondition.value, scope, parts, allow_modalities=inline)
+        effect = _field(fields, "effect", s.SEffField)
+        if effect is not None:
+            self.effect(effect.value, scope, parts, allow_modalities=inline)
+        pres = _field(fields, "numprecondition", s.SCondsField)
+        if pres is not None:
+            self.needs_inline(sa, pres, inline)
+            for c in pres.value:
+                self.condition(c, scope, parts, allow_modalities=True)
+        effs = _field(fields, "numeffect", s.SEffsField)
+        if effs is not None:
+            self.needs_inline(sa, effs, inline)
+            for e in effs.value:
+                self.effect(e, scope, parts, allow_modalities=True)
+        return parts
+
+    def needs_inline(self, sa: s.SAction, f: s.SField, inline: bool) -> None:
+        if not inline:
+            raise self.error(f.pos, f":{f.keyword} needs :modalities (name, ...) in action '{sa.name}'")
+
+    def modalities(
+        self,
+        fields: dict[str, s.SField],
+        scope: _Scope,
+        parts: _Parts,
+        modal_eff_pos: dict[str, list[tuple[m.NumericEffect, s.Pos]]],
+    ) -> list[m.Modality]:
+        """The action's modalities (canonical definitions, inline labels, or the default one)."""
+        modalities: list[m.Modality] = []
+        defs = _field(fields, "modalities", s.SModalitiesField)
+        if defs is not None:
+            for d in defs.value:
+                if any(x.name == d.name for x in modalities):
+                    raise self.error(d.pos, f"modality '{d.name}' is declared twice")
+                sub = _Parts()
+                if d.precondition is not None:
+                    self.condition(d.precondition, scope, sub, modality=d.name)
+                if d.effect is not None:
+                    self.effect(d.effect, scope, sub, modality=d.name)
+                pre = sub.modal_pre.get(d.name, [])
+                effs = sub.modal_eff.get(d.name, [])
+                modal_eff_pos[d.name] = effs
+                modalities.append(m.Modality(d.name, tuple(pre), tuple(e for e, _ in effs)))
+        elif "modality-names" in fields:
+            for name in scope.modalities:
+                effs = parts.modal_eff.get(name, [])
+                modal_eff_pos[name] = effs
+                modalities.append(
+                    m.Modality(name, tuple(parts.modal_pre.get(name, [])), tuple(e for e, _ in effs))
+                )
+        else:
+            modalities.append(m.Modality(m.DEFAULT_MODALITY))
+        return modalities
 
     # ------------------------------------------------------------ problems
     def load_domain_names(self, domain: m.Domain) -> None:
@@ -535,3 +555,16 @@ def check_domain(node: s.SDomain, path: str) -> m.Domain:
 def check_problem(node: s.SProblem, domain: m.Domain, path: str) -> m.Problem:
     """Resolve a parsed problem against ``domain``."""
     return _Checker(path).problem(node, domain)
+
+
+_F = TypeVar("_F", bound=s.SField)
+
+
+def _field(fields: dict[str, s.SField], keyword: str, kind: type[_F]) -> _F | None:
+    """The field ``:keyword`` of an action, if it has one (of the class the parser builds for it)."""
+    found = fields.get(keyword)
+    if found is None:
+        return None
+    if not isinstance(found, kind):  # pragma: no cover - the parser builds each keyword's class
+        raise TypeError(f":{keyword} is a {type(found).__name__}, not a {kind.__name__}")
+    return found

@@ -436,19 +436,19 @@ class _Builder(Transformer[Token, Any]):
         return s.SAction(str(name), tuple(children[1:]), _pos(name))
 
     def parameters(self, meta: Any, children: list[Any]) -> s.SField:
-        return s.SField("parameters", children[0] if children else (), _pos(meta))
+        return s.SParametersField("parameters", _pos(meta), children[0] if children else ())
 
     def precondition(self, meta: Any, children: list[Any]) -> s.SField:
-        return s.SField("precondition", children[0], _pos(meta))
+        return s.SCondField("precondition", _pos(meta), children[0])
 
     def effect(self, meta: Any, children: list[Any]) -> s.SField:
-        return s.SField("effect", children[0], _pos(meta))
+        return s.SEffField("effect", _pos(meta), children[0])
 
     def canonical_modalities(self, meta: Any, children: list[Any]) -> s.SField:
-        return s.SField("modalities", tuple(children), _pos(meta))
+        return s.SModalitiesField("modalities", _pos(meta), tuple(children))
 
     def inline_modalities(self, meta: Any, children: list[Any]) -> s.SField:
-        return s.SField("modality-names", children[0], _pos(meta))
+        return s.SModalityNamesField("modality-names", _pos(meta), children[0])
 
     def modality_names(self, meta: Any, children: list[Token]) -> tuple[tuple[str, s.Pos], ...]:
         return tuple((str(t), _pos(t)) for t in children)
@@ -473,13 +473,13 @@ class _Builder(Transformer[Token, Any]):
         return s.SModalityDef(str(name), pre, eff, _pos(name))
 
     def num_precondition(self, meta: Any, children: list[Any]) -> s.SField:
-        return s.SField("numprecondition", tuple(children), _pos(meta))
+        return s.SCondsField("numprecondition", _pos(meta), tuple(children))
 
     def num_effect(self, meta: Any, children: list[Any]) -> s.SField:
-        return s.SField("numeffect", tuple(children), _pos(meta))
+        return s.SEffsField("numeffect", _pos(meta), tuple(children))
 
     def over_all_condition(self, meta: Any, children: list[Any]) -> s.SField:
-        return s.SField("condition", children[0], _pos(meta))
+        return s.SCondsField("condition", _pos(meta), children[0])
 
     def over_all(self, meta: Any, children: list[Any]) -> tuple[s.SCond, ...]:
         return (children[0],)

@@ -192,11 +192,57 @@ class SModalityDef:
 
 @dataclass(frozen=True, slots=True)
 class SField:
-    """One ``:keyword value`` field of an action, before the action is assembled."""
+    """One ``:keyword value`` field of an action, before the action is assembled (its value: a subclass)."""
 
     keyword: str
-    value: object
     pos: Pos
+
+
+@dataclass(frozen=True, slots=True)
+class SParametersField(SField):
+    value: tuple[STyped, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class SCondField(SField):
+    """``:precondition``."""
+
+    value: SCond
+
+
+@dataclass(frozen=True, slots=True)
+class SEffField(SField):
+    """``:effect``."""
+
+    value: SEff
+
+
+@dataclass(frozen=True, slots=True)
+class SCondsField(SField):
+    """``:numprecondition`` and ``:condition`` (over all)."""
+
+    value: tuple[SCond, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class SEffsField(SField):
+    """``:numeffect``."""
+
+    value: tuple[SEff, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class SModalitiesField(SField):
+    """``:modalities`` with canonical definitions."""
+
+    value: tuple[SModalityDef, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class SModalityNamesField(SField):
+    """``:modalities (name ...)``, the modalities then labelled inline."""
+
+    value: tuple[tuple[str, Pos], ...]
 
 
 @dataclass(frozen=True, slots=True)

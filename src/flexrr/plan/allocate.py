@@ -68,6 +68,7 @@ from flexrr.plan.heuristic import GoalCount, Heuristic, NumericRelaxation, Plann
 from flexrr.plan.improve import eliminate
 from flexrr.plan.relaxed import Operator, RelaxedTask, ge_forms
 from flexrr.plan.search import (
+    SearchOptions,
     SearchResult,
     SearchStatus,
     best_first,
@@ -198,13 +199,20 @@ def allocate(task: Task, goal: Goal, state: State, steps: Plan, deadline: Deadli
     return None
 
 
+@dataclass(frozen=True, slots=True)
+class Budgeted:
+    """A task whose goal has budgets, as plan-then-allocate sees it: ``target`` is ``goal`` relaxed."""
+
+    task: Task
+    relaxed: RelaxedTask
+    start: State
+    goal: Goal
+    target: PlanningGoal
+    spend: Budgets
+
+
 def plan_then_allocate(
-    task: Task,
-    relaxed: RelaxedTask,
-    start: State,
-    goal: Goal,
-    target: PlanningGoal,
-    spend: Budgets,
+    problem: Budgeted,
     deadline: Deadline,
     progress: Callable[[int, float], None] | None = None,
     configs: Sequence[tuple[str, float]] = CONFIGS,
@@ -214,76 +222,118 @@ def plan_then_allocate(
     """Try each skeleton configuration until one allocates (module docstring); ``max_nodes``: all searches."""
     if deadline.left() <= 0.05:
         return Outcome(None, 0, 0, 0, "no time left for a skeleton")
-    skeleton = skeleton_goal(relaxed, target, spend)
-    loose = Goal(frozenset(skeleton.atoms), frozenset(skeleton.neg_atoms), skeleton.conditions)
-    key = skeleton_key(relaxed, skeleton, spend)
-    dominance = skeleton_dominance(relaxed, skeleton, key)
-    tol = task.tolerance
-    expanded = generated = evaluated = 0
-    notes: list[str] = []
-    usage: list[float] | None = None  # what the last skeleton that did not allocate spent of each budget
+    run = _Allocator(problem, deadline, progress, max_nodes)
     weights: list[float] | None = None
     for round_ in range(rounds):
         # odd rounds: seeded random weights; even rounds: moved toward what the last skeleton overspent
+        usage = run.usage
         weights = (
-            _reweighted(weights, usage) if usage and round_ % 2 == 0 else _weights(round_, len(spend.forms))
+            _reweighted(weights, usage)
+            if usage and round_ % 2 == 0
+            else _weights(round_, len(problem.spend.forms))
         )
-        usage = None
-        costs = operator_costs(relaxed, spend, start.values, weights=weights)
-        spent = spending(relaxed, spend, weights=weights)
+        run.usage = None
+        outcome = run.round(round_, weights, configs)
+        if outcome is not None:
+            return outcome
+    return run.outcome(None, "; ".join(run.notes))
+
+
+class _Allocator:
+    """The rounds of plan-then-allocate: the skeleton goal, the work done, the notes, the last usage."""
+
+    def __init__(
+        self,
+        problem: Budgeted,
+        deadline: Deadline,
+        progress: Callable[[int, float], None] | None,
+        max_nodes: int | None,
+    ) -> None:
+        self.problem = problem
+        self.deadline = deadline
+        self.progress = progress
+        self.max_nodes = max_nodes
+        relaxed, spend = problem.relaxed, problem.spend
+        self.skeleton = skeleton_goal(relaxed, problem.target, spend)
+        skeleton = self.skeleton
+        self.loose = Goal(frozenset(skeleton.atoms), frozenset(skeleton.neg_atoms), skeleton.conditions)
+        self.key = skeleton_key(relaxed, skeleton, spend)
+        self.dominance = skeleton_dominance(relaxed, skeleton, self.key)
+        self.expanded = self.generated = self.evaluated = 0
+        self.notes: list[str] = []
+        self.usage: list[float] | None = (
+            None  # what the last skeleton that did not allocate spent of each budget
+        )
+
+    def outcome(self, plan: Plan | None, detail: str) -> Outcome:
+        return Outcome(plan, self.expanded, self.generated, self.evaluated, detail)
+
+    def round(
+        self, round_: int, weights: list[float] | None, configs: Sequence[tuple[str, float]]
+    ) -> Outcome | None:
+        """Each configuration with these weights: an outcome to return (a plan, or out of budget), else None."""
+        problem = self.problem
+        costs = operator_costs(problem.relaxed, problem.spend, problem.start.values, weights=weights)
+        spent = spending(problem.relaxed, problem.spend, weights=weights)
         for name, share in configs:
-            left = deadline.left()
-            if left <= 0.05 or (max_nodes is not None and expanded >= max_nodes):
-                return Outcome(None, expanded, generated, evaluated, "; ".join(notes))
+            left = self.deadline.left()
+            if left <= 0.05 or (self.max_nodes is not None and self.expanded >= self.max_nodes):
+                return self.outcome(None, "; ".join(self.notes))
             found = best_first(
-                relaxed,
-                start,
-                skeleton,
-                _heuristics(name, relaxed, skeleton, costs),
-                key=weighted(WEIGHTS[name]) if name in WEIGHTS else greedy,
-                lazy=True,
-                preferred=True,
-                deadline=deadline.within(left * share),
-                max_nodes=nodes_left(max_nodes, expanded),
-                progress=progress,
-                costs=costs,
-                key_fluents=key,
-                dominance=dominance,
-                lookahead=name in LOOKAHEAD,
-                step_cost=spent,
+                problem.relaxed,
+                problem.start,
+                self.skeleton,
+                _heuristics(name, problem.relaxed, self.skeleton, costs),
+                SearchOptions(
+                    key=weighted(WEIGHTS[name]) if name in WEIGHTS else greedy,
+                    lazy=True,
+                    preferred=True,
+                    max_nodes=nodes_left(self.max_nodes, self.expanded),
+                    progress=self.progress,
+                    costs=costs,
+                    key_fluents=self.key,
+                    dominance=self.dominance,
+                    lookahead=name in LOOKAHEAD,
+                    step_cost=spent,
+                ),
+                self.deadline.within(left * share),
             )
-            expanded += found.expanded
-            generated += found.generated
-            evaluated += found.evaluated
-            tag = f"{name}/{round_}"
-            if found.status is not SearchStatus.SOLVED:
-                notes.append(f"{tag}: no skeleton ({found.status.value})")
-                continue
-            candidates = _candidates(found, start, skeleton, tol)
-            for label, ops in candidates:
-                if deadline.left() <= 0.05:
-                    break
-                steps = tuple(Step(op.action, op.modality) for op in ops)
-                allocated = allocate(task, goal, start, steps, deadline.within(ALLOCATION_S))
-                if allocated is not None:
-                    detail = f"skeleton ({tag}, {label}, {len(ops)} steps) with modalities allocated by ReCon"
-                    return Outcome(allocated, expanded, generated, evaluated, detail)
-            thinned = thin(task, loose, goal, start, candidates[0][1], costs, deadline)
-            if thinned is not None:
-                detail = (
-                    f"skeleton ({tag}, thinned to {len(thinned)} steps) with modalities allocated by ReCon"
-                )
-                return Outcome(thinned, expanded, generated, evaluated, detail)
-            usage = _usage(relaxed, spend, start, candidates[0][1])
-            notes.append(f"{tag}: skeleton of {len(found.operators)} steps, no allocation")
-    return Outcome(None, expanded, generated, evaluated, "; ".join(notes))
+            self.expanded += found.expanded
+            self.generated += found.generated
+            self.evaluated += found.evaluated
+            allocated = self.allocated(found, f"{name}/{round_}", costs)
+            if allocated is not None:
+                return allocated
+        return None
+
+    def allocated(self, found: SearchResult, tag: str, costs: Sequence[float]) -> Outcome | None:
+        """The skeleton ``found`` with modalities allocated (directly, else thinned), or None (noted)."""
+        problem = self.problem
+        task, start, goal, deadline = problem.task, problem.start, problem.goal, self.deadline
+        if found.status is not SearchStatus.SOLVED:
+            self.notes.append(f"{tag}: no skeleton ({found.status.value})")
+            return None
+        candidates = _candidates(found, start, self.skeleton, task.tolerance)
+        for label, ops in candidates:
+            if deadline.left() <= 0.05:
+                break
+            steps = tuple(Step(op.action, op.modality) for op in ops)
+            allocated = allocate(task, goal, start, steps, deadline.within(ALLOCATION_S))
+            if allocated is not None:
+                detail = f"skeleton ({tag}, {label}, {len(ops)} steps) with modalities allocated by ReCon"
+                return self.outcome(allocated, detail)
+        thinned = thin(problem, self.loose, candidates[0][1], costs, deadline)
+        if thinned is not None:
+            detail = f"skeleton ({tag}, thinned to {len(thinned)} steps) with modalities allocated by ReCon"
+            return self.outcome(thinned, detail)
+        self.usage = _usage(problem.relaxed, problem.spend, start, candidates[0][1])
+        self.notes.append(f"{tag}: skeleton of {len(found.operators)} steps, no allocation")
+        return None
 
 
 def thin(
-    task: Task,
+    problem: Budgeted,
     loose: Goal,
-    goal: Goal,
-    start: State,
     ops: Sequence[Operator],
     costs: Sequence[float],
     deadline: Deadline,
@@ -300,6 +350,7 @@ def thin(
     goal is tried after each drop kept. Costliest steps are tried first,
     ``tries`` of them at most.
     """
+    task, start, goal = problem.task, problem.start, problem.goal
     plan = list(ops)
     ranked = sorted(range(len(plan)), key=lambda k: (-costs[plan[k].index], k))
     order = list(dict.fromkeys(plan[k] for k in ranked))[:tries]

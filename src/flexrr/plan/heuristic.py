@@ -162,32 +162,12 @@ class NumericRelaxation:
             atom_cost[a] = 0.0
         need = self.failing(values)
         form_cost: dict[int, float] = dict.fromkeys(need, INF)
-        # missing preconditions per operator: atoms not true, forms failing
-        remaining = list(self.atom_pre_count)
-        for a in state.atoms:
-            for o in self.atom_to_ops[a]:
-                remaining[o] -= 1
-        for f in need:
-            for o in self.form_to_ops.get(f, ()):
-                remaining[o] += 1
-        # which failing forms each group of operators can raise, and how many applications it takes
-        group_supports: dict[int, list[tuple[int, int]]] = {}
-        for f, n in need.items():
-            if n == INF:
-                continue
-            for g, delta in relaxed.achievers(f):
-                group_supports.setdefault(g, []).append((f, max(1, math.ceil(n / delta - 1e-9))))
-            for g, _ in relaxed.complex_achievers(f):
-                group_supports.setdefault(g, []).append((f, -1))
+        remaining = self._missing(state, need)
+        group_supports = self._group_supports(need)
         fired: set[int] = set()
         costs = self.costs
-        heap: list[tuple[float, int, int, int]] = []  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
-        seq = 0
-        for o, r in enumerate(remaining):
-            if r == 0:
-                heap.append((costs[o], o, 0, o))
+        heap = self._ready(remaining)  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
         seq = len(ops)
-        heapq.heapify(heap)
         cost_sum = [0.0] * len(ops)
         op_cost = [INF] * len(ops)
         atom_by: dict[int, int] = {}
@@ -245,14 +225,52 @@ class NumericRelaxation:
                     if remaining[o] == 0:
                         heapq.heappush(heap, (costs[o] + cost_sum[o], seq, 0, o))
                         seq += 1
+        h_add = self._h_add(atom_cost, form_cost)
+        if h_add == INF:
+            return Evaluation(INF)
+        return self._relaxed_plan(h_add, atom_cost, form_cost, atom_by, form_by, op_cost, values)
+
+    def _ready(self, remaining: Sequence[int]) -> list[tuple[float, int, int, int]]:
+        """The heap of the operators applicable at once, by cost (their index is their sequence number)."""
+        costs = self.costs
+        heap = [(costs[o], o, 0, o) for o, r in enumerate(remaining) if r == 0]
+        heapq.heapify(heap)
+        return heap
+
+    def _h_add(self, atom_cost: Sequence[float], form_cost: dict[int, float]) -> float:
         h_add = 0.0
         for a in self.goal.atoms:
             h_add += atom_cost[a]
         for f in self.goal.forms:
             h_add += form_cost.get(f, 0.0)
-        if h_add == INF:
-            return Evaluation(INF)
-        return self._relaxed_plan(h_add, atom_cost, form_cost, atom_by, form_by, op_cost, values)
+        return h_add
+
+    def _missing(self, state: State, need: dict[int, float]) -> list[int]:
+        """Missing preconditions per operator: atoms not true, forms failing."""
+        remaining = list(self.atom_pre_count)
+        for a in state.atoms:
+            for o in self.atom_to_ops[a]:
+                remaining[o] -= 1
+        for f in need:
+            for o in self.form_to_ops.get(f, ()):
+                remaining[o] += 1
+        return remaining
+
+    def _group_supports(self, need: dict[int, float]) -> dict[int, list[tuple[int, int]]]:
+        """Which failing forms each group of operators can raise, and how many applications it takes.
+
+        -1: an assignment or a state-dependent effect, counted when the group fires.
+        """
+        relaxed = self.relaxed
+        group_supports: dict[int, list[tuple[int, int]]] = {}
+        for f, n in need.items():
+            if n == INF:
+                continue
+            for g, delta in relaxed.achievers(f):
+                group_supports.setdefault(g, []).append((f, max(1, math.ceil(n / delta - 1e-9))))
+            for g, _ in relaxed.complex_achievers(f):
+                group_supports.setdefault(g, []).append((f, -1))
+        return group_supports
 
     def _complex_repetitions(
         self, after: Sequence[float], form: int, values: Sequence[float], need: float

@@ -33,11 +33,12 @@ from dataclasses import dataclass
 from enum import Enum
 
 from flexrr.deadline import Deadline, OutOfTime, deadline_of
-from flexrr.plan.allocate import plan_then_allocate
+from flexrr.plan.allocate import Budgeted, plan_then_allocate
 from flexrr.plan.costs import Budgets, budgets
 from flexrr.plan.heuristic import NumericRelaxation, PlanningGoal, planning_goal
 from flexrr.plan.relaxed import RelaxedTask
 from flexrr.plan.search import (
+    SearchOptions,
     SearchResult,
     SearchStatus,
     best_first,
@@ -148,12 +149,10 @@ def _plan(
         start,
         target,
         NumericRelaxation(relaxed, target, kind),
-        key=weighted(weight),
-        lazy=False,
-        preferred=False,
-        deadline=deadline,
-        max_nodes=max_nodes,
-        progress=progress,
+        SearchOptions(
+            key=weighted(weight), lazy=False, preferred=False, max_nodes=max_nodes, progress=progress
+        ),
+        deadline,
     )
     return _result(result, search)
 
@@ -177,13 +176,15 @@ class _Complete:
             start,
             self.target,
             [NumericRelaxation(self.relaxed, self.target, "hff", consumption=False)],
-            key=greedy,
-            lazy=True,
-            preferred=True,
-            deadline=deadline,
-            max_nodes=max_nodes,
-            progress=self.progress,
-            dominance=self.dominance,
+            SearchOptions(
+                key=greedy,
+                lazy=True,
+                preferred=True,
+                max_nodes=max_nodes,
+                progress=self.progress,
+                dominance=self.dominance,
+            ),
+            deadline,
         )
 
 
@@ -204,12 +205,7 @@ def _budgeted(
         return _result(probe, "gbfs")
     deadline.check()
     outcome = plan_then_allocate(
-        task,
-        complete.relaxed,
-        start,
-        goal,
-        complete.target,
-        spend,
+        Budgeted(task, complete.relaxed, start, goal, complete.target, spend),
         deadline.share(ALLOCATE_SHARE),
         complete.progress,
         max_nodes=nodes_left(max_nodes, probe.expanded),

@@ -245,25 +245,15 @@ def _repair(
     return None
 
 
-def best_first(
-    relaxed: RelaxedTask,
-    start: State,
-    goal: PlanningGoal,
-    heuristics: Heuristic | Sequence[Heuristic],
-    *,
-    key: Key = greedy,
-    lazy: bool = True,
-    preferred: bool = True,
-    deadline: Deadline | None = None,
-    max_nodes: int | None = None,
-    progress: Callable[[int, float], None] | None = None,
-    costs: Sequence[float] | None = None,
-    key_fluents: Sequence[int] | None = None,
-    dominance: Sequence[tuple[int, float]] = (),
-    lookahead: bool = False,
-    step_cost: Callable[[State, State, int], float] | None = None,
-) -> SearchResult:
-    """Search from ``start`` to ``goal``; ``key`` orders the open lists (greedy: h, weighted A*: g + w·h).
+@dataclass(frozen=True, slots=True)
+class SearchOptions:
+    """How :func:`best_first` searches; the defaults are lazy greedy best-first with helpful operators.
+
+    ``key`` orders the open lists (greedy: h, weighted A*: g + w·h). ``lazy``
+    evaluates a state when it is expanded (its children queued with the
+    parent's value); ``preferred`` keeps a second open list per heuristic
+    for successors reached by helpful operators. ``max_nodes`` bounds the
+    expansions and ``progress(expanded, h)`` hears of each new best h.
 
     ``costs`` gives each operator's cost (default 1): g sums them, and
     successors are generated cheapest first (for lazy search, where siblings
@@ -275,13 +265,298 @@ def best_first(
     dropped when a state already reached (by a path no dearer, unless the
     search is greedy) agrees with it on everything else and is at least as
     good on each of them; :func:`sound_dominance` gives fluents for which
-    that keeps the search complete. With
-    ``lookahead`` every expanded state also gets the state its first
-    heuristic's relaxed plan leads to, applied as far as it goes
-    (:func:`_lookahead`, YAHSP's idea), as one more successor, evaluated at
-    once and queued in every list. ``step_cost(before, after, steps)``, when
-    given, replaces ``costs`` in g with what the steps really spent (costs
-    then only order the successors).
+    that keeps the search complete. With ``lookahead`` every expanded state
+    also gets the state its first heuristic's relaxed plan leads to, applied
+    as far as it goes (:func:`_lookahead`, YAHSP's idea), as one more
+    successor, evaluated at once and queued in every list.
+    ``step_cost(before, after, steps)``, when given, replaces ``costs`` in g
+    with what the steps really spent (costs then only order the successors).
+    """
+
+    key: Key = greedy
+    lazy: bool = True
+    preferred: bool = True
+    max_nodes: int | None = None
+    progress: Callable[[int, float], None] | None = None
+    costs: Sequence[float] | None = None
+    key_fluents: Sequence[int] | None = None
+    dominance: Sequence[tuple[int, float]] = ()
+    lookahead: bool = False
+    step_cost: Callable[[State, State, int], float] | None = None
+
+
+#: The default: lazy greedy best-first search with helpful operators, no budget.
+DEFAULT_OPTIONS = SearchOptions()
+
+Entry = tuple[float, float, int, float, State]  # (priority, tie, counter, g, state)
+StateKey = tuple[frozenset[int], tuple[float, ...]]
+
+
+class _OpenLists:
+    """Lists 2k and 2k+1: the regular and the preferred list of heuristic k, used in turn (FD's alternation).
+
+    After progress on heuristic k its preferred list is favoured for a while
+    (``boost``, Fast Downward's boost of preferred successors).
+    """
+
+    def __init__(self, heuristics: int) -> None:
+        self.lists: list[list[Entry]] = [[] for _ in range(2 * heuristics)]
+        self.boost = [0] * heuristics
+        self.turn = 0
+
+    def push(self, k: int, entry: Entry, preferred: bool) -> None:
+        heapq.heappush(self.lists[2 * k], entry)
+        if preferred:
+            heapq.heappush(self.lists[2 * k + 1], entry)
+
+    def pick(self) -> int:
+        """The list to pop next (boosted preferred lists first, then in turn); -1 when all are empty."""
+        for k in range(len(self.boost)):
+            if self.boost[k] > 0 and self.lists[2 * k + 1]:
+                self.boost[k] -= 1
+                return 2 * k + 1
+        for _ in range(len(self.lists)):
+            which = self.turn
+            self.turn = (self.turn + 1) % len(self.lists)
+            if self.lists[which]:
+                return which
+        return -1
+
+    def pop(self, which: int) -> Entry:
+        return heapq.heappop(self.lists[which])
+
+
+class _Dominance:
+    """States reached, grouped by everything but the ranked fluents (see ``SearchOptions.dominance``)."""
+
+    def __init__(self, relevant: Sequence[int], dominance: Sequence[tuple[int, float]], blind: bool) -> None:
+        self.ranked = [f for f, _ in dominance]
+        self.plain = tuple(f for f in relevant if f not in set(self.ranked))
+        self.signs = [d for _, d in dominance]
+        self.blind = blind  # greedy search does not care how dear a path was: dominance alone decides
+        self.reached: dict[object, list[tuple[tuple[float, ...], float]]] = {}
+
+    def dominated(self, state: State, g: float) -> bool:
+        """True when a state reached no dearer is at least as good on every ranked fluent (then recorded)."""
+        values = state.values
+        base = (state.atoms, tuple(values[f] for f in self.plain))
+        mine = tuple(values[f] * d for f, d in zip(self.ranked, self.signs, strict=True))
+        seen = self.reached.setdefault(base, [])
+        for other, cost in seen:
+            if (cost <= g or self.blind) and all(a >= b for a, b in zip(other, mine, strict=True)):
+                return True
+        seen.append((mine, g))
+        return False
+
+
+class _Search:
+    """The state of one :func:`best_first` run: open and closed lists, parents, evaluations, counts."""
+
+    def __init__(
+        self,
+        relaxed: RelaxedTask,
+        goal: PlanningGoal,
+        heuristics: list[Heuristic],
+        options: SearchOptions,
+        clock: Deadline,
+        dead_forms: list[int],
+    ) -> None:
+        self.relaxed = relaxed
+        self.goal = goal
+        self.heuristics = heuristics
+        self.options = options
+        self.clock = clock
+        self.dead_forms = dead_forms
+        self.tol = relaxed.task.tolerance
+        self.relevant = (
+            relevant_fluents(relaxed, goal) if options.key_fluents is None else tuple(options.key_fluents)
+        )
+        self.goal_atoms = frozenset(goal.atoms)
+        # with a coarser key, modalities that change no key fluent lead to one state: the first applicable
+        # (the cheapest, with costs) stands for them all
+        keyed = set(self.relevant)
+        self.keyless = (
+            [not any(e.target in keyed for e in op.modality.effects) for op in relaxed.operators]
+            if options.key_fluents is not None
+            else None
+        )
+        self.dominance = _Dominance(self.relevant, options.dominance, options.key is greedy)
+        self.parents: dict[object, tuple[State | None, tuple[Operator, ...], float]] = {}
+        self.closed: set[object] = set()
+        self.open = _OpenLists(len(heuristics))
+        self.cached: dict[State, list[Evaluation]] = {}
+        self.best: list[float] = []
+        self.counter = 0
+        self.expanded = self.generated = self.evaluated = 0
+
+    def key_of(self, state: State) -> StateKey:
+        values = state.values
+        return state.atoms, tuple(values[f] for f in self.relevant)
+
+    def evaluate(self, state: State) -> list[Evaluation]:
+        self.evaluated += 1
+        return [h(state) for h in self.heuristics]
+
+    def doomed(self, state: State) -> bool:
+        """A goal condition that can only get worse is already violated."""
+        forms = self.relaxed.forms
+        return any(form_need(forms[f], state.values, self.tol) > 0 for f in self.dead_forms)
+
+    def path_g(self, g: float, before: State, after: State, steps: Sequence[Operator]) -> float:
+        """g after ``steps`` from ``before`` to ``after``: what they spent, else their costs (1 each)."""
+        step_cost, costs = self.options.step_cost, self.options.costs
+        if step_cost is not None:
+            return g + step_cost(before, after, len(steps))
+        return g + sum(1.0 if costs is None else costs[op.index] for op in steps)
+
+    def extract(self, state: State) -> tuple[Operator, ...]:
+        ops: list[Operator] = []
+        current: State | None = state
+        while current is not None:
+            parent, steps, _ = self.parents[self.key_of(current)]
+            ops.extend(reversed(steps))
+            current = parent
+        return tuple(reversed(ops))
+
+    def result(
+        self, status: SearchStatus, t0: float, h_init: float, plan: tuple[Operator, ...] = ()
+    ) -> SearchResult:
+        return SearchResult(
+            status, plan, self.expanded, self.generated, self.evaluated, time.perf_counter() - t0, h_init
+        )
+
+    def seed(self, start: State, first: list[Evaluation]) -> None:
+        for k, e in enumerate(first):
+            self.open.push(k, (self.options.key(0.0, e.h), 0.0, self.counter, 0.0, start), False)
+        self.cached[start] = first
+        self.best = [e.h for e in first]
+
+    def check_budget(self) -> None:
+        max_nodes = self.options.max_nodes
+        if max_nodes is not None and self.expanded >= max_nodes:
+            raise _Budget
+        if self.clock.expired():  # every expansion: one evaluation may take tens of ms on large tasks
+            raise _Budget
+
+    def step(self, which: int) -> State | None:
+        """Pop from list ``which`` and expand it; the state if it is a goal."""
+        _, _, _, g, state = self.open.pop(which)
+        state_key = self.key_of(state)
+        if state_key in self.closed:
+            return None
+        self.closed.add(state_key)
+        evaluations = self.cached.pop(state, None)
+        if evaluations is None:
+            evaluations = self.evaluate(state)
+        if any(e.h == math.inf for e in evaluations):
+            return None
+        if is_goal(self.goal, state, self.tol):
+            return state
+        self.expanded += 1
+        self.successors(state, g, evaluations)
+        if self.options.lookahead and evaluations[0].plan:
+            self.look_ahead(state, g, evaluations[0].plan)
+        self.note_progress(evaluations)
+        return None
+
+    def successors(self, state: State, g: float, evaluations: list[Evaluation]) -> None:
+        """Generate and queue the children of ``state`` (cheapest first with costs)."""
+        options = self.options
+        helpful = {op.index for e in evaluations for op in e.preferred} if options.preferred else set()
+        ops = applicable(self.relaxed, state)
+        costs = options.costs
+        if costs is not None:
+            ops = iter(sorted(ops, key=lambda o: costs[o.index]))
+        stood_for: set[int] = set()
+        for op in ops:
+            if self.keyless is not None and self.keyless[op.index]:
+                if id(op.action) in stood_for:
+                    continue
+                stood_for.add(id(op.action))
+            self.child(state, g, op, evaluations, op.index in helpful)
+
+    def child(
+        self, state: State, g: float, op: Operator, evaluations: list[Evaluation], helpful: bool
+    ) -> None:
+        child = successor(state, op)
+        child_key = self.key_of(child)
+        if child_key in self.closed or self.doomed(child):
+            return
+        child_g = self.path_g(g, state, child, (op,))
+        known = self.parents.get(child_key)
+        if known is not None and known[2] <= child_g:
+            return
+        if self.dominance.ranked and known is None and self.dominance.dominated(child, child_g):
+            return
+        self.parents[child_key] = (state, (op,), child_g)
+        self.generated += 1
+        self.counter += 1
+        values = self.child_values(child, evaluations)
+        if values is None:
+            return
+        tie = self.tie(state, op, child_g)
+        for k, h in enumerate(values):
+            self.open.push(k, (self.options.key(child_g, h), tie, self.counter, child_g, child), helpful)
+
+    def child_values(self, child: State, evaluations: list[Evaluation]) -> list[float] | None:
+        """The child's heuristic values: the parent's when lazy, else its own (None: a dead end)."""
+        if self.options.lazy:
+            return [e.h for e in evaluations]
+        if self.clock.expired():
+            raise _Budget
+        child_evals = self.evaluate(child)
+        if any(e.h == math.inf for e in child_evals):
+            return None
+        self.cached[child] = child_evals
+        return [e.h for e in child_evals]
+
+    def tie(self, state: State, op: Operator, child_g: float) -> float:
+        """Equal keys: with costs, a step that achieves a goal atom first, then the cheaper path."""
+        if self.options.costs is None:
+            return 0.0
+        if any(a in self.goal_atoms and a not in state.atoms for a in op.action.add):
+            return child_g - 1e6
+        return child_g
+
+    def look_ahead(self, state: State, g: float, plan: Sequence[Operator]) -> None:
+        """Queue the state the relaxed plan leads to (in every list), if it is new and alive."""
+        steps, far = _lookahead(self.relaxed, state, plan, self.options.costs, self.tol)
+        far_key = self.key_of(far)
+        if len(steps) < 2 or far_key in self.closed or far_key in self.parents or self.doomed(far):
+            return
+        far_g = self.path_g(g, state, far, steps)
+        self.parents[far_key] = (state, tuple(steps), far_g)
+        far_evals = self.evaluate(far)
+        self.generated += 1
+        if any(e.h == math.inf for e in far_evals):
+            return
+        self.cached[far] = far_evals
+        self.counter += 1
+        for k, e in enumerate(far_evals):
+            self.open.push(k, (self.options.key(far_g, e.h), -math.inf, self.counter, far_g, far), True)
+
+    def note_progress(self, evaluations: list[Evaluation]) -> None:
+        """Progress on heuristic k favours its helpful successors for a while (FD's boost)."""
+        progress = self.options.progress
+        for k, e in enumerate(evaluations):
+            if e.h < self.best[k]:
+                self.best[k] = e.h
+                self.open.boost[k] = 1000
+                if progress is not None and k == 0:
+                    progress(self.expanded, e.h)
+        if progress is not None and self.expanded % 1000 == 0:
+            progress(self.expanded, self.best[0])
+
+
+def best_first(
+    relaxed: RelaxedTask,
+    start: State,
+    goal: PlanningGoal,
+    heuristics: Heuristic | Sequence[Heuristic],
+    options: SearchOptions = DEFAULT_OPTIONS,
+    deadline: Deadline | None = None,
+) -> SearchResult:
+    """Search from ``start`` to ``goal`` as ``options`` say (greedy: h, weighted A*: g + w·h).
 
     With several heuristics there is one open list per heuristic (and one
     more per heuristic for helpful successors), used in turn, as Fast
@@ -292,209 +567,27 @@ def best_first(
     clock = deadline if deadline is not None else Deadline.none()
     if clock.expired():
         return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
-    tol = relaxed.task.tolerance
     hs: list[Heuristic] = list(heuristics) if isinstance(heuristics, Sequence) else [heuristics]
     try:
         up, down = relaxed.directions(start.values, clock)
     except OutOfTime:
         return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, time.perf_counter() - t0, math.inf)
     dead_forms = [f for f in goal.forms if relaxed.can_only_decrease(f, up, down)]
-
-    def doomed(state: State) -> bool:
-        return any(form_need(relaxed.forms[f], state.values, tol) > 0 for f in dead_forms)
-
-    relevant = relevant_fluents(relaxed, goal) if key_fluents is None else tuple(key_fluents)
-    goal_atoms = frozenset(goal.atoms)
-    # with a coarser key, modalities that change no key fluent lead to one state: the first applicable
-    # (the cheapest, with costs) stands for them all
-    keyed = set(relevant)
-    keyless = (
-        [not any(e.target in keyed for e in op.modality.effects) for op in relaxed.operators]
-        if key_fluents is not None
-        else None
-    )
-
-    def key_of(state: State) -> tuple[frozenset[int], tuple[float, ...]]:
-        values = state.values
-        return state.atoms, tuple(values[f] for f in relevant)
-
-    def evaluate(state: State) -> list[Evaluation]:
-        return [h(state) for h in hs]
-
-    def path_g(g: float, before: State, after: State, steps: Sequence[Operator]) -> float:
-        """g after ``steps`` from ``before`` to ``after``: what they spent, else their costs (1 each)."""
-        if step_cost is not None:
-            return g + step_cost(before, after, len(steps))
-        return g + sum(1.0 if costs is None else costs[op.index] for op in steps)
-
-    ranked = [f for f, _ in dominance]
-    plain = tuple(f for f in relevant if f not in set(ranked))
-    signs = [d for _, d in dominance]
-    reached: dict[object, list[tuple[tuple[float, ...], float]]] = {}
-    blind = key is greedy  # greedy search does not care how dear a path was: dominance alone decides
-
-    def dominated(state: State, g: float) -> bool:
-        """True when a state reached no dearer is at least as good on every ranked fluent (then recorded)."""
-        values = state.values
-        base = (state.atoms, tuple(values[f] for f in plain))
-        mine = tuple(values[f] * d for f, d in zip(ranked, signs, strict=True))
-        seen = reached.setdefault(base, [])
-        for other, cost in seen:
-            if (cost <= g or blind) and all(a >= b for a, b in zip(other, mine, strict=True)):
-                return True
-        seen.append((mine, g))
-        return False
-
-    parents: dict[object, tuple[State | None, tuple[Operator, ...], float]] = {}
-    closed: set[object] = set()
-    # lists 2k and 2k+1: regular and preferred list of heuristic k
-    open_lists: list[list[tuple[float, float, int, float, State]]] = [[] for _ in range(2 * len(hs))]
-    counter = 0
-    expanded = generated = evaluated = 0
-    first = evaluate(start)
-    evaluated += 1
+    search = _Search(relaxed, goal, hs, options, clock, dead_forms)
+    first = search.evaluate(start)
     h_init = first[0].h
     if clock.expired():
-        return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 1, time.perf_counter() - t0, h_init)
-    parents[key_of(start)] = (None, (), 0.0)
-    if any(e.h == math.inf for e in first) or doomed(start):
-        return SearchResult(SearchStatus.UNSOLVABLE, (), 0, 0, 1, time.perf_counter() - t0, h_init)
-    for k, e in enumerate(first):
-        heapq.heappush(open_lists[2 * k], (key(0.0, e.h), 0.0, counter, 0.0, start))
-    cached: dict[State, list[Evaluation]] = {start: first}
-    turn = 0
-    boost = [0] * len(hs)
-    best = [e.h for e in first]
-
-    def extract(state: State) -> tuple[Operator, ...]:
-        ops: list[Operator] = []
-        current: State | None = state
-        while current is not None:
-            parent, steps, _ = parents[key_of(current)]
-            ops.extend(reversed(steps))
-            current = parent
-        return tuple(reversed(ops))
-
-    def pick() -> int:
-        nonlocal turn
-        for k in range(len(hs)):
-            if boost[k] > 0 and open_lists[2 * k + 1]:
-                boost[k] -= 1
-                return 2 * k + 1
-        for _ in range(len(open_lists)):
-            which = turn
-            turn = (turn + 1) % len(open_lists)
-            if open_lists[which]:
-                return which
-        return -1
-
+        return search.result(SearchStatus.TIMEOUT, t0, h_init)
+    search.parents[search.key_of(start)] = (None, (), 0.0)
+    if any(e.h == math.inf for e in first) or search.doomed(start):
+        return search.result(SearchStatus.UNSOLVABLE, t0, h_init)
+    search.seed(start, first)
     try:
-        while True:
-            which = pick()
-            if which < 0:
-                break
-            if max_nodes is not None and expanded >= max_nodes:
-                raise _Budget
-            if clock.expired():  # every expansion: one evaluation may take tens of ms on large tasks
-                raise _Budget
-            _, _, _, g, state = heapq.heappop(open_lists[which])
-            state_key = key_of(state)
-            if state_key in closed:
-                continue
-            closed.add(state_key)
-            evaluations = cached.pop(state, None)
-            if evaluations is None:
-                evaluations = evaluate(state)
-                evaluated += 1
-            if any(e.h == math.inf for e in evaluations):
-                continue
-            if is_goal(goal, state, tol):
-                return SearchResult(
-                    SearchStatus.SOLVED,
-                    extract(state),
-                    expanded,
-                    generated,
-                    evaluated,
-                    time.perf_counter() - t0,
-                    h_init,
-                )
-            expanded += 1
-            helpful = {op.index for e in evaluations for op in e.preferred} if preferred else set()
-            successors = applicable(relaxed, state)
-            if costs is not None:
-                successors = iter(sorted(successors, key=lambda o: costs[o.index]))
-            stood_for: set[int] = set()
-            for op in successors:
-                if keyless is not None and keyless[op.index]:
-                    if id(op.action) in stood_for:
-                        continue
-                    stood_for.add(id(op.action))
-                child = successor(state, op)
-                child_key = key_of(child)
-                if child_key in closed or doomed(child):
-                    continue
-                child_g = path_g(g, state, child, (op,))
-                known = parents.get(child_key)
-                if known is not None and known[2] <= child_g:
-                    continue
-                if ranked and known is None and dominated(child, child_g):
-                    continue
-                parents[child_key] = (state, (op,), child_g)
-                generated += 1
-                counter += 1
-                if lazy:
-                    values = [e.h for e in evaluations]
-                else:
-                    if clock.expired():
-                        raise _Budget
-                    child_evals = evaluate(child)
-                    evaluated += 1
-                    if any(e.h == math.inf for e in child_evals):
-                        continue
-                    cached[child] = child_evals
-                    values = [e.h for e in child_evals]
-                # equal keys: with costs, a step that achieves a goal atom first, then the cheaper path
-                if costs is None:
-                    tie = 0.0
-                elif any(a in goal_atoms and a not in state.atoms for a in op.action.add):
-                    tie = child_g - 1e6
-                else:
-                    tie = child_g
-                for k, h in enumerate(values):
-                    entry = (key(child_g, h), tie, counter, child_g, child)
-                    heapq.heappush(open_lists[2 * k], entry)
-                    if op.index in helpful:
-                        heapq.heappush(open_lists[2 * k + 1], entry)
-            if lookahead and evaluations[0].plan:
-                steps, far = _lookahead(relaxed, state, evaluations[0].plan, costs, tol)
-                far_key = key_of(far)
-                if len(steps) > 1 and far_key not in closed and far_key not in parents and not doomed(far):
-                    far_g = path_g(g, state, far, steps)
-                    parents[far_key] = (state, tuple(steps), far_g)
-                    far_evals = evaluate(far)
-                    generated += 1
-                    evaluated += 1
-                    if all(e.h != math.inf for e in far_evals):
-                        cached[far] = far_evals
-                        counter += 1
-                        for k, e in enumerate(far_evals):
-                            entry = (key(far_g, e.h), -math.inf, counter, far_g, far)
-                            heapq.heappush(open_lists[2 * k], entry)
-                            heapq.heappush(open_lists[2 * k + 1], entry)
-            for k, e in enumerate(evaluations):
-                if (
-                    e.h < best[k]
-                ):  # progress: favour this heuristic's helpful successors for a while (FD's boost)
-                    best[k] = e.h
-                    boost[k] = 1000
-                    if progress is not None and k == 0:
-                        progress(expanded, e.h)
-            if progress is not None and expanded % 1000 == 0:
-                progress(expanded, best[0])
+        while (which := search.open.pick()) >= 0:
+            search.check_budget()
+            found = search.step(which)
+            if found is not None:
+                return search.result(SearchStatus.SOLVED, t0, h_init, search.extract(found))
     except _Budget:
-        return SearchResult(
-            SearchStatus.TIMEOUT, (), expanded, generated, evaluated, time.perf_counter() - t0, h_init
-        )
-    return SearchResult(
-        SearchStatus.UNSOLVABLE, (), expanded, generated, evaluated, time.perf_counter() - t0, h_init
-    )
+        return search.result(SearchStatus.TIMEOUT, t0, h_init)
+    return search.result(SearchStatus.UNSOLVABLE, t0, h_init)

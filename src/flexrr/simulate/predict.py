@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from flexrr.simulate.apply import goal_violation, numeric_violation, propositional_violation
-from flexrr.task.expr import NAN
+from flexrr.task.expr import apply_effect
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import State, Task
 
@@ -90,12 +90,10 @@ def predict(
     # A State is built only for the trace, a failure, and the end.
     atoms = set(current.atoms)
     values = list(current.values)
-    tol = task.tolerance
     check = True  # numeric conditions are checked until the first numeric failure
     for index in range(start, len(plan)):
         step = plan[index]
         action = step.action
-        modality = step.modality
         if action.blocked or not action.pre_pos <= atoms or not atoms.isdisjoint(action.pre_neg):
             if states is None:
                 current = State(frozenset(atoms), tuple(values))
@@ -105,39 +103,11 @@ def predict(
             return Prediction(
                 Status.INVALID, failure, current, tuple(states) if states is not None else None, start
             )
-        # Numeric part: ``ok`` is the inline form of ``numeric_violation(...) is None`` (a
-        # precondition fails, an effect reads an undefined value, changes an undefined fluent other
-        # than by assign, or scales down by zero); the slow path says why.
-        # Every right-hand side is read before any effect is applied.
-        ok = True
         if check:
-            if modality.blocked:
-                ok = False
-            else:
-                for cond in modality.preconditions:
-                    if not cond.holds(values, tol):
-                        ok = False
-                        break
-        effects = modality.effects
-        if len(effects) == 1:  # the common case, without a list of right-hand sides
-            effect = effects[0]
-            r = effect.expr.evaluate(values)
-            if check and (not ok or _unsound(effect.op, values[effect.target], r)):
-                numeric_failure = _numeric_failure(task, atoms, values, index, step)
-                check = numeric_failure is None
-            _apply_effect(values, effect.op, effect.target, r)
+            numeric_failure = _numeric_step(task, atoms, values, index, step, check)
+            check = numeric_failure is None
         else:
-            rhs = [e.expr.evaluate(values) for e in effects]
-            if check and ok:
-                for e, r in zip(effects, rhs, strict=True):
-                    if _unsound(e.op, values[e.target], r):
-                        ok = False
-                        break
-            if check and not ok:
-                numeric_failure = _numeric_failure(task, atoms, values, index, step)
-                check = numeric_failure is None
-            for e, r in zip(effects, rhs, strict=True):
-                _apply_effect(values, e.op, e.target, r)
+            _numeric_step(task, atoms, values, index, step, check)
         if action.delete:
             atoms.difference_update(action.delete)
         if action.add:
@@ -147,7 +117,58 @@ def predict(
             states.append(current)
     if states is None:
         current = State(frozenset(atoms), tuple(values))
-    final_trace = tuple(states) if states is not None else None
+    return _classified(task, current, numeric_failure, tuple(states) if states is not None else None, start)
+
+
+def _numeric_step(
+    task: Task, atoms: set[int], values: list[float], index: int, step: Step, check: bool
+) -> Failure | None:
+    """Apply the step's effects to ``values`` in place; with ``check``, why its numeric part fails (None: it holds)."""
+    modality = step.modality
+    tol = task.tolerance
+    failure: Failure | None = None
+    # Numeric part: ``ok`` is the inline form of ``numeric_violation(...) is None`` (a
+    # precondition fails, an effect reads an undefined value, changes an undefined fluent other
+    # than by assign, or scales down by zero); the slow path says why.
+    # Every right-hand side is read before any effect is applied.
+    ok = True
+    if check:
+        if modality.blocked:
+            ok = False
+        else:
+            for cond in modality.preconditions:
+                if not cond.holds(values, tol):
+                    ok = False
+                    break
+    effects = modality.effects
+    if len(effects) == 1:  # the common case, without a list of right-hand sides
+        effect = effects[0]
+        r = effect.expr.evaluate(values)
+        if check and (not ok or _unsound(effect.op, values[effect.target], r)):
+            failure = _numeric_failure(task, atoms, values, index, step)
+        apply_effect(values, effect.op, effect.target, r)
+    else:
+        rhs = [e.expr.evaluate(values) for e in effects]
+        if check and ok:
+            for e, r in zip(effects, rhs, strict=True):
+                if _unsound(e.op, values[e.target], r):
+                    ok = False
+                    break
+        if check and not ok:
+            failure = _numeric_failure(task, atoms, values, index, step)
+        for e, r in zip(effects, rhs, strict=True):
+            apply_effect(values, e.op, e.target, r)
+    return failure
+
+
+def _classified(
+    task: Task,
+    current: State,
+    numeric_failure: Failure | None,
+    final_trace: tuple[State, ...] | None,
+    start: int,
+) -> Prediction:
+    """The status at the end: the goal's propositional part, then a numeric failure, then the numeric goal."""
     violation = goal_violation(task, current)
     if violation is not None and violation.kind == "propositional":
         return Prediction(
@@ -184,20 +205,6 @@ def _unsound(op: str, old: float, r: float) -> bool:
     """An effect that makes its action inapplicable: an undefined right-hand side ``r``, a change other
     than ``assign`` of an undefined ``old`` value, or a scale-down by zero (``x != x``: nan)."""
     return r != r or (old != old and op != "assign") or (r == 0.0 and op == "scale-down")
-
-
-def _apply_effect(values: list[float], op: str, target: int, r: float) -> None:
-    """``values[target] op= r``, as :func:`flexrr.task.expr.apply_effects` does it."""
-    if op == "increase":
-        values[target] += r
-    elif op == "decrease":
-        values[target] -= r
-    elif op == "assign":
-        values[target] = r
-    elif op == "scale-up":
-        values[target] *= r
-    else:
-        values[target] /= r if r != 0 else NAN
 
 
 def predicted_trace(task: Task, plan: Plan, state: State | None = None, start: int = 0) -> tuple[State, ...]:

@@ -194,20 +194,24 @@ def effect_undefined(effect: NumEffect, values: Sequence[float]) -> bool:
     return math.isnan(value) or (effect.op == "scale-down" and value == 0.0)
 
 
+def apply_effect(values: list[float], op: str, target: int, r: float) -> None:
+    """``values[target] op= r`` in place (PDDL 2.1; scaling down by 0 leaves the fluent undefined)."""
+    if op == "increase":
+        values[target] += r
+    elif op == "decrease":
+        values[target] -= r
+    elif op == "assign":
+        values[target] = r
+    elif op == "scale-up":
+        values[target] *= r
+    else:
+        values[target] /= r if r != 0 else NAN
+
+
 def apply_effects(values: Sequence[float], effects: Sequence[NumEffect]) -> list[float]:
     """Apply numeric effects with PDDL 2.1 semantics: every right-hand side reads ``values``."""
     rhs = [e.expr.evaluate(values) for e in effects]
     new = list(values)
     for e, r in zip(effects, rhs, strict=True):
-        op = e.op
-        if op == "increase":
-            new[e.target] += r
-        elif op == "decrease":
-            new[e.target] -= r
-        elif op == "assign":
-            new[e.target] = r
-        elif op == "scale-up":
-            new[e.target] *= r
-        else:
-            new[e.target] /= r if r != 0 else NAN
+        apply_effect(new, e.op, e.target, r)
     return new

@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from flexrr.errors import InputError
-from flexrr.lang.flatten import flattening_map
-from flexrr.lang.model import DEFAULT_MODALITY
+from flexrr.lang.flatten import FlatteningMap, flattening_map
+from flexrr.lang.model import DEFAULT_MODALITY, Action, Domain
 from flexrr.lang.planfile import PlanLine
 from flexrr.task.ground import ground_name, ground_step
 from flexrr.task.task import GroundAction, GroundModality, Task
@@ -66,66 +66,9 @@ def bind_plan(task: Task, lines: list[PlanLine], path: str = "<plan>") -> Plan:
     objects = {**dict(domain.constants), **dict(task.problem.objects)}
     steps: list[Step] = []
     for line in lines:
-        schema = domain.action(line.name)
-        implied: str | None = None
-        if schema is None:
-            found = fmap.lookup(line.name)
-            if found is None:
-                at = line.name_pos or line.pos
-                raise InputError(path, at.line, at.column, f"unknown action '{line.name}'")
-            schema = domain.action(found[0])
-            implied = found[1]
-        assert schema is not None
-        if len(line.args) != len(schema.parameters):
-            raise InputError(
-                path,
-                line.pos.line,
-                line.pos.column,
-                f"action '{schema.name}' takes {len(schema.parameters)} argument(s), got {len(line.args)}",
-            )
-        for k, (arg, param) in enumerate(zip(line.args, schema.parameters, strict=True)):
-            at = line.arg_position(k)
-            if arg not in objects:
-                raise InputError(path, at.line, at.column, f"unknown object '{arg}' in {line.text()}")
-            if not any(domain.is_subtype(objects[arg], t) for t in param.types):
-                raise InputError(
-                    path,
-                    at.line,
-                    at.column,
-                    f"object '{arg}' has type {objects[arg]}, but {param.name} of "
-                    f"'{schema.name}' needs {' or '.join(param.types)}",
-                )
-        mod_name = line.modality
-        if implied is not None:
-            if mod_name is not None and mod_name != implied:
-                pos = line.modality_pos or line.pos
-                raise InputError(
-                    path,
-                    pos.line,
-                    pos.column,
-                    f"'{line.name}' is modality '{implied}' of '{schema.name}', not '{mod_name}'",
-                )
-            mod_name = implied
-        elif mod_name is None:
-            if len(schema.modalities) > 1:
-                names = ", ".join(m.name for m in schema.modalities)
-                raise InputError(
-                    path,
-                    line.pos.line,
-                    line.pos.column,
-                    f"step {line.text()} needs a modality: '{schema.name}' has {names} "
-                    f"(write '@{schema.modalities[0].name}')",
-                )
-            mod_name = schema.modalities[0].name
-        if schema.modality(mod_name) is None:
-            pos = line.modality_pos or line.pos
-            names = ", ".join(m.name for m in schema.modalities)
-            raise InputError(
-                path,
-                pos.line,
-                pos.column,
-                f"unknown modality '{mod_name}' of '{schema.name}' (it has: {names})",
-            )
+        schema, implied = _schema_of(domain, fmap, line, path)
+        _check_arguments(domain, objects, schema, line, path)
+        mod_name = _modality_name(schema, implied, line, path)
         action = task.action_index.get(ground_name(schema.name, line.args))
         modality = action.modality(mod_name) if action is not None else None
         if action is None or modality is None:
@@ -142,3 +85,78 @@ def bind_plan(task: Task, lines: list[PlanLine], path: str = "<plan>") -> Plan:
                 )
         steps.append(Step(action, modality))
     return tuple(steps)
+
+
+def _schema_of(domain: Domain, fmap: FlatteningMap, line: PlanLine, path: str) -> tuple[Action, str | None]:
+    """The MMA a plan line names, and the modality a flattened name implies (None: not flattened)."""
+    schema = domain.action(line.name)
+    if schema is not None:
+        return schema, None
+    found = fmap.lookup(line.name)
+    if found is None:
+        at = line.name_pos or line.pos
+        raise InputError(path, at.line, at.column, f"unknown action '{line.name}'")
+    schema = domain.action(found[0])
+    assert schema is not None
+    return schema, found[1]
+
+
+def _check_arguments(
+    domain: Domain, objects: dict[str, str], schema: Action, line: PlanLine, path: str
+) -> None:
+    """As many arguments as parameters, each a known object of a fitting type."""
+    if len(line.args) != len(schema.parameters):
+        raise InputError(
+            path,
+            line.pos.line,
+            line.pos.column,
+            f"action '{schema.name}' takes {len(schema.parameters)} argument(s), got {len(line.args)}",
+        )
+    for k, (arg, param) in enumerate(zip(line.args, schema.parameters, strict=True)):
+        at = line.arg_position(k)
+        if arg not in objects:
+            raise InputError(path, at.line, at.column, f"unknown object '{arg}' in {line.text()}")
+        if not any(domain.is_subtype(objects[arg], t) for t in param.types):
+            raise InputError(
+                path,
+                at.line,
+                at.column,
+                f"object '{arg}' has type {objects[arg]}, but {param.name} of "
+                f"'{schema.name}' needs {' or '.join(param.types)}",
+            )
+
+
+def _modality_name(schema: Action, implied: str | None, line: PlanLine, path: str) -> str:
+    """The modality a plan line runs: written, implied by a flattened name, or the only one."""
+    mod_name = line.modality
+    if implied is not None:
+        if mod_name is not None and mod_name != implied:
+            pos = line.modality_pos or line.pos
+            raise InputError(
+                path,
+                pos.line,
+                pos.column,
+                f"'{line.name}' is modality '{implied}' of '{schema.name}', not '{mod_name}'",
+            )
+        mod_name = implied
+    elif mod_name is None:
+        if len(schema.modalities) > 1:
+            names = ", ".join(m.name for m in schema.modalities)
+            raise InputError(
+                path,
+                line.pos.line,
+                line.pos.column,
+                f"step {line.text()} needs a modality: '{schema.name}' has {names} "
+                f"(write '@{schema.modalities[0].name}')",
+            )
+        mod_name = schema.modalities[0].name
+    if schema.modality(mod_name) is None:
+        pos = line.modality_pos or line.pos
+        names = ", ".join(m.name for m in schema.modalities)
+        raise InputError(
+            path,
+            pos.line,
+            pos.column,
+            f"unknown modality '{mod_name}' of '{schema.name}' (it has: {names})",
+        )
+    return mod_name
