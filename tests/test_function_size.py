@@ -17,7 +17,17 @@ from types import ModuleType
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src"
 #: Folders under src/ where the limits hold and are asserted.
-CHECKED = ("src/flexrr/generate/",)
+CHECKED = (
+    "src/flexrr/acts/",
+    "src/flexrr/generate/",
+    "src/flexrr/kernel/",
+    "src/flexrr/lang/",
+    "src/flexrr/plan/",
+    "src/flexrr/simulate/",
+    "src/flexrr/task/",
+    "src/flexrr/terrain/",
+    "src/flexrr/up/",
+)
 
 
 def _sizes() -> ModuleType:

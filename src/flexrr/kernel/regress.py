@@ -33,7 +33,7 @@ from dataclasses import replace
 from flexrr.kernel.kernel import Comparison, Kernel, KernelSet, NumKernel, PropKernel
 from flexrr.kernel.normal import simplify
 from flexrr.kernel.substitute import assigned, compose, has_division, is_undefined, quotient, substitute
-from flexrr.task.expr import Linear, NumExpr
+from flexrr.task.expr import EffectOp, Linear, NumExpr
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, GroundAction, Task
 
@@ -115,13 +115,13 @@ def regress_num(task: Task, kernel: NumKernel, step: Step, index: int) -> NumKer
         defined |= pre.expr.fluents()
     for eff in effects:
         defined |= eff.expr.fluents()
-        if eff.op != "assign":  # PDDL 2.1: only assign may change an undefined fluent
+        if eff.op != EffectOp.ASSIGN:  # PDDL 2.1: only assign may change an undefined fluent
             defined.add(eff.target)
     defined.update(f for f in kernel.defined if f not in redefined)
     # Divisions: each right-hand side, each needed fluent's new value, each later division, must be defined.
     candidates: list[NumExpr] = [eff.expr for eff in effects if has_division(eff.expr)]
     # a scale-down by zero cannot run (SPEC §3): 1 / rhs must be defined, which is rhs ≠ 0
-    candidates.extend(quotient(Linear(1.0), eff.expr) for eff in effects if eff.op == "scale-down")
+    candidates.extend(quotient(Linear(1.0), eff.expr) for eff in effects if eff.op == EffectOp.SCALE_DOWN)
     candidates.extend(sigma[f] for f in kernel.defined if f in sigma)
     candidates.extend(substitute(d, sigma) for d in kernel.defined_exprs)
     exprs: list[NumExpr] = []

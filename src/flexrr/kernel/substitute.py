@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from flexrr.task.expr import NAN, Linear, NonLinear, NumEffect, NumExpr
+from flexrr.task.expr import NAN, EffectOp, Linear, NonLinear, NumEffect, NumExpr
 
 UNDEFINED = Linear(NAN)
 
@@ -108,15 +108,15 @@ def compose(effects: Sequence[NumEffect]) -> dict[int, NumExpr]:
     for e in effects:
         current = out.get(e.target, variable(e.target))
         rhs = e.expr
-        if e.op == "increase":
+        if e.op == EffectOp.INCREASE:
             out[e.target] = plus(current, rhs)
-        elif e.op == "decrease":
+        elif e.op == EffectOp.DECREASE:
             out[e.target] = plus(current, times(rhs, -1.0))
-        elif e.op == "assign":
+        elif e.op == EffectOp.ASSIGN:
             out[e.target] = rhs
-        elif e.op == "scale-up":
+        elif e.op == EffectOp.SCALE_UP:
             out[e.target] = product(current, rhs)
-        elif e.op == "scale-down":
+        elif e.op == EffectOp.SCALE_DOWN:
             out[e.target] = quotient(current, rhs)
         else:
             raise ValueError(f"unknown numeric effect {e.op!r} in {e.text}")
@@ -125,7 +125,7 @@ def compose(effects: Sequence[NumEffect]) -> dict[int, NumExpr]:
 
 def assigned(effects: Sequence[NumEffect]) -> frozenset[int]:
     """Fluents whose value after the step does not depend on their value before (an ``assign`` among the effects)."""
-    return frozenset(e.target for e in effects if e.op == "assign")
+    return frozenset(e.target for e in effects if e.op == EffectOp.ASSIGN)
 
 
 def substitute(e: NumExpr, sigma: Mapping[int, NumExpr]) -> NumExpr:

@@ -82,6 +82,7 @@ from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import predict
 from flexrr.task import expr as x
+from flexrr.task.expr import EffectOp
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
@@ -162,16 +163,20 @@ def skeleton_dominance(
     for f in goal.forms:
         note(relaxed.forms[f][0])
     for op in relaxed.operators:
-        assigned = {e.target for e in op.modality.effects if e.op == "assign"}
+        assigned = {e.target for e in op.modality.effects if e.op == EffectOp.ASSIGN}
         for f in op.pre_conds:
             expr = relaxed.forms[f][0]
             if not (expr.fluents() & assigned):
                 note(expr)
         for e in op.modality.effects:
             if e.target in keyed:
-                read = e.expr.fluents() - {e.target} if e.op in ("increase", "decrease") else e.expr.fluents()
+                read = (
+                    e.expr.fluents() - {e.target}
+                    if e.op in (EffectOp.INCREASE, EffectOp.DECREASE)
+                    else e.expr.fluents()
+                )
                 mixed.update(read & keyed)
-                if e.op not in ("increase", "decrease", "assign"):
+                if e.op not in (EffectOp.INCREASE, EffectOp.DECREASE, EffectOp.ASSIGN):
                     mixed.add(e.target)
     return [(f, d) for f, d in sorted(sign.items()) if f not in mixed]
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from flexrr.deadline import Deadline
 from flexrr.plan.heuristic import PlanningGoal
 from flexrr.plan.relaxed import RelaxedTask
-from flexrr.task.expr import apply_effects
+from flexrr.task.expr import EffectOp, apply_effects
 from flexrr.task.task import State
 
 #: The cost of an operator that spends no budget, relative to a whole budget.
@@ -61,8 +61,8 @@ def likely_directions(
             if e.target not in op.complex_targets:
                 continue
             v = e.expr.evaluate(values)
-            if e.op in ("increase", "decrease") and not math.isnan(v) and v != 0:
-                if (v > 0) == (e.op == "increase"):
+            if e.op in (EffectOp.INCREASE, EffectOp.DECREASE) and not math.isnan(v) and v != 0:
+                if (v > 0) == (e.op == EffectOp.INCREASE):
                     up[e.target] = True
                 else:
                     down[e.target] = True

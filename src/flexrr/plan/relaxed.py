@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from flexrr.deadline import Deadline
 from flexrr.task import expr as x
+from flexrr.task.expr import EffectOp
 from flexrr.task.task import GroundAction, GroundModality, Task
 
 Form = tuple[x.NumExpr, bool]  # (expr, strict): expr ≥ 0, or expr > 0 when strict
@@ -127,7 +128,7 @@ class RelaxedTask:
         # down by a value that may be zero)
         self.total_effects = [
             all(
-                isinstance(e.expr, x.Linear) and (e.op != "scale-down" or e.expr.is_constant)
+                isinstance(e.expr, x.Linear) and (e.op != EffectOp.SCALE_DOWN or e.expr.is_constant)
                 for e in op.modality.effects
             )
             for op in clock.ticking(self.operators)
@@ -151,9 +152,9 @@ class RelaxedTask:
         for e in modality.effects:
             expr = e.expr
             constant = isinstance(expr, x.Linear) and expr.is_constant
-            if constant and e.op in ("increase", "decrease"):
+            if constant and e.op in (EffectOp.INCREASE, EffectOp.DECREASE):
                 assert isinstance(expr, x.Linear)
-                k = expr.const if e.op == "increase" else -expr.const
+                k = expr.const if e.op == EffectOp.INCREASE else -expr.const
                 increments[e.target] = increments.get(e.target, 0.0) + k
             else:
                 complex_targets.add(e.target)
@@ -248,9 +249,9 @@ class RelaxedTask:
                     if f not in nonneg:
                         continue
                     ok = True
-                    if e.op in ("increase", "assign", "scale-up", "scale-down"):
+                    if e.op in (EffectOp.INCREASE, EffectOp.ASSIGN, EffectOp.SCALE_UP, EffectOp.SCALE_DOWN):
                         ok = nonneg_expr(e.expr)
-                    elif e.op == "decrease":
+                    elif e.op == EffectOp.DECREASE:
                         ok = (
                             isinstance(e.expr, x.Linear)
                             and e.expr.is_constant
@@ -264,9 +265,9 @@ class RelaxedTask:
             for e in op.modality.effects:
                 if e.target not in op.complex_targets:
                     continue
-                if e.op == "increase" and nonneg_expr(e.expr):
+                if e.op == EffectOp.INCREASE and nonneg_expr(e.expr):
                     up[e.target] = True
-                elif e.op == "decrease" and nonneg_expr(e.expr):
+                elif e.op == EffectOp.DECREASE and nonneg_expr(e.expr):
                     down[e.target] = True
                 else:
                     up[e.target] = down[e.target] = True

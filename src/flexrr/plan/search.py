@@ -23,7 +23,7 @@ from flexrr.deadline import Deadline, OutOfTime
 from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal, form_need
 from flexrr.plan.relaxed import Operator, RelaxedTask
 from flexrr.task import expr as x
-from flexrr.task.expr import apply_effects
+from flexrr.task.expr import EffectOp, apply_effects
 from flexrr.task.task import State
 
 
@@ -153,7 +153,7 @@ def sound_dominance(
             note(f)
         for e in op.modality.effects:
             mixed.update(e.expr.fluents() & keyed)
-            if e.op not in ("increase", "decrease", "assign"):
+            if e.op not in (EffectOp.INCREASE, EffectOp.DECREASE, EffectOp.ASSIGN):
                 mixed.add(e.target)
     return [(f, d) for f, d in sorted(sign.items()) if f not in mixed]
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from flexrr.task.expr import NumCondition, apply_effects
+from flexrr.task.expr import EffectOp, NumCondition, apply_effects
 from flexrr.task.task import GroundAction, GroundModality, State, Task
 
 
@@ -55,12 +55,12 @@ def numeric_violation(task: Task, state: State, modality: GroundModality) -> Vio
         if not cond.holds(values, tol):
             return _condition_violation(task, state, cond)
     for eff in modality.effects:
-        if eff.op != "assign" and math.isnan(values[eff.target]):
+        if eff.op != EffectOp.ASSIGN and math.isnan(values[eff.target]):
             return Violation("undefined", eff.text, (task.fluents[eff.target],))
         value = eff.expr.evaluate(values)
         if math.isnan(value):
             return Violation("undefined", eff.text, _undefined_read(task, state, eff.expr.fluents()))
-        if value == 0.0 and eff.op == "scale-down":
+        if value == 0.0 and eff.op == EffectOp.SCALE_DOWN:
             return Violation("numeric", f"{eff.text} divides by zero")
     return None
 

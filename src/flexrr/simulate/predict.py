@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from flexrr.simulate.apply import goal_violation, numeric_violation, propositional_violation
-from flexrr.task.expr import apply_effect
+from flexrr.task.expr import EffectOp, apply_effect
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import State, Task
 
@@ -204,7 +204,7 @@ def _numeric_failure(
 def _unsound(op: str, old: float, r: float) -> bool:
     """An effect that makes its action inapplicable: an undefined right-hand side ``r``, a change other
     than ``assign`` of an undefined ``old`` value, or a scale-down by zero (``x != x``: nan)."""
-    return r != r or (old != old and op != "assign") or (r == 0.0 and op == "scale-down")
+    return r != r or (old != old and op != EffectOp.ASSIGN) or (r == 0.0 and op == EffectOp.SCALE_DOWN)
 
 
 def predicted_trace(task: Task, plan: Plan, state: State | None = None, start: int = 0) -> tuple[State, ...]:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Union
 
 NAN = math.nan
@@ -174,11 +175,21 @@ class NumCondition:
         return compare(self.expr.evaluate(values), self.op, tol)
 
 
+class EffectOp(StrEnum):
+    """The PDDL 2.1 assignment operators of a numeric effect (equal to their PDDL names)."""
+
+    ASSIGN = "assign"
+    INCREASE = "increase"
+    DECREASE = "decrease"
+    SCALE_UP = "scale-up"
+    SCALE_DOWN = "scale-down"
+
+
 @dataclass(frozen=True, slots=True)
 class NumEffect:
     """``(op target expr)`` on a dynamic fluent id."""
 
-    op: str
+    op: EffectOp
     target: int
     expr: NumExpr
     text: str
@@ -188,21 +199,21 @@ def effect_undefined(effect: NumEffect, values: Sequence[float]) -> bool:
     """True when ``effect`` cannot be applied in ``values``: its right-hand side is undefined (``nan``: an
     undefined fluent read, a division by zero), it changes an undefined fluent other than by ``assign``,
     or it scales down by zero (PDDL 2.1: the action is then inapplicable)."""
-    if effect.op != "assign" and math.isnan(values[effect.target]):
+    if effect.op != EffectOp.ASSIGN and math.isnan(values[effect.target]):
         return True
     value = effect.expr.evaluate(values)
-    return math.isnan(value) or (effect.op == "scale-down" and value == 0.0)
+    return math.isnan(value) or (effect.op == EffectOp.SCALE_DOWN and value == 0.0)
 
 
-def apply_effect(values: list[float], op: str, target: int, r: float) -> None:
+def apply_effect(values: list[float], op: EffectOp, target: int, r: float) -> None:
     """``values[target] op= r`` in place (PDDL 2.1; scaling down by 0 leaves the fluent undefined)."""
-    if op == "increase":
+    if op == EffectOp.INCREASE:
         values[target] += r
-    elif op == "decrease":
+    elif op == EffectOp.DECREASE:
         values[target] -= r
-    elif op == "assign":
+    elif op == EffectOp.ASSIGN:
         values[target] = r
-    elif op == "scale-up":
+    elif op == EffectOp.SCALE_UP:
         values[target] *= r
     else:
         values[target] /= r if r != 0 else NAN

@@ -110,7 +110,7 @@ class _Context:
         expr = self.compile(e.expr, binding)
         if e.op == "scale-down" and isinstance(expr, x.Linear) and expr.is_constant and expr.const == 0:
             raise ZeroDivisionError(effect_text(e, binding))
-        return x.NumEffect(e.op, fid, expr, effect_text(e, binding))
+        return x.NumEffect(x.EffectOp(e.op), fid, expr, effect_text(e, binding))
 
     # ---------------------------------------------------------------- actions
     def modality(
