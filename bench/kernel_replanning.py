@@ -68,7 +68,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -174,35 +174,17 @@ def run_case(
         return row
     step, state = found
     row.failed_at = step
-    row.kernel = _repair(
-        kernel_replan(
-            task,
-            plan_,
-            step,
-            state,
-            kernels,
-            ReplanOptions(timeout_s=args.kernel_timeout, scratch_timeout_s=args.scratch_timeout),
-        ),
+    budgets = ReplanOptions(timeout_s=args.kernel_timeout, scratch_timeout_s=args.scratch_timeout)
+    row.kernel = _repair(kernel_replan(task, plan_, step, state, kernels, budgets), task, state)
+    plus = kernel_replan(
         task,
+        plan_,
+        step,
         state,
+        kernels,
+        replace(budgets, lookahead=args.lookahead, shortcut_window=args.shortcut_window),
     )
-    row.kernel_plus = _repair(
-        kernel_replan(
-            task,
-            plan_,
-            step,
-            state,
-            kernels,
-            ReplanOptions(
-                timeout_s=args.kernel_timeout,
-                scratch_timeout_s=args.scratch_timeout,
-                lookahead=args.lookahead,
-                shortcut_window=args.shortcut_window,
-            ),
-        ),
-        task,
-        state,
-    )
+    row.kernel_plus = _repair(plus, task, state)
     row.scratch = _repair(
         replan_from_scratch(task, state, timeout_s=args.scratch_timeout), task, state, args.shortcut_window
     )
