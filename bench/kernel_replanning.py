@@ -68,7 +68,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -76,7 +76,7 @@ from flexrr import benchmarks as shipped_benchmarks
 from flexrr.experiment.jobs import execute_with_fuel_noise, with_stations
 from flexrr.kernel.kernel import KernelSet
 from flexrr.kernel.regress import compute_kernels
-from flexrr.kernel.replan import RepairStatus, ReplanResult, kernel_replan, replan_from_scratch
+from flexrr.kernel.replan import RepairStatus, ReplanOptions, ReplanResult, kernel_replan, replan_from_scratch
 from flexrr.kernel.shortcut import shortcut
 from flexrr.lang.load import load_domain, problem_from_text
 from flexrr.lang.model import Domain
@@ -174,17 +174,15 @@ def run_case(
         return row
     step, state = found
     row.failed_at = step
-    budgets = {"timeout_s": args.kernel_timeout, "scratch_timeout_s": args.scratch_timeout}
-    row.kernel = _repair(kernel_replan(task, plan_, step, state, kernels, **budgets), task, state)
+    budgets = ReplanOptions(timeout_s=args.kernel_timeout, scratch_timeout_s=args.scratch_timeout)
+    row.kernel = _repair(kernel_replan(task, plan_, step, state, kernels, budgets), task, state)
     plus = kernel_replan(
         task,
         plan_,
         step,
         state,
         kernels,
-        **budgets,
-        lookahead=args.lookahead,
-        shortcut_window=args.shortcut_window,
+        replace(budgets, lookahead=args.lookahead, shortcut_window=args.shortcut_window),
     )
     row.kernel_plus = _repair(plus, task, state)
     row.scratch = _repair(
