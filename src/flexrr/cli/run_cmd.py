@@ -25,8 +25,20 @@ from flexrr.supervise.environment import SimulatedEnvironment
 from flexrr.supervise.events import read_events
 from flexrr.supervise.ipc_log import IpcEventLog
 from flexrr.supervise.log import EventLog
-from flexrr.supervise.loop import MODES, RESERVE, Config, RunSummary, supervise
+from flexrr.supervise.loop import MODES, RESERVE, Config, supervise
 from flexrr.supervise.noise import check_noise, parse_noise
+from flexrr.supervise.records import (
+    Outcome,
+    ReconDetails,
+    Repair,
+    RepairAnswer,
+    RepairKind,
+    ReplanDetails,
+    ReserveDetails,
+    RunSummary,
+    StepRecord,
+    StepStatus,
+)
 from flexrr.supervise.stability import Costs, distance, stability, trivial_cost
 from flexrr.task.plan import Plan
 from flexrr.task.task import Task
@@ -165,51 +177,61 @@ class Narrator:
         if kind == "acts":  # a durative step under ActS (flexrr run --acts)
             acts_cmd.ActsNarrator(c)(event)
             return
-        i = event["executed"]
-        status = event["status"]
-        if status == "goal":
+        self.step(StepRecord.from_json(event))
+
+    def step(self, event: StepRecord) -> None:
+        c = self.console
+        i, status = event.executed, event.status
+        if status is StepStatus.GOAL:
             c.print(f"[green]✔ goal reached[/] after {i} step(s)")
             return
-        if status == "valid":
+        if status is StepStatus.VALID:
             c.print(
-                f"step {i}: plan [green]valid[/] from the observed state → execute {event['execute']}"
-                if "execute" in event
-                else f"step {i}: {event.get('error', '')}"
+                f"step {i}: plan [green]valid[/] from the observed state → execute {event.execute}"
+                if event.execute is not None
+                else f"step {i}: {event.error or ''}"
             )
             return
-        failure = event.get("failure") or {}
+        failure = event.failure or {}
         where = "the goal" if failure.get("step") is None else f"step {failure.get('step')}"
-        colour = "yellow" if status == "partially-valid" else "red"
+        colour = "yellow" if status is StepStatus.PARTIALLY_VALID else "red"
         c.print(
-            f"step {i}: plan [{colour}]{status}[/]: at {where}, {failure.get('condition', '')} would fail"
+            f"step {i}: plan [{colour}]{status.value}[/]: at {where}, {failure.get('condition', '')} would fail"
         )
-        for repair in event.get("repairs", []):
-            kind = repair["kind"]
-            answer = repair["answer"]
-            timing = f"{repair['wall_s'] * 1000:.1f} ms"
-            if kind == "reconfigure":
-                if answer == "reconfigured":
-                    c.print(
-                        f"   ReCon reconfigures {repair['changed']} modality(ies) in {timing} "
-                        f"(stability {repair['stability_previous']:.3f}):"
-                    )
-                    for line in repair["plan"].splitlines()[i:]:
-                        c.print(f"      {line}")
-                else:
-                    c.print(
-                        f"   ReCon: {answer} ({timing})"
-                        + (f"; conflict: {', '.join(repair['conflict'])}" if repair.get("conflict") else "")
-                    )
+        for repair in event.repairs or ():
+            self.repair(repair, i)
+
+    def repair(self, repair: Repair, i: int) -> None:
+        c = self.console
+        kind, answer = repair.kind, repair.answer
+        timing = f"{repair.wall_s * 1000:.1f} ms"
+        new_lines = [] if repair.plan is None else repair.plan.splitlines()[i:]
+        if kind is RepairKind.RECONFIGURE:
+            details = repair.details
+            if answer is RepairAnswer.RECONFIGURED:
+                changed = details.changed if isinstance(details, ReconDetails | ReserveDetails) else None
+                c.print(
+                    f"   ReCon reconfigures {changed} modality(ies) in {timing} "
+                    f"(stability {repair.stability_previous:.3f}):"
+                )
+                for line in new_lines:
+                    c.print(f"      {line}")
             else:
-                if "plan" in repair:
-                    c.print(
-                        f"   Replan ({kind}) finds {repair.get('length', '?')} new step(s) in {timing} "
-                        f"(stability {repair['stability_previous']:.3f}):"
-                    )
-                    for line in repair["plan"].splitlines()[i:]:
-                        c.print(f"      {line}")
-                else:
-                    c.print(f"   Replan: {answer} ({timing})")
+                conflict = details.conflict if isinstance(details, ReconDetails) else ()
+                c.print(
+                    f"   ReCon: {answer.value} ({timing})"
+                    + (f"; conflict: {', '.join(conflict)}" if conflict else "")
+                )
+        elif repair.plan is not None:
+            length = repair.details.length if isinstance(repair.details, ReplanDetails) else "?"
+            c.print(
+                f"   Replan ({kind.value}) finds {length} new step(s) in {timing} "
+                f"(stability {repair.stability_previous:.3f}):"
+            )
+            for line in new_lines:
+                c.print(f"      {line}")
+        else:
+            c.print(f"   Replan: {answer.value} ({timing})")
 
 
 def summary_table(summary: RunSummary, title: str = "Run summary") -> Table:
@@ -217,7 +239,7 @@ def summary_table(summary: RunSummary, title: str = "Run summary") -> Table:
     table.add_column("")
     table.add_column("")
     rows = [
-        ("outcome", summary.outcome),
+        ("outcome", summary.outcome.value),
         ("reason", summary.reason),
         ("steps executed", str(summary.steps)),
         ("reconfigurations", str(summary.reconfigurations)),
@@ -297,7 +319,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         path = write_report(log.events, args.report)
         if not args.json:
             console.print(f"report: {path}")
-    return 0 if summary.outcome == "success" else 1
+    return 0 if summary.outcome is Outcome.SUCCESS else 1
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -343,7 +365,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     console.print(summary_table(summary, "Demo summary"))
     report = write_report(log.events, out / "report.html")
     console.print(f"event log: {log_path}\nreport:    {report}")
-    return 0 if summary.outcome == "success" else 1
+    return 0 if summary.outcome is Outcome.SUCCESS else 1
 
 
 def _plan_items(path: str) -> list[tuple[str, str]]:

@@ -26,6 +26,7 @@ import random
 import re
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,7 @@ from flexrr.experiment.cases import Job, cache_dir, load_generated, scaling_gene
 from flexrr.experiment.slack import apply_bounds
 from flexrr.generate import generate
 from flexrr.supervise.loop import Supervisor
+from flexrr.supervise.records import Outcome, Repair, RepairAnswer, RepairKind, StepRecord
 from flexrr.task.plan import Plan
 from flexrr.task.task import State
 
@@ -53,24 +55,23 @@ def _cpu() -> float:
 class TimedSupervisor(Supervisor):
     """The supervisor, with ``cpu_fine_s`` in every repair record, measured with :func:`_cpu`."""
 
-    def reconfigure(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+    def timed(self, record: Repair, cpu0: float) -> Repair:
+        return self.amend(record, replace(record, cpu_fine_s=_cpu() - cpu0))
+
+    def reconfigure(self, state: State, i: int) -> tuple[Plan | None, Repair]:
         cpu0 = _cpu()
         new, record = super().reconfigure(state, i)
-        record["cpu_fine_s"] = _cpu() - cpu0
-        return new, record
+        return new, self.timed(record, cpu0)
 
-    def replan(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+    def replan(self, state: State, i: int) -> tuple[Plan | None, Repair]:
         cpu0 = _cpu()
         new, record = super().replan(state, i)
-        record["cpu_fine_s"] = _cpu() - cpu0
-        return new, record
+        return new, self.timed(record, cpu0)
 
-    def keep_reserve(self, state: State, i: int, trace: tuple[State, ...]) -> dict[str, Any] | None:
+    def keep_reserve(self, state: State, i: int, trace: tuple[State, ...]) -> Repair | None:
         cpu0 = _cpu()
         record = super().keep_reserve(state, i, trace)
-        if record is not None:
-            record["cpu_fine_s"] = _cpu() - cpu0
-        return record
+        return None if record is None else self.timed(record, cpu0)
 
 
 # ---------------------------------------------------------------------------------------- §7.2
@@ -87,14 +88,17 @@ def competence_job(job: Job) -> dict[str, Any]:
     params = job.params
     generated = generate(job.domain, job.size, job.seed, hard=bool(params.get("hard", False)))
     task, plan = load_generated(apply_bounds(generated, params.get("bounds", {})))
-    impasses: list[list[dict[str, Any]]] = []
-    proactive: list[dict[str, Any]] = []
+    impasses: list[tuple[Repair, ...]] = []
+    proactive: list[Repair] = []
 
     def listen(event: dict[str, Any]) -> None:
-        if event.get("event") == "step" and event.get("repairs"):
-            impasses.append(list(event["repairs"]))
-        if event.get("event") == "step" and event.get("reserve"):
-            proactive.append(event["reserve"])
+        if event.get("event") != "step":
+            return
+        step = StepRecord.from_json(event)
+        if step.repairs:
+            impasses.append(step.repairs)
+        if step.reserve is not None:
+            proactive.append(step.reserve)
 
     env = SimulatedEnvironment(task, parse_noise(str(params["noise"])), seed=job.noise_seed or 0)
     config = Config(
@@ -104,18 +108,18 @@ def competence_job(job: Job) -> dict[str, Any]:
         reserve=float(params.get("reserve", RESERVE)),
     )
     summary = TimedSupervisor(task, plan, env, config, EventLog(listener=listen)).run()
-    repair_cpu = [sum(float(r["cpu_fine_s"]) for r in records) for records in impasses]
+    repair_cpu = [sum(r.cpu_fine_s or 0.0 for r in records) for records in impasses]
     calls: dict[str, dict[str, int]] = {}
     for records in impasses:
         for r in records:
-            kind = calls.setdefault(str(r["kind"]), {})
-            kind[str(r["answer"])] = kind.get(str(r["answer"]), 0) + 1
-    success = summary.outcome == "success"
-    recon_cpu = sum(float(r["cpu_fine_s"]) for rs in impasses for r in rs if r["kind"] == "reconfigure")
+            kind = calls.setdefault(r.kind.value, {})
+            kind[r.answer.value] = kind.get(r.answer.value, 0) + 1
+    success = summary.outcome is Outcome.SUCCESS
+    recon_cpu = sum(r.cpu_fine_s or 0.0 for rs in impasses for r in rs if r.kind is RepairKind.RECONFIGURE)
     total_cpu = sum(repair_cpu)
     return {
         **job.base_row(),
-        "outcome": summary.outcome,
+        "outcome": summary.outcome.value,
         "reason": None if success else summary.reason,
         "cpu_s": total_cpu,
         "repairs": len(impasses),
@@ -134,8 +138,8 @@ def competence_job(job: Job) -> dict[str, Any]:
             # reconfigurations before a step of a valid plan short of its reserve (not impasses)
             "proactive": {
                 "attempts": len(proactive),
-                "reconfigured": sum(r["answer"] == "reconfigured" for r in proactive),
-                "cpu_s": sum(float(r["cpu_fine_s"]) for r in proactive),
+                "reconfigured": sum(r.answer is RepairAnswer.RECONFIGURED for r in proactive),
+                "cpu_s": sum(r.cpu_fine_s or 0.0 for r in proactive),
             },
             "first_partial": params.get("first_partial"),
             "end": summary.reason,

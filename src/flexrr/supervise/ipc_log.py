@@ -10,7 +10,8 @@ from __future__ import annotations
 from typing import Any
 
 from flexrr.lang.planfile import parse_plan_text
-from flexrr.supervise.log import EventLog
+from flexrr.supervise.log import EventLog, event_json
+from flexrr.supervise.records import StepRecord
 from flexrr.task.plan import bind_plan, ipc_plan_text
 from flexrr.task.task import Task
 
@@ -39,5 +40,5 @@ class IpcEventLog(EventLog):
         super().__init__(*args, **kwargs)
         self.task = task
 
-    def write(self, event: dict[str, Any]) -> None:
-        super().write(with_ipc(self.task, event))
+    def write(self, event: StepRecord | dict[str, Any]) -> None:
+        super().write(with_ipc(self.task, event_json(event)))

@@ -15,6 +15,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
+from flexrr.supervise.records import StepRecord
+
 
 class EventLog:
     """Collects events; writes them as JSON lines when given a path."""
@@ -26,7 +28,9 @@ class EventLog:
         self.events: list[dict[str, Any]] = []
         self._fh: IO[str] | None = open(path, "w", encoding="utf-8") if path is not None else None  # noqa: SIM115
 
-    def write(self, event: dict[str, Any]) -> None:
+    def write(self, event: StepRecord | dict[str, Any]) -> None:
+        """Log ``event``: a step record (made JSON here) or a JSON event (``start``, ``summary``, ActS's)."""
+        event = event_json(event)
         self.events.append(event)
         if self.listener is not None:
             self.listener(event)
@@ -38,6 +42,11 @@ class EventLog:
         if self._fh is not None:
             self._fh.close()
             self._fh = None
+
+
+def event_json(event: StepRecord | dict[str, Any]) -> dict[str, Any]:
+    """The JSON of an event: a step record's :meth:`~StepRecord.as_json`, a JSON event as it is."""
+    return event.as_json() if isinstance(event, StepRecord) else event
 
 
 def without_timings(event: Any) -> Any:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from flexrr.errors import FlexrrError, UsageError
@@ -29,6 +29,19 @@ from flexrr.supervise import bounds
 from flexrr.supervise.deviation import Deviation
 from flexrr.supervise.environment import Environment, ExecutionError, bind_observation, rebind_action
 from flexrr.supervise.log import EventLog
+from flexrr.supervise.records import (
+    Outcome,
+    ReconDetails,
+    Repair,
+    RepairAnswer,
+    RepairDetails,
+    RepairKind,
+    ReplanDetails,
+    ReserveDetails,
+    StepRecord,
+    StepStatus,
+)
+from flexrr.supervise.records import RunSummary as RunSummary  # the run's result, where it always was
 from flexrr.supervise.stability import Costs, items, stability
 from flexrr.task.plan import Plan, Step, plan_text
 from flexrr.task.stateio import state_to_json
@@ -101,7 +114,7 @@ class Config:
     def replans(self) -> bool:
         return self.mode in ("flex-rr", "flex-replan")
 
-    def as_json(self) -> dict[str, Any]:
+    def as_json(self) -> dict[str, object]:
         return {
             "mode": self.mode,
             "recon_budget_s": self.recon_budget_s,
@@ -117,42 +130,12 @@ class Config:
         }
 
 
-@dataclass(frozen=True, slots=True)
-class RunSummary:
-    outcome: str  # "success" | "failure"
-    reason: str
-    steps: int
-    reconfigurations: int
-    replans: int
-    kernel_replans: int
-    repair_cpu_s: float
-    repair_wall_s: float
-    stability: float
-    final_state: dict[str, Any]
-    executed: tuple[str, ...]
-    repairs: tuple[dict[str, Any], ...] = ()
-
-    def as_json(self) -> dict[str, Any]:
-        return {
-            "outcome": self.outcome,
-            "reason": self.reason,
-            "steps": self.steps,
-            "reconfigurations": self.reconfigurations,
-            "replans": self.replans,
-            "kernel_replans": self.kernel_replans,
-            "repair_cpu_s": self.repair_cpu_s,
-            "repair_wall_s": self.repair_wall_s,
-            "stability": self.stability,
-            "final_state": self.final_state,
-        }
-
-
 def _cpu() -> float:
     t = os.times()
     return t.user + t.system + t.children_user + t.children_system
 
 
-def dynamic_json(task: Task, state: State) -> dict[str, Any]:
+def dynamic_json(task: Task, state: State) -> dict[str, object]:
     """The dynamic part of a state (static facts are logged once, at the start)."""
     full = state_to_json(task, state)
     return {
@@ -184,10 +167,10 @@ class Supervisor:
         self.config = config
         self.log = log or EventLog()
         self.dmap: Dmap | None = None
-        self.counts = {"reconfigure": 0, "replan": 0, "kernel-replan": 0}
+        self.counts = dict.fromkeys(RepairKind, 0)
         self.repair_cpu = 0.0
         self.repair_wall = 0.0
-        self.repairs: list[dict[str, Any]] = []
+        self.repairs: list[Repair] = []
         self.deviation = Deviation(task)
         self.pending: tuple[State, State] | None = None  # (state before the last step, its prediction after)
         self.kernels: Any = None
@@ -204,18 +187,32 @@ class Supervisor:
 
     # ------------------------------------------------------------ repairs
     def _record(
-        self, kind: str, answer: str, new_plan: Plan | None, wall: float, cpu: float, extra: dict[str, Any]
-    ) -> dict[str, Any]:
+        self,
+        kind: RepairKind,
+        answer: RepairAnswer,
+        new_plan: Plan | None,
+        wall: float,
+        cpu: float,
+        details: RepairDetails | None = None,
+    ) -> Repair:
         self.repair_cpu += cpu
         self.repair_wall += wall
-        record: dict[str, Any] = {"kind": kind, "answer": answer, "wall_s": wall, "cpu_s": cpu, **extra}
+        record = Repair(kind, answer, wall, cpu, details)
         if new_plan is not None:
             self.counts[kind] += 1
-            record["plan"] = plan_text(new_plan)
-            record["stability_previous"] = stability(items(self.plan), items(new_plan), self.config.costs)
-            record["stability_original"] = stability(items(self.original), items(new_plan), self.config.costs)
+            record = replace(
+                record,
+                plan=plan_text(new_plan),
+                stability_previous=stability(items(self.plan), items(new_plan), self.config.costs),
+                stability_original=stability(items(self.original), items(new_plan), self.config.costs),
+            )
         self.repairs.append(record)
         return record
+
+    def amend(self, record: Repair, new: Repair) -> Repair:
+        """``new`` (``record`` completed) in place of ``record`` among the run's repairs."""
+        self.repairs = [new if r is record else r for r in self.repairs]
+        return new
 
     def base(self, i: int) -> Plan:
         """The plan ReCon changes as little as it can: the original while the rest has its actions, else the plan.
@@ -266,23 +263,23 @@ class Supervisor:
         )
         return result, self.adopted(result, base, i)
 
-    def reconfigure(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+    def reconfigure(self, state: State, i: int) -> tuple[Plan | None, Repair]:
         wall0, cpu0 = time.perf_counter(), _cpu()
         result, new = self.recon(
             state, i, self.deviation.factors(self.config.reserve), self.config.recon_budget_s
         )
         wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
-        extra = {
-            "changed": result.changed,
-            "optimal": result.optimal,
-            "conflict": list(result.conflict),
-            "variables": result.stats.get("numeric_variables"),
-            "constraints": result.stats.get("constraints"),
-        }
-        answer = Answer.RECONFIGURED.value if new is not None else result.status.value
-        return new, self._record("reconfigure", answer, new, wall, cpu, extra)
+        details = ReconDetails(
+            result.changed,
+            result.optimal,
+            tuple(result.conflict),
+            result.stats.get("numeric_variables"),
+            result.stats.get("constraints"),
+        )
+        answer = RepairAnswer.RECONFIGURED if new is not None else RepairAnswer.of_recon(result.status)
+        return new, self._record(RepairKind.RECONFIGURE, answer, new, wall, cpu, details)
 
-    def keep_reserve(self, state: State, i: int, trace: tuple[State, ...]) -> dict[str, Any] | None:
+    def keep_reserve(self, state: State, i: int, trace: tuple[State, ...]) -> Repair | None:
         """Before a step of a valid plan: if a goal's room fell below the reserve, reconfigure to restore it.
 
         ``trace`` is the plan's predicted states from ``i`` on. A
@@ -303,26 +300,22 @@ class Supervisor:
             if level is not None and level <= kept:
                 new = None
         wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
-        extra = {
-            "changed": result.changed,
-            "optimal": result.optimal,
-            "proactive": True,
-            "detail": result.detail,
-        }
-        record = self._record(
-            "reconfigure", "reconfigured" if new is not None else "reserve-short", new, wall, cpu, extra
-        )
+        details = ReserveDetails(result.changed, result.optimal, result.detail)
+        answer = RepairAnswer.RECONFIGURED if new is not None else RepairAnswer.RESERVE_SHORT
+        record = self._record(RepairKind.RECONFIGURE, answer, new, wall, cpu, details)
         if new is not None:
             self.plan = new
         return record
 
-    def replan(self, state: State, i: int) -> tuple[Plan | None, dict[str, Any]]:
+    def replan(self, state: State, i: int) -> tuple[Plan | None, Repair]:
         wall0, cpu0 = time.perf_counter(), _cpu()
         if self.config.kernel_replanning and self.kernels is not None:
             patched = self.kernels.replan(self.task, self.plan, state, i, self.config)
             if patched is not None:
                 wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
-                return patched, self._record("kernel-replan", "solved", patched, wall, cpu, {})
+                return patched, self._record(
+                    RepairKind.KERNEL_REPLAN, RepairAnswer.SOLVED, patched, wall, cpu
+                )
         planner = make_planner(self.config.planner, command=self.config.planner_cmd)
         result = planner.solve(self.task, state, self.task.goal, self.config.replan_budget)
         wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
@@ -332,18 +325,18 @@ class Supervisor:
             if predict(self.task, candidate, state, i).status is Status.VALID:
                 new = candidate
         answer = (
-            result.status.value
+            RepairAnswer.of_plan(result.status)
             if new is not None or result.status is not PlanStatus.SOLVED
-            else "invalid-plan"
+            else RepairAnswer.INVALID_PLAN
         )
-        extra = {"planner": result.planner, "expanded": result.expanded, "length": len(result.plan)}
-        return new, self._record("replan", answer, new, wall, cpu, extra)
+        details = ReplanDetails(result.planner, result.expanded, len(result.plan))
+        return new, self._record(RepairKind.REPLAN, answer, new, wall, cpu, details)
 
     # ------------------------------------------------------------ the loop
     def describe(
-        self, event: dict[str, Any], prediction: Prediction, state: State, i: int, reserve: bool
-    ) -> None:
-        """Add to a step's event what its report needs: predicted values, the failing values, the reserve.
+        self, event: StepRecord, prediction: Prediction, state: State, i: int, reserve: bool
+    ) -> StepRecord:
+        """A step's record with what its report needs: predicted values, the failing values, the reserve.
 
         The predicted values of the tracked fluents to the plan's end are
         logged at the first step and at every impasse; the reserve's room
@@ -351,151 +344,157 @@ class Supervisor:
         """
         impasse = prediction.status is not Status.VALID
         if not (impasse or i == 0 or reserve):
-            return
+            return event
         trace = prediction.trace
         if trace is None or self.config.kernel_monitoring:
             trace = predicted_trace(self.task, self.plan, state, i)
         if impasse or i == 0:
-            event["predicted"] = bounds.predicted_json(self.task, trace, self.tracked)
-        if prediction.failure is not None and event["failure"] is not None:
+            event = replace(event, predicted=bounds.predicted_json(self.task, trace, self.tracked))
+        if prediction.failure is not None and event.failure is not None:
             values = bounds.failure_values(self.task, self.plan, trace, i, prediction.failure)
             if values is not None:
-                event["failure"]["values"] = values
+                event = replace(event, failure={**event.failure, "values": values})
         if reserve:
-            event["reserve_room"] = bounds.reserve_room(
-                self.task, trace, self.deviation.factors(self.config.reserve)
-            )
+            room = bounds.reserve_room(self.task, trace, self.deviation.factors(self.config.reserve))
+            event = replace(event, reserve_room=tuple(room))
+        return event
+
+    def start_event(self) -> dict[str, object]:
+        """The ``start`` line of the log: the configuration, the task, the original plan, the static facts."""
+        return {
+            "event": "start",
+            "config": self.config.as_json(),
+            "domain": self.task.domain.name,
+            "problem": self.task.problem.name,
+            "goal": bounds.goal_json(self.task),
+            "tracked": [self.task.fluents[f] for f in self.tracked],
+            "plan": plan_text(self.plan),
+            "static": {
+                "atoms": sorted(self.task.static_atoms),
+                "fluents": dict(sorted(self.task.static_values.items())),
+            },
+        }
+
+    def sense(self) -> State:
+        """Observe the world; when a static fact changed, the model (task, plans, caches) follows it."""
+        task, state = bind_observation(self.task, self.env.observe())
+        if task is not self.task:
+            self.task = task
+            self.plan = rebind_plan(task, self.plan)
+            self.original = rebind_plan(task, self.original)
+            self.dmap = None
+            self.deviation = Deviation(task)
+            self.pending = None
+            self.tracked = bounds.tracked_fluents(task)
+        if self.pending is not None:
+            self.deviation.observe(*self.pending, state)
+            self.pending = None
+        return state
 
     def run(self) -> RunSummary:
-        cfg = self.config
-        self.log.write(
-            {
-                "event": "start",
-                "config": cfg.as_json(),
-                "domain": self.task.domain.name,
-                "problem": self.task.problem.name,
-                "goal": bounds.goal_json(self.task),
-                "tracked": [self.task.fluents[f] for f in self.tracked],
-                "plan": plan_text(self.plan),
-                "static": {
-                    "atoms": sorted(self.task.static_atoms),
-                    "fluents": dict(sorted(self.task.static_values.items())),
-                },
-            }
-        )
-        i = 0
-        state = self.task.init
-        reason = ""
-        outcome = "failure"
-        while True:
-            obs = self.env.observe()
-            task, state = bind_observation(self.task, obs)
-            if task is not self.task:  # a static fact changed: the model follows the world
-                self.task = task
-                self.plan = rebind_plan(task, self.plan)
-                self.original = rebind_plan(task, self.original)
-                self.dmap = None
-                self.deviation = Deviation(task)
-                self.pending = None
-                self.tracked = bounds.tracked_fluents(task)
-            if self.pending is not None:
-                self.deviation.observe(*self.pending, state)
-                self.pending = None
-            event: dict[str, Any] = {
-                "event": "step",
-                "executed": i,
-                "observed": dynamic_json(self.task, state),
-            }
-            if goal_violation(self.task, state) is None:
-                outcome = "success"
-                reason = (
-                    "goal reached"
-                    if i == len(self.plan)
-                    else f"goal reached early, after {i} of {len(self.plan)} steps"
-                )
-                event["status"] = "goal"
-                self.log.write(event)
-                break
-            keeps_reserve = cfg.reconfigures and cfg.reserve > 0
-            prediction = self.predict(state, i, trace=keeps_reserve)
-            event["status"] = prediction.status.value
-            event["failure"] = prediction.failure.as_json() if prediction.failure else None
-            self.describe(event, prediction, state, i, keeps_reserve)
-            if prediction.status is Status.VALID:
-                if i >= len(self.plan):  # cannot happen: a valid empty rest means the goal holds
-                    reason = "plan finished without reaching the goal"
-                    self.log.write(event)
-                    break
-                after: State | None = None
-                if keeps_reserve:
-                    trace = prediction.trace or predicted_trace(self.task, self.plan, state, i)
-                    attempt = self.keep_reserve(state, i, trace)
-                    if attempt is not None:
-                        event["reserve"] = attempt
-                        if attempt["answer"] == "reconfigured":  # the plan changed: its new prediction
-                            trace = predicted_trace(self.task, self.plan, state, i)
-                            attempt["predicted"] = bounds.predicted_json(self.task, trace, self.tracked)
-                    after = trace[1]
-                step = self.plan[i]
-                event["preconditions"] = [
-                    bounds.condition_json(self.task, c) for c in step.modality.preconditions
-                ]
-                try:
-                    if cfg.acts and _durative(self.env, step):
-                        from flexrr.acts.supervision import supervise_step
+        self.log.write(self.start_event())
+        i, state, end = 0, self.task.init, None
+        while end is None:
+            state = self.sense()
+            end, i = self.step(state, i)
+        return self.finish(state, i, end)
 
-                        durative = supervise_step(self, state, i, step)
-                        event["acts"] = durative.outcome
-                        if not durative.completed:  # an abort is a failure that goes to replanning (§9.4)
-                            event["execute"] = step.text()
-                            self.log.write(event)
-                            continue
-                    else:
-                        self.env.execute(step)
-                except ExecutionError as exc:
-                    event["error"] = str(exc)
-                    self.log.write(event)
-                    reason = f"environment error: {exc}"
-                    break
-                event["execute"] = step.text()
-                self.log.write(event)
-                if after is not None:
-                    self.pending = (state, after)
-                i += 1
-                continue
-            if sum(not r.get("proactive") for r in self.repairs) >= cfg.max_repairs:
-                self.log.write(event)
-                reason = f"more than {cfg.max_repairs} repairs"
-                break
-            new: Plan | None = None
-            repairs: list[dict[str, Any]] = []
-            if prediction.status is Status.PARTIALLY_VALID and cfg.reconfigures:
-                new, record = self.reconfigure(state, i)
-                repairs.append(record)
-            if new is None and cfg.replans:
-                new, record = self.replan(state, i)
-                repairs.append(record)
-            event["repairs"] = repairs
-            if new is not None:
-                trace = predicted_trace(self.task, new, state, i)
-                repairs[-1]["predicted"] = bounds.predicted_json(self.task, trace, self.tracked)
+    def step(self, state: State, i: int) -> tuple[_End | None, int]:
+        """One supervision step from the observed ``state``: how the run ends (``None``: it goes on) and the next step."""
+        observed = dynamic_json(self.task, state)
+        if goal_violation(self.task, state) is None:
+            self.log.write(StepRecord(i, observed, StepStatus.GOAL))
+            n = len(self.plan)
+            early = f"goal reached early, after {i} of {n} steps"
+            return _End(Outcome.SUCCESS, "goal reached" if i == n else early), i
+        keeps_reserve = self.config.reconfigures and self.config.reserve > 0
+        prediction = self.predict(state, i, trace=keeps_reserve)
+        failure = prediction.failure.as_json() if prediction.failure else None
+        event = StepRecord(i, observed, StepStatus.of(prediction.status), failure)
+        event = self.describe(event, prediction, state, i, keeps_reserve)
+        if prediction.status is Status.VALID:
+            return self.execute(event, prediction, state, i, keeps_reserve)
+        return self.repair(event, prediction, state, i), i
+
+    def execute(
+        self, event: StepRecord, prediction: Prediction, state: State, i: int, keeps_reserve: bool
+    ) -> tuple[_End | None, int]:
+        """Run step ``i`` of a valid plan (after keeping its reserve, when on)."""
+        if i >= len(self.plan):  # cannot happen: a valid empty rest means the goal holds
             self.log.write(event)
-            if new is None:
-                reason = _no_repair_reason(repairs)
-                if prediction.status is Status.INVALID and not cfg.replans:
-                    reason = "the plan is invalid and this configuration does not replan"
-                break
-            self.plan = new
+            return _End(Outcome.FAILURE, "plan finished without reaching the goal"), i
+        after: State | None = None
+        if keeps_reserve:
+            trace = prediction.trace or predicted_trace(self.task, self.plan, state, i)
+            attempt = self.keep_reserve(state, i, trace)
+            if attempt is not None:
+                if attempt.answer is RepairAnswer.RECONFIGURED:  # the plan changed: its new prediction
+                    trace = predicted_trace(self.task, self.plan, state, i)
+                    predicted = bounds.predicted_json(self.task, trace, self.tracked)
+                    attempt = self.amend(attempt, replace(attempt, predicted=predicted))
+                event = replace(event, reserve=attempt)
+            after = trace[1]
+        step = self.plan[i]
+        pre = tuple(bounds.condition_json(self.task, c) for c in step.modality.preconditions)
+        event = replace(event, preconditions=pre)
+        try:
+            if self.config.acts and _durative(self.env, step):
+                from flexrr.acts.supervision import supervise_step
+
+                durative = supervise_step(self, state, i, step)
+                event = replace(event, acts=durative.outcome)
+                if not durative.completed:  # an abort is a failure that goes to replanning (§9.4)
+                    self.log.write(replace(event, execute=step.text()))
+                    return None, i
+            else:
+                self.env.execute(step)
+        except ExecutionError as exc:
+            self.log.write(replace(event, error=str(exc)))
+            return _End(Outcome.FAILURE, f"environment error: {exc}"), i
+        self.log.write(replace(event, execute=step.text()))
+        if after is not None:
+            self.pending = (state, after)
+        return None, i + 1
+
+    def repair(self, event: StepRecord, prediction: Prediction, state: State, i: int) -> _End | None:
+        """At an impasse: reconfigure (a partially valid plan), else replan; ``None`` when a repair was adopted."""
+        cfg = self.config
+        if sum(not r.proactive for r in self.repairs) >= cfg.max_repairs:
+            self.log.write(event)
+            return _End(Outcome.FAILURE, f"more than {cfg.max_repairs} repairs")
+        new: Plan | None = None
+        repairs: list[Repair] = []
+        if prediction.status is Status.PARTIALLY_VALID and cfg.reconfigures:
+            new, record = self.reconfigure(state, i)
+            repairs.append(record)
+        if new is None and cfg.replans:
+            new, record = self.replan(state, i)
+            repairs.append(record)
+        if new is not None:
+            trace = predicted_trace(self.task, new, state, i)
+            predicted = bounds.predicted_json(self.task, trace, self.tracked)
+            repairs[-1] = self.amend(repairs[-1], replace(repairs[-1], predicted=predicted))
+        self.log.write(replace(event, repairs=tuple(repairs)))
+        if new is None:
+            if prediction.status is Status.INVALID and not cfg.replans:
+                return _End(Outcome.FAILURE, "the plan is invalid and this configuration does not replan")
+            return _End(Outcome.FAILURE, _no_repair_reason(repairs))
+        self.plan = new
+        return None
+
+    def finish(self, state: State, i: int, end: _End) -> RunSummary:
+        """The run's summary (written as the log's last line)."""
+        success = end.outcome is Outcome.SUCCESS
         final_stability = (
-            stability(items(self.original), items(self.plan[:i]), cfg.costs) if outcome == "success" else 0.0
+            stability(items(self.original), items(self.plan[:i]), self.config.costs) if success else 0.0
         )
         summary = RunSummary(
-            outcome=outcome,
-            reason=reason,
+            outcome=end.outcome,
+            reason=end.reason,
             steps=i,
-            reconfigurations=self.counts["reconfigure"],
-            replans=self.counts["replan"],
-            kernel_replans=self.counts["kernel-replan"],
+            reconfigurations=self.counts[RepairKind.RECONFIGURE],
+            replans=self.counts[RepairKind.REPLAN],
+            kernel_replans=self.counts[RepairKind.KERNEL_REPLAN],
             repair_cpu_s=self.repair_cpu,
             repair_wall_s=self.repair_wall,
             stability=final_stability,
@@ -503,25 +502,35 @@ class Supervisor:
             executed=tuple(s.text() for s in self.plan[:i]),
             repairs=tuple(self.repairs),
         )
-        self.log.write({"event": "summary", **summary.as_json(), "executed": list(summary.executed)})
+        self.log.write(summary.event_json())
         return summary
 
 
-def _no_repair_reason(repairs: list[dict[str, Any]]) -> str:
+@dataclass(frozen=True, slots=True)
+class _End:
+    """How a run ended: its outcome and why."""
+
+    outcome: Outcome
+    reason: str
+
+
+def _no_repair_reason(repairs: list[Repair]) -> str:
     """Why no repair came back, from the last attempt's answer: proven impossible, or out of budget."""
-    last = repairs[-1] if repairs else {}
-    answer = last.get("answer")
-    if last.get("kind") == "reconfigure":
-        if answer == "infeasible":
+    if not repairs:
+        return "no repair (none: None)"
+    last = repairs[-1]
+    answer = last.answer
+    if last.kind is RepairKind.RECONFIGURE:
+        if answer is RepairAnswer.INFEASIBLE:
             return "ReCon proved that no reconfiguration exists"
-        if answer == "timeout":
+        if answer is RepairAnswer.TIMEOUT:
             return "ReCon found no reconfiguration within the budget"
-        return f"ReCon found no reconfiguration ({answer})"
-    if answer == "unsolvable":
+        return f"ReCon found no reconfiguration ({answer.value})"
+    if answer is RepairAnswer.UNSOLVABLE:
         return "the replanner proved the goal unreachable from the observed state"
-    if answer == "timeout":
+    if answer is RepairAnswer.TIMEOUT:
         return "no repair within the budget"
-    return f"no repair ({last.get('kind', 'none')}: {answer})"
+    return f"no repair ({last.kind.value}: {answer.value})"
 
 
 def _durative(env: Environment, step: Step) -> bool:
