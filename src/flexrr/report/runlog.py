@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from flexrr.errors import InputError, UsageError
+from flexrr.supervise import records
+from flexrr.supervise.records import RepairAnswer, RepairKind
 
 Values = Mapping[str, float | None]
 Series = Mapping[str, Sequence[float | None]]
@@ -109,8 +111,8 @@ class Repair:
     """A repair attempt at step ``step`` (``plan``: the whole new plan when one was adopted)."""
 
     step: int
-    kind: str  # reconfigure | replan | kernel-replan
-    answer: str
+    kind: RepairKind
+    answer: RepairAnswer
     proactive: bool
     plan: tuple[str, ...] | None
     changes: tuple[Change, ...]
@@ -262,22 +264,24 @@ def _series(doc: Any) -> dict[str, list[float | None]]:
 
 
 def _repair(doc: Mapping[str, Any], step: int, current: tuple[str, ...]) -> Repair:
-    plan = _lines(doc["plan"]) if "plan" in doc else None
+    """The supervisor's repair record (read back by :meth:`records.Repair.from_json`), placed in the run."""
+    record = records.Repair.from_json(doc)
+    plan = None if record.plan is None else _lines(record.plan)
     changes: tuple[Change, ...] = ()
     new: tuple[int, ...] = ()
     if plan is not None:
         changes, new = diff_plans(current, plan, step)
     return Repair(
         step=step,
-        kind=str(doc.get("kind", "")),
-        answer=str(doc.get("answer", "")),
-        proactive=bool(doc.get("proactive")),
+        kind=record.kind,
+        answer=record.answer,
+        proactive=record.proactive,
         plan=plan,
         changes=changes,
         new_steps=new,
-        predicted=_series(doc.get("predicted")),
-        cpu_s=_float(doc.get("cpu_s")),
-        stability=_float(doc.get("stability_previous")),
+        predicted=_series(record.predicted),
+        cpu_s=_float(record.cpu_s),
+        stability=_float(record.stability_previous),
     )
 
 

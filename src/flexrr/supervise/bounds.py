@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
 
 from flexrr.simulate.predict import Failure, rss_of_changes
 from flexrr.task import expr as x
@@ -23,16 +22,16 @@ from flexrr.task.plan import Plan
 from flexrr.task.task import State, Task
 
 
-def condition_json(task: Task, cond: x.NumCondition) -> dict[str, Any]:
+def condition_json(task: Task, cond: x.NumCondition) -> dict[str, object]:
     """A numeric condition as the log records it (``terms`` only when it is linear)."""
-    out: dict[str, Any] = {"condition": cond.text, "op": cond.op}
+    out: dict[str, object] = {"condition": cond.text, "op": cond.op}
     if isinstance(cond.expr, x.Linear):
         out["const"] = cond.expr.const
         out["terms"] = {task.fluents[fid]: coef for fid, coef in cond.expr.terms}
     return out
 
 
-def goal_json(task: Task) -> list[dict[str, Any]]:
+def goal_json(task: Task) -> list[dict[str, object]]:
     """The numeric goal, one condition per entry."""
     return [condition_json(task, c) for c in task.goal.numeric]
 
@@ -62,7 +61,7 @@ def predicted_json(
 
 def failure_values(
     task: Task, plan: Plan, trace: Sequence[State], start: int, failure: Failure
-) -> dict[str, Any] | None:
+) -> dict[str, object] | None:
     """The failing numeric condition of a prediction from step ``start``, evaluated where it fails.
 
     ``{"expr": e, ...condition_json}``: ``e`` is the value of lhs − rhs in the
