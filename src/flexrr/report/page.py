@@ -30,6 +30,7 @@ from flexrr.report.series import (
     repair_words,
     shortfall_words,
 )
+from flexrr.supervise.records import Outcome
 
 STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 1000px; margin: 1.5em auto; padding: 0 1em; color: #222; }
@@ -104,8 +105,8 @@ def _config(config: Mapping[str, Any]) -> str:
 
 
 def _final_values(run: RunLog) -> Mapping[str, float | None]:
-    if run.summary and isinstance(run.summary.get("final_state"), dict):
-        fluents = run.summary["final_state"].get("fluents", {})
+    if run.summary is not None and run.summary.final_state:
+        fluents = run.summary.final_state.get("fluents", {})
         if isinstance(fluents, dict):
             return {k: v if isinstance(v, int | float) else None for k, v in fluents.items()}
     obs = observed(run)
@@ -113,24 +114,23 @@ def _final_values(run: RunLog) -> Mapping[str, float | None]:
 
 
 def header_html(run: RunLog, marks: Sequence[Impasse]) -> str:
-    s = run.summary or {}
-    outcome = str(s.get("outcome", "unknown (the log has no summary)"))
-    css = "ok" if outcome == "success" else "bad"
+    s = run.summary
+    outcome = "unknown (the log has no summary)" if s is None else s.outcome.value
+    css = "ok" if outcome == Outcome.SUCCESS.value else "bad"
     title = f"{run.domain or 'unknown domain'} · {run.problem or 'unknown problem'}"
     rows = [
         ("domain / problem", _e(title)),
         ("configuration", _e(_config(run.config))),
-        ("outcome", f"<span class='{css}'>{_e(outcome)}</span>: {_e(s.get('reason', ''))}"),
+        ("outcome", f"<span class='{css}'>{_e(outcome)}</span>: {_e('' if s is None else s.reason)}"),
         (
             "steps executed",
-            f"{_e(s.get('steps', max(0, len(observed(run)) - 1)))} (the original plan had {len(run.plan)})",
+            f"{_e(max(0, len(observed(run)) - 1) if s is None else s.steps)} (the original plan had {len(run.plan)})",
         ),
         ("repairs", _e(_counts(marks))),
     ]
-    if isinstance(s.get("stability"), int | float):
-        rows.append(("stability against the original plan", number(s["stability"], 3)))
-    if isinstance(s.get("repair_cpu_s"), int | float):
-        rows.append(("repair CPU", f"{number(s['repair_cpu_s'], 2)} s"))
+    if s is not None:
+        rows.append(("stability against the original plan", number(s.stability, 3)))
+        rows.append(("repair CPU", f"{number(s.repair_cpu_s, 2)} s"))
     final = _final_values(run)
     for cond in run.goal:
         value = cond.expr(final) if cond.fluent is None else final.get(cond.fluent)
@@ -260,7 +260,7 @@ def timeline_html(run: RunLog, marks: Sequence[Impasse]) -> str:
         assert r.plan is not None
         what = "reserve" if r.proactive else r.kind
         versions.append((f"after the {what} at step {step}", r.plan, step, frozenset(r.new_steps)))
-    executed = list(run.summary.get("executed", [])) if run.summary else []
+    executed = list(run.summary.executed) if run.summary else []
     rows = max(len(v[1]) for v in versions)
     head = "<tr><th>step</th>" + "".join(f"<th>{_e(v[0])}</th>" for v in versions) + "<th>executed</th></tr>"
     body = []

@@ -179,7 +179,7 @@ class RunLog:
     plan: tuple[str, ...]
     goal: tuple[Condition, ...]
     steps: tuple[StepEvent, ...]
-    summary: Mapping[str, Any] | None
+    summary: records.RunSummary | None
     acts: tuple[ActsRecord, ...] = ()
     plans: tuple[tuple[str, ...], ...] = field(default=())  # the plan after each adopted repair
 
@@ -386,7 +386,7 @@ def _parse(events: Sequence[Mapping[str, Any]]) -> RunLog:
     current = _lines(start.get("plan"))
     plans = [current]
     steps, acts = [], []
-    summary: Mapping[str, Any] | None = None
+    summary: records.RunSummary | None = None
     for e in events[1:]:
         kind = _kind(e)
         if kind == "step":
@@ -398,7 +398,7 @@ def _parse(events: Sequence[Mapping[str, Any]]) -> RunLog:
         elif kind == "acts":
             acts.append(_acts(e))
         elif kind == "summary":
-            summary = e
+            summary = records.RunSummary.from_json(e)
     goal = start.get("goal")
     config = start.get("config")
     return RunLog(

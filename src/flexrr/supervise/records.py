@@ -10,7 +10,7 @@ key the log never had is never written, one it had is written as before.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -299,6 +299,24 @@ class RunSummary:
             "final_state": self.final_state,
         }
 
+    @classmethod
+    def from_json(cls, doc: JsonObject) -> RunSummary:
+        """A ``summary`` line read back (its ``repairs`` are on the step lines, not here)."""
+        executed = doc.get("executed")
+        return cls(
+            outcome=Outcome(str(doc["outcome"])),
+            reason=str(doc.get("reason", "")),
+            steps=_int(doc.get("steps")) or 0,
+            reconfigurations=_int(doc.get("reconfigurations")) or 0,
+            replans=_int(doc.get("replans")) or 0,
+            kernel_replans=_int(doc.get("kernel_replans")) or 0,
+            repair_cpu_s=_float(doc.get("repair_cpu_s")) or 0.0,
+            repair_wall_s=_float(doc.get("repair_wall_s")) or 0.0,
+            stability=_float(doc.get("stability")) or 0.0,
+            final_state=_mapping(doc.get("final_state")) or {},
+            executed=tuple(str(s) for s in executed) if isinstance(executed, list) else (),
+        )
+
     def event_json(self) -> dict[str, object]:
         """The ``summary`` line of the log."""
         return {"event": "summary", **self.as_json(), "executed": list(self.executed)}
@@ -322,8 +340,3 @@ def _str(v: object) -> str | None:
 
 def _mapping(v: object) -> JsonObject | None:
     return v if isinstance(v, Mapping) else None
-
-
-def repairs_of(docs: Sequence[JsonObject]) -> tuple[Repair, ...]:
-    """Repair records read back from their JSON."""
-    return tuple(Repair.from_json(d) for d in docs)
