@@ -24,6 +24,7 @@ from flexrr.supervise.records import (
     RepairAnswer,
     RepairKind,
     ReplanDetails,
+    RunSummary,
     StepRecord,
     StepStatus,
 )
@@ -94,3 +95,18 @@ def test_the_run_loop_is_made_of_named_steps() -> None:
     sizes = {n.name: n.end_lineno - n.lineno + 1 for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}  # type: ignore[operator]
     assert sizes["run"] <= 20 and max(sizes.values()) <= 80, sizes
     assert {"sense", "step", "execute", "repair", "finish"} <= set(sizes)
+
+
+def test_an_older_log_reads_back_into_the_same_json() -> None:
+    """``tests/data/demo-run.jsonl`` was written before the typed records: its lines come back byte for byte."""
+    path = Path(__file__).parent / "data" / "demo-run.jsonl"
+    lines = path.read_text(encoding="utf-8").splitlines()
+    for line in lines:
+        event = json.loads(line)
+        if event["event"] == "step":
+            again = StepRecord.from_json(event).as_json()
+        elif event["event"] == "summary":
+            again = RunSummary.from_json(event).event_json()
+        else:
+            continue
+        assert json.dumps(again, sort_keys=True) == line
