@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 from flexrr.errors import FlexrrError, UsageError
 from flexrr.plan.planner import PlanStatus
@@ -46,6 +46,9 @@ from flexrr.supervise.stability import Costs, items, stability
 from flexrr.task.plan import Plan, Step, plan_text
 from flexrr.task.stateio import state_to_json
 from flexrr.task.task import State, Task
+
+if TYPE_CHECKING:
+    from flexrr.kernel.support import SupervisorSupport
 
 MODES = ("flex-rr", "flex-r", "flex-replan")
 
@@ -173,7 +176,7 @@ class Supervisor:
         self.repairs: list[Repair] = []
         self.deviation = Deviation(task)
         self.pending: tuple[State, State] | None = None  # (state before the last step, its prediction after)
-        self.kernels: Any = None
+        self.kernels: SupervisorSupport | None = None
         self.tracked = bounds.tracked_fluents(task)
         if config.kernel_monitoring or config.kernel_replanning:
             self.kernels = _kernel_support()
@@ -182,7 +185,7 @@ class Supervisor:
     def predict(self, state: State, i: int, trace: bool = False) -> Prediction:
         """The plan's status from step ``i`` (by the kernels with kernel monitoring); ``trace``: with its states."""
         if self.config.kernel_monitoring and self.kernels is not None:
-            return self.kernels.monitor(self.task, self.plan, state, i)  # type: ignore[no-any-return]
+            return self.kernels.monitor(self.task, self.plan, state, i)
         return predict(self.task, self.plan, state, i, trace=trace)
 
     # ------------------------------------------------------------ repairs
@@ -539,14 +542,13 @@ def _durative(env: Environment, step: Step) -> bool:
     return hasattr(env, "start") and bool(a.over_all_num or a.over_all_pos or a.over_all_neg)
 
 
-def _kernel_support() -> Any:
-    import importlib
-
+def _kernel_support() -> SupervisorSupport:
+    """The kernels' support, imported only by a run that monitors or replans with them."""
     try:
-        module = importlib.import_module("flexrr.kernel.support")
+        from flexrr.kernel.support import SupervisorSupport
     except ImportError as exc:
         raise FlexrrError(f"kernel monitoring is not available: {exc}") from None
-    return module.SupervisorSupport()
+    return SupervisorSupport()
 
 
 def supervise(
