@@ -33,7 +33,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from flexrr.task import expr as x
-from flexrr.task.plan import Plan
+from flexrr.task.plan import Plan, Step
 from flexrr.task.task import State, Task
 
 # Strict comparisons are encoded with this margin (in units of the tolerance) by
@@ -219,8 +219,12 @@ class Dmap:
             )
         self.build_s = time.perf_counter() - started
 
-    def at(self, start: int, state: State) -> DmapInstance:
-        """The DMAP for the steps ``start..`` from the observed ``state`` (before step ``start``)."""
+    def at(self, start: int, state: State, goals: Sequence[x.NumCondition] | None = None) -> DmapInstance:
+        """The DMAP for the steps ``start..`` from the observed ``state`` (before step ``start``).
+
+        ``goals``: the numeric goals to meet, the task's by default (ReCon's
+        policy passes goals tightened by a reserve, on the same model).
+        """
         if not 0 <= start <= len(self.plan):
             raise ValueError(f"step {start} is outside the plan (0..{len(self.plan)})")
         started = time.perf_counter()
@@ -234,79 +238,24 @@ class Dmap:
         variables = sorted(changed - determined)
         index = {f: k for k, f in enumerate(variables)}
         layers = _determined_layers(suffix, determined, state.values)
-        tol = task.tolerance
-        invariant = len(task.fluents) - len(changed)
-
         # variables certainly undefined before the step: undefined in the observation, assigned by no step yet
         undefined = {index[f] for f in variables if math.isnan(state.values[f])}
-        pruned = decided = 0
-        infeasible: str | None = None
-        choices: list[tuple[Choice, ...]] = []
-        current: list[int] = []
-        constraints = 0
-        numeric_variables = len(variables)
+        steps = _Steps(index, task.tolerance, undefined)
         for offset, options in enumerate(suffix):
-            step = self.plan[start + offset]
-            values = layers[offset]
-            kept: list[Choice] = []
-            cur = -1
-            touched: set[int] = set()
-            for mod in options:
-                if mod.blocked or _cannot_run(mod, index, values, undefined):
-                    pruned += 1
-                    continue
-                conds: list[Condition] = []
-                possible = True
-                for c in mod.conditions:
-                    e = x.project(c.expr, index, values)  # over the variables, the rest by the layer's values
-                    if isinstance(e, x.Linear) and e.is_constant:
-                        decided += 1
-                        if x.NumCondition(e, c.op, c.text).holds((), tol):
-                            continue
-                        possible = False
-                        break
-                    conds.append(Condition(e, c.op, c.text))
-                if not possible:
-                    pruned += 1
-                    continue
-                effects = tuple(
-                    (index[f], x.project(e, index, values)) for f, e in mod.transitions if f in index
-                )
-                touched.update(k for k, _ in effects)
-                if mod.name == step.modality.name:
-                    cur = len(kept)
-                kept.append(Choice(mod.name, tuple(conds), effects))
-                constraints += len(conds) + len(effects)
-            if not kept and infeasible is None:
-                infeasible = f"no modality of step {start + offset} {step.action.name} can run"
-            numeric_variables += len(touched)
-            undefined -= touched  # some modality kept gives them a value (it reads nothing undefined)
-            choices.append(tuple(kept))
-            current.append(cur)
-
-        goal: list[Condition] = []
-        final = layers[-1]
-        for c in task.goal.numeric:
-            e = x.project(c.expr, index, final)
-            if isinstance(e, x.Linear) and e.is_constant:
-                decided += 1
-                if not x.NumCondition(e, c.op, c.text).holds((), tol) and infeasible is None:
-                    reason = "no remaining step changes what it reads"
-                    if c.expr.fluents() & determined:
-                        reason = "what it reads does not depend on the remaining modalities"
-                    infeasible = f"the goal {c.text} cannot hold: {reason}"
-                continue
-            goal.append(Condition(e, c.op, c.text))
-        constraints += len(goal) + len(variables)  # goal, and layer 0 fixed to the observation
+            steps.add(self.plan[start + offset], start + offset, options, layers[offset])
+        wanted = task.goal.numeric if goals is None else goals
+        goal, decided, goal_infeasible = _goal(wanted, index, layers[-1], determined, task.tolerance)
         stats = DmapStats(
-            steps=len(choices),
-            modality_variables=len(choices),
-            numeric_variables=numeric_variables,
-            constraints=constraints,
-            invariant_fluents=invariant,
+            steps=len(steps.choices),
+            modality_variables=len(steps.choices),
+            numeric_variables=len(variables) + steps.touched,
+            constraints=steps.constraints
+            + len(goal)
+            + len(variables),  # goal, layer 0 fixed to the observation
+            invariant_fluents=len(task.fluents) - len(changed),
             determined_fluents=len(determined),
-            pruned_modalities=pruned,
-            decided_conditions=decided,
+            pruned_modalities=steps.pruned,
+            decided_conditions=steps.decided + decided,
             build_s=self.build_s,
             update_s=time.perf_counter() - started,
         )
@@ -315,14 +264,95 @@ class Dmap:
             variables=tuple(task.fluents[f] for f in variables),
             variable_ids=tuple(variables),
             initial=tuple(state.values[f] for f in variables),
-            choices=tuple(choices),
-            current=tuple(current),
+            choices=tuple(steps.choices),
+            current=tuple(steps.current),
             goal=tuple(goal),
-            tolerance=tol,
-            infeasible=infeasible,
+            tolerance=task.tolerance,
+            infeasible=steps.infeasible if steps.infeasible is not None else goal_infeasible,
             stats=stats,
-            fixed_final=tuple(math.nan if f in index else v for f, v in enumerate(final)),
+            fixed_final=tuple(math.nan if f in index else v for f, v in enumerate(layers[-1])),
         )
+
+
+class _Steps:
+    """The remaining steps' choices over the variables ``index``, added one step after the other, with counts."""
+
+    def __init__(self, index: dict[int, int], tolerance: float, undefined: set[int]) -> None:
+        self.index = index
+        self.tolerance = tolerance
+        self.undefined = undefined
+        self.choices: list[tuple[Choice, ...]] = []
+        self.current: list[int] = []
+        self.pruned = self.decided = self.constraints = self.touched = 0
+        self.infeasible: str | None = None
+
+    def add(
+        self, step: Step, number: int, options: tuple[_CompiledModality, ...], values: Sequence[float]
+    ) -> None:
+        """The modalities of plan step ``number`` that can still run in the layer ``values``."""
+        kept: list[Choice] = []
+        cur = -1
+        touched: set[int] = set()
+        for mod in options:
+            choice = self._choice(mod, values)
+            if choice is None:
+                self.pruned += 1
+                continue
+            touched.update(k for k, _ in choice.effects)
+            if mod.name == step.modality.name:
+                cur = len(kept)
+            kept.append(choice)
+            self.constraints += len(choice.conditions) + len(choice.effects)
+        if not kept and self.infeasible is None:
+            self.infeasible = f"no modality of step {number} {step.action.name} can run"
+        self.touched += len(touched)
+        self.undefined.difference_update(
+            touched
+        )  # a modality kept gives them a value (it reads nothing undefined)
+        self.choices.append(tuple(kept))
+        self.current.append(cur)
+
+    def _choice(self, mod: _CompiledModality, values: Sequence[float]) -> Choice | None:
+        """``mod`` over the variables, its conditions that the layer decides dropped; ``None`` when pruned."""
+        index, tol = self.index, self.tolerance
+        if mod.blocked or _cannot_run(mod, index, values, self.undefined):
+            return None
+        conds: list[Condition] = []
+        for c in mod.conditions:
+            e = x.project(c.expr, index, values)  # over the variables, the rest by the layer's values
+            if isinstance(e, x.Linear) and e.is_constant:
+                self.decided += 1
+                if x.NumCondition(e, c.op, c.text).holds((), tol):
+                    continue
+                return None
+            conds.append(Condition(e, c.op, c.text))
+        effects = tuple((index[f], x.project(e, index, values)) for f, e in mod.transitions if f in index)
+        return Choice(mod.name, tuple(conds), effects)
+
+
+def _goal(
+    goals: Sequence[x.NumCondition],
+    index: dict[int, int],
+    final: Sequence[float],
+    determined: set[int],
+    tol: float,
+) -> tuple[list[Condition], int, str | None]:
+    """The goal conditions over the variables, how many the last layer decides, and why it is infeasible if so."""
+    goal: list[Condition] = []
+    decided = 0
+    infeasible: str | None = None
+    for c in goals:
+        e = x.project(c.expr, index, final)
+        if isinstance(e, x.Linear) and e.is_constant:
+            decided += 1
+            if not x.NumCondition(e, c.op, c.text).holds((), tol) and infeasible is None:
+                reason = "no remaining step changes what it reads"
+                if c.expr.fluents() & determined:
+                    reason = "what it reads does not depend on the remaining modalities"
+                infeasible = f"the goal {c.text} cannot hold: {reason}"
+            continue
+        goal.append(Condition(e, c.op, c.text))
+    return goal, decided, infeasible
 
 
 def _cannot_run(

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 from flexrr.deadline import Deadline
+from flexrr.simulate.predict import Prediction
 from flexrr.task import expr as x
 from flexrr.task.plan import Plan
 
@@ -21,7 +22,11 @@ class Answer(Enum):
 
 @dataclass(frozen=True, slots=True)
 class Objective:
-    """Minimise or maximise a linear form over the last layer (§7.4); ``expr`` is over the instance's variables."""
+    """Minimise or maximise an expression over the last layer (§7.4).
+
+    The caller states it over the task's fluents; :func:`flexrr.recon.policy.objective_over`
+    restates it over an instance's variables, which is what a backend reads.
+    """
 
     direction: str  # "minimize" | "maximize"
     expr: x.NumExpr
@@ -60,6 +65,8 @@ class BackendAnswer:
     conflict: tuple[str, ...] = ()
     nodes: int = 0
     detail: str = ""
+    #: The backend that answered when it is not the one asked (the winner of a portfolio).
+    solver: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,3 +90,5 @@ class ReconResult:
     conflict: tuple[str, ...] = ()
     detail: str = ""
     stats: dict[str, float | int] = field(default_factory=dict)
+    #: The simulator's prediction of ``plan`` from the step asked, when ReCon made one (callers reuse it).
+    prediction: Prediction | None = field(default=None, compare=False, repr=False)

@@ -11,11 +11,11 @@ plan before the repair and against the original plan.
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
+from flexrr.clock import cpu as _cpu
 from flexrr.errors import FlexrrError, UsageError
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
@@ -147,11 +147,6 @@ class RunSummary:
         }
 
 
-def _cpu() -> float:
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
-
-
 def dynamic_json(task: Task, state: State) -> dict[str, Any]:
     """The dynamic part of a state (static facts are logged once, at the start)."""
     full = state_to_json(task, state)
@@ -246,9 +241,19 @@ class Supervisor:
         return self.plan[:i] + result.plan[i:]
 
     def recon(
-        self, state: State, i: int, factors: list[float], budget_s: float
+        self,
+        state: State,
+        i: int,
+        factors: list[float],
+        budget_s: float,
+        prediction: Prediction | None = None,
     ) -> tuple[ReconResult, Plan | None]:
-        """ReCon from step ``i`` on :meth:`base` with the reserve ``factors``: its answer and the plan to adopt."""
+        """ReCon from step ``i`` on :meth:`base` with the reserve ``factors``: its answer and the plan to adopt.
+
+        The plan's :class:`Dmap` is built once per plan version; ``prediction``
+        (the current plan's from ``i``, with its trace) is handed on when ReCon
+        works on the current plan.
+        """
         base = self.base(i)
         if self.dmap is None or self.dmap.plan is not base:
             self.dmap = Dmap(self.task, base)
@@ -263,6 +268,7 @@ class Supervisor:
             dmap=self.dmap,
             most_slack=self.config.most_slack,
             reserve=factors,
+            prediction=prediction if base is self.plan else None,
         )
         return result, self.adopted(result, base, i)
 
@@ -292,14 +298,19 @@ class Supervisor:
         is when nothing keeps more), or ``None`` when the reserve holds.
         """
         factors = self.deviation.factors(self.config.reserve)
-        kept = reserve_level(self.task, self.plan, state, i, trace, factors)
+        # the loop found the plan valid from ``i``; without kernel monitoring, ``trace`` is the predictor's
+        prediction: Prediction | None = None
+        if not self.config.kernel_monitoring:
+            prediction = Prediction(Status.VALID, None, trace[-1], trace, i)
+        kept = reserve_level(self.task, self.plan, state, i, trace, factors, prediction)
         if kept is None:
             return None
         wall0, cpu0 = time.perf_counter(), _cpu()
         # optional work before a step that would run anyway: a tenth of ReCon's budget
-        result, new = self.recon(state, i, factors, self.config.recon_budget_s * PROACTIVE_SHARE)
+        budget = self.config.recon_budget_s * PROACTIVE_SHARE
+        result, new = self.recon(state, i, factors, budget, prediction)
         if new is not None:
-            level = reserve_level(self.task, new, state, i, None, factors)
+            level = reserve_level(self.task, new, state, i, None, factors, result.prediction)
             if level is not None and level <= kept:
                 new = None
         wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0

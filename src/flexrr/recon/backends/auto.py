@@ -49,9 +49,13 @@ def _tagged(answer: BackendAnswer, backend: str, nodes: int = 0) -> BackendAnswe
 
 class AutoBackend:
     name = "auto"
+    bounds_changes = False
 
     def __init__(self, search_nodes: int = SEARCH_NODES) -> None:
         self.search_nodes = search_nodes
+        self._first = SearchBackend(node_limit=search_nodes)
+        self._milp = MilpBackend()
+        self._search = SearchBackend()
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
         if instance.infeasible is not None:
@@ -61,7 +65,7 @@ class AutoBackend:
         deadline = request.deadline
         first: BackendAnswer | None = None
         if request.objective is None:
-            first = SearchBackend(node_limit=self.search_nodes).solve(instance, request)
+            first = self._first.solve(instance, request)
             if definitive(first, request):
                 return _tagged(first, "search")
         found = first if first is not None and first.status is Answer.RECONFIGURED else None
@@ -69,10 +73,10 @@ class AutoBackend:
             return _tagged(found, "search") if found else BackendAnswer(Answer.TIMEOUT, detail="budget spent")
         start = found.assignment if found else None
         nodes = first.nodes if first is not None else 0
-        second = MilpBackend().solve(instance, replace(request, start=start))
+        second = self._milp.solve(instance, replace(request, start=start))
         if second.status is not Answer.UNSUPPORTED:
             if second.status is Answer.TIMEOUT and found is not None:
                 return _tagged(found, "search", 0)
             return _tagged(second, "milp", nodes)
-        third = SearchBackend().solve(instance, request)
+        third = self._search.solve(instance, request)
         return _tagged(third, "search", nodes)

@@ -62,6 +62,7 @@ class _Unsupported(Exception):
 
 class MilpBackend:
     name = "milp"
+    bounds_changes = True
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
         if instance.infeasible is not None:

@@ -202,6 +202,7 @@ class SearchBackend:
     """
 
     name = "search"
+    bounds_changes = False
 
     def __init__(self, node_limit: int | None = None) -> None:
         self.node_limit = node_limit

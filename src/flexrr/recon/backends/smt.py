@@ -72,6 +72,7 @@ def _comparison(z3: Any, c: Condition, layer: Sequence[Any], tol: float) -> Any:
 
 class SmtBackend:
     name = "smt"
+    bounds_changes = False
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
         import z3
