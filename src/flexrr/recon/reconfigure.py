@@ -12,6 +12,7 @@ answer (SPEC §3: every repaired plan is re-checked).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TypedDict, Unpack
 
 from flexrr.clock import Stopwatch
 from flexrr.deadline import Deadline, OutOfTime, deadline_of
@@ -37,7 +38,9 @@ from flexrr.task.plan import Plan
 from flexrr.task.task import State, Task
 
 __all__ = [
+    "DEFAULTS",
     "RESERVE_LEVELS",
+    "Options",
     "apply_assignment",
     "classify",
     "objective_over",
@@ -60,20 +63,37 @@ def classify(prediction: Prediction, plan: Plan, backend: str) -> ReconResult | 
     return None
 
 
+class Options(TypedDict, total=False):
+    """What :func:`reconfigure` may be asked, by keyword (the defaults in :data:`DEFAULTS`)."""
+
+    backend: str | Backend
+    timeout_s: float | Deadline
+    minimal_change: bool
+    objective: Objective | tuple[str, x.NumExpr, str] | None
+    most_slack: bool
+    reserve: float | Sequence[float]
+
+
+#: The options of :func:`reconfigure` when not given.
+DEFAULTS: Options = {
+    "backend": DEFAULT_BACKEND,
+    "timeout_s": 30.0,
+    "minimal_change": True,
+    "objective": None,
+    "most_slack": False,
+    "reserve": 0.0,
+}
+
+
 def reconfigure(
     task: Task,
     plan: Plan,
     step: int,
     state: State,
     *,
-    backend: str | Backend = DEFAULT_BACKEND,
-    timeout_s: float | Deadline = 30.0,
-    minimal_change: bool = True,
-    objective: Objective | tuple[str, x.NumExpr, str] | None = None,
     dmap: Dmap | None = None,
-    most_slack: bool = False,
-    reserve: float | Sequence[float] = 0.0,
     prediction: Prediction | None = None,
+    **options: Unpack[Options],
 ) -> ReconResult:
     """Solve the DMAP ⟨plan, step, state, G_num⟩ (Def. 11).
 
@@ -100,12 +120,15 @@ def reconfigure(
     ``TIMEOUT`` when it passes first.
     """
     clock = Stopwatch()
-    deadline = deadline_of(timeout_s)
-    chosen = resolve(backend)
+    asked: Options = {**DEFAULTS, **options}
+    deadline = deadline_of(asked["timeout_s"])
+    chosen = resolve(asked["backend"])
+    objective = asked["objective"]
     if isinstance(objective, tuple):
         objective = Objective(*objective)
+    reserve = asked["reserve"]
     factors = [reserve] * len(task.goal.numeric) if isinstance(reserve, (int, float)) else list(reserve)
-    policy = Policy(chosen, minimal_change, objective, most_slack, tuple(factors))
+    policy = Policy(chosen, asked["minimal_change"], objective, asked["most_slack"], tuple(factors))
     try:
         if prediction is None or (policy.spares and prediction.trace is None):
             prediction = predict(task, plan, state, step, trace=policy.spares)
