@@ -50,7 +50,8 @@ def test_the_page_names_no_local_path_or_tracker(tmp_path: Path) -> None:
     page = _page(tmp_path, db, "--smoke")
     assert str(tmp_path) not in page and "/work/" not in page and "issue #" not in page
     assert "##" not in page and "no value in the thesis" in page
-    assert "Ch. 9 (ActS)" in page and "Fig. 7.7" in page
+    assert "Figs. 9.7, 9.8" in page and "Fig. 7.7" in page
+    assert "<img src='fig9-7.png'" in page and "no <code>acts</code> campaign" in page
     assert without_paths("flexrr bench competence --db /tmp/a/b.sqlite --db=/x/y/c.sqlite") == (
         "flexrr bench competence --db b.sqlite --db=c.sqlite"
     )

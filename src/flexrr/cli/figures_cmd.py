@@ -22,7 +22,7 @@ EXIT_OK = 0
 def add_parser(sub: Any) -> None:
     p = sub.add_parser(
         "figures",
-        help="draw the figures of Ch. 7 and §8.5 and an HTML report from a results database",
+        help="draw the figures of Ch. 7, §8.5 and Ch. 9 and an HTML report from a results database",
         description="Read the results database written by 'flexrr bench' and write one PNG per figure of the "
         "thesis' Ch. 7 (Figs. 7.2-7.11) and §8.5 (Figs. 8.1-8.4), Table 7.1 as PNG and HTML, and index.html, "
         "each with the values the thesis states beside ours. A campaign missing from the database skips its "

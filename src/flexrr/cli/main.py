@@ -61,7 +61,7 @@ COMMANDS: dict[str, Command] = {
         "bench_cmd", "run the thesis' experiments (§7.2-7.4, §8.5) as resumable campaigns into SQLite"
     ),
     "figures": Command(
-        "figures_cmd", "draw the figures of Ch. 7 and §8.5 and an HTML report from a results database"
+        "figures_cmd", "draw the figures of Ch. 7, §8.5 and Ch. 9 and an HTML report from a results database"
     ),
     "generate": Command(
         "generate_cmd", "write a seeded problem and its plan for a shipped domain (App. B generators)"

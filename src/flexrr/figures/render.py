@@ -107,7 +107,8 @@ def render(db: str | Path, out_dir: str | Path, *, smoke: bool = False) -> Resul
     files, skipped = files + chapter_9[0], skipped + chapter_9[1]
     orderings = ordering_checks(metrics, backends, sizes=sizes)
     index = out / INDEX
-    _write(lambda: _write_text(index, index_html(str(db), data, rendered, orderings, table_png)))
+    images = [path.name for path in chapter_9[0]]
+    _write(lambda: _write_text(index, index_html(str(db), data, rendered, orderings, table_png, images)))
     files.append(index)
     return Result(tuple(files), tuple(skipped), {c: d.smoke for c, d in data.items()})
 

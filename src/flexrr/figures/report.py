@@ -422,9 +422,10 @@ def summary_table_html(figures: Sequence[Rendered], orderings: Sequence[Ordering
         head = f"<td rowspan='{len(rows)}'><a href='#{_a(anchor)}'>{_e(where)}</a><br><small>{_e(caption)}</small></td>"
         body.append(f"<tr>{head}{rows[0]}</tr>" + "".join(f"<tr>{r}</tr>" for r in rows[1:]))
     body.append(
-        "<tr><td>Ch. 9 (ActS)</td><td colspan='5'><small>not drawn on this page (its campaign is <code>flexrr "
-        "bench acts</code>); a run under ActS gets the shape of Fig. 9.7 in its run report (<code>flexrr "
-        "report</code>)</small></td></tr>"
+        "<tr><td><a href='#ch9'>Figs. 9.7, 9.8</a><br><small>ActS (§9.5.1, §9.6)</small></td><td colspan='5'>"
+        "<small>the thesis states its claims in words only: they are printed beside our values in the figures "
+        "below (Fig. 9.8 needs the campaign <code>flexrr bench acts</code>); a run under ActS gets the "
+        "shape of Fig. 9.7 in its run report (<code>flexrr report</code>)</small></td></tr>"
     )
     return (
         "<h2 id='summary'>Every figure and table, ours beside the thesis'</h2>"
@@ -432,6 +433,22 @@ def summary_table_html(figures: Sequence[Rendered], orderings: Sequence[Ordering
         "is given.</small></p><table class='summary'><tr><th>figure</th><th>what the thesis states</th>"
         "<th>thesis</th><th>flexrr</th><th>n</th><th>verdict</th></tr>" + "".join(body) + "</table>"
     )
+
+
+def chapter_9_html(images: Sequence[str]) -> str:
+    """The ActS section: Fig. 9.7 (simulated here) and, when the acts campaign ran, Fig. 9.8."""
+    shown = "".join(
+        f"<p><img src='{_a(name)}' alt='{_e(name)}' style='max-width:100%'></p>" for name in images
+    )
+    missing = (
+        ""
+        if any("9-8" in n for n in images)
+        else (
+            "<p>Fig. 9.8 is not drawn: the database holds no <code>acts</code> campaign (<code>flexrr bench "
+            "acts</code>).</p>"
+        )
+    )
+    return f"<h2 id='ch9'>Ch. 9 — ActS: Figs. 9.7 and 9.8</h2>{shown}{missing}"
 
 
 def _summary_row(campaign: str, data: CampaignData | None) -> str:
@@ -449,8 +466,9 @@ def index_html(
     figures: Sequence[Rendered],
     orderings: Sequence[OrderingCheck],
     table_png: str | None,
+    chapter_9: Sequence[str] = (),
 ) -> str:
-    """The whole report page."""
+    """The whole report page; ``chapter_9`` names the Ch. 9 images drawn beside it (Figs. 9.7, 9.8)."""
     reversed_ = [c for c in orderings if c.verdict is Verdict.REVERSED]
     few = sum(c.verdict is Verdict.FEW for c in orderings)
     summary_rows = "".join(_summary_row(c, data.get(c)) for c in CAMPAIGNS)
@@ -477,10 +495,10 @@ def index_html(
         summary_rows += _summary_row(TIGHT, data[TIGHT])
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
-<title>flexrr: Chapters 7 and 8 of the thesis, reproduced</title>
+<title>flexrr: Chapters 7 to 9 of the thesis, reproduced</title>
 <style>{STYLE}</style></head><body>
-<h1>flexrr: Chapters 7 and 8 of the thesis, reproduced</h1>
-<p>Each figure and table of Ch. 7 and §8.5, drawn from <code>{_e(Path(db).name)}</code> by <code>flexrr figures</code>,
+<h1>flexrr: Chapters 7 to 9 of the thesis, reproduced</h1>
+<p>Each figure and table of Ch. 7, §8.5 and Ch. 9, drawn from <code>{_e(Path(db).name)}</code> by <code>flexrr figures</code>,
 beside the values the thesis' text states ({_e(THESIS)}). Where the text gives only a plot, the figure says so;
 nothing is read off the thesis' plots.</p>
 <table><tr><th>campaign</th><th>run</th><th>rows</th><th>state</th></tr>{summary_rows}</table>
@@ -490,5 +508,6 @@ nothing is read off the thesis' plots.</p>
 "too few cases to judge" and gives n. {few} check(s) have too few cases here.</small></p>
 {disagreements}
 {sections}
+{chapter_9_html(chapter_9)}
 </body></html>
 """
