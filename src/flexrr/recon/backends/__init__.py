@@ -55,7 +55,7 @@ def _milp() -> Backend:
 def _portfolio() -> Backend:
     from flexrr.recon.backends.portfolio import PortfolioBackend
 
-    return PortfolioBackend()
+    return PortfolioBackend(backend)
 
 
 #: Every backend by name, as a factory ("portfolio" runs several in parallel).

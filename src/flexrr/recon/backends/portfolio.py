@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Callable
 from dataclasses import replace
 from queue import Empty
 from typing import Any
@@ -24,7 +25,8 @@ class PortfolioBackend:
     name = "portfolio"
     bounds_changes = False
 
-    def __init__(self, names: tuple[str, ...] = PORTFOLIO) -> None:
+    def __init__(self, make: Callable[[str], Any], names: tuple[str, ...] = PORTFOLIO) -> None:
+        self.make = make  # the registry's factory by name (flexrr.recon.backends.backend)
         self.names = names
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
@@ -36,7 +38,7 @@ class PortfolioBackend:
         # the workers stop a little early, so that their answers are in before the portfolio's budget ends
         inner = replace(request, deadline=deadline.within(0.95 * deadline.left() - 0.02))
         for name in self.names:
-            proc = ctx.Process(target=_worker, args=(name, instance, inner, queue), daemon=True)
+            proc = ctx.Process(target=_worker, args=(self.make, name, instance, inner, queue), daemon=True)
             proc.start()
             procs.append(proc)
         best: BackendAnswer | None = None
@@ -76,11 +78,11 @@ def _preload(names: tuple[str, ...]) -> None:
         import numpy  # noqa: F401
 
 
-def _worker(name: str, instance: DmapInstance, request: Request, queue: Any) -> None:
-    from flexrr.recon.backends import backend
-
+def _worker(
+    make: Callable[[str], Any], name: str, instance: DmapInstance, request: Request, queue: Any
+) -> None:
     try:
-        answer = backend(name).solve(instance, request)
+        answer = make(name).solve(instance, request)
     except Exception as exc:  # a backend's failure must not hang the portfolio
         answer = BackendAnswer(Answer.UNSUPPORTED, detail=f"{type(exc).__name__}: {exc}")
     queue.put(replace(answer, solver=name))
