@@ -10,7 +10,6 @@ the domain and problem like a state file's.
 from __future__ import annotations
 
 import json
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +17,7 @@ from pathlib import Path
 from flexrr.errors import InputError
 from flexrr.lang import model as m
 from flexrr.lang.parse import read_text
-from flexrr.task.stateio import Observation, _check_term, normalise_term
+from flexrr.task.stateio import Observation, _check_term, finite_number, normalise_term
 
 _KEYS = {"after_step", "set", "change", "add", "delete"}
 
@@ -51,17 +50,6 @@ class _NotFinite(ValueError):
 def _refuse_constant(token: str) -> float:
     """``NaN``, ``Infinity`` and ``-Infinity`` are not JSON numbers: refused, as a state file refuses them."""
     raise _NotFinite(token)
-
-
-def _finite(value: object) -> float | None:
-    """``value`` as a finite float; None for a non-number, a boolean or a number past the floats."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None
-    try:
-        number = float(value)
-    except OverflowError:
-        return None
-    return number if math.isfinite(number) else None
 
 
 def _locate(text: str, needle: str) -> tuple[int, int]:
@@ -127,7 +115,7 @@ def parse_events(text: str, path: str, domain: m.Domain, problem: m.Problem) -> 
                 )
             out = []
             for name, value in raw.items():
-                number = _finite(value)
+                number = finite_number(value)
                 if number is None:
                     raise InputError(
                         path, *_locate(text, json.dumps(name)), f"value of {name} must be a finite number"

@@ -84,8 +84,8 @@ def _too_deep(text: str, limit: int = 500) -> int:
     return 0
 
 
-def _finite(value: Any) -> float | None:
-    """``value`` as a finite float, or None when it is not a number or out of range."""
+def finite_number(value: object) -> float | None:
+    """``value`` as a finite float, or None when it is not a number (a boolean is not) or out of range."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return None
     try:
@@ -244,7 +244,7 @@ def parse_observation(text: str, path: str, domain: m.Domain, problem: m.Problem
             if value is None:
                 fluents[term] = None
                 continue
-            number = _finite(value)
+            number = finite_number(value)
             if number is None:
                 big = isinstance(value, int) and not isinstance(value, bool)
                 shown = "a number out of range" if big else _shorten(json.dumps(value))
