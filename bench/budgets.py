@@ -4,8 +4,9 @@ For every case and budget T ∈ {0.2, 1, 3} s (``--budgets``):
 
 * ``flexrr plan CASE --timeout T`` and ``flexrr reconfigure CASE PLAN --timeout T --backend B`` for
   every backend, each a fresh process: the wall time must be at most ``1.1 T + start-up``, where
-  start-up is the wall time of ``flexrr --version`` (``flexrr --help`` where ``--version`` does
-  not exist yet) run just before it. Each row runs ``--repeats`` (default 3) such pairs and the
+  start-up is the wall time of the same command's ``--help`` (``flexrr plan --help``, ``flexrr
+  reconfigure --help``: the interpreter, the command's modules, its parser) run just before it —
+  ``flexrr --version`` answers before any command module is imported, and is printed for reference. Each row runs ``--repeats`` (default 3) such pairs and the
   pair with the least ``wall − start-up`` counts: on a shared machine start-up alone varies by
   a second from one run to the next, and adjacent runs see the same load;
 * the library calls :func:`flexrr.plan.planner.plan` and :func:`flexrr.recon.reconfigure.reconfigure`
@@ -129,10 +130,13 @@ def cli_rows(
         commands += [(f"reconfigure {b}", [*base, "--backend", b]) for b in BACKENDS]
     rows = []
     for what, argv in commands:
+        # the command's own start-up: the interpreter, the command's modules and its parser (``--help``);
+        # ``flexrr --version`` answers before any of them is imported, so it no longer measures that
+        own_probe = [*flexrr, argv[len(flexrr)], "--help"]
         for t in budgets:
             pairs = []
             for _ in range(repeats):  # each run right after a start-up probe, under the same load
-                startup = wall_of(probe)[0]
+                startup = wall_of(own_probe)[0]
                 startups.append(startup)
                 wall, answer = wall_of([*argv, "--timeout", f"{t:g}"])
                 pairs.append((wall - startup, wall, startup, answer))
