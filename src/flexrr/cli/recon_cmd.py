@@ -15,7 +15,7 @@ from flexrr.cli.common import add_task_arguments, need_backend
 from flexrr.deadline import Deadline, OutOfTime, alarm, seconds
 from flexrr.errors import UsageError
 from flexrr.lang.expression import parse_expression
-from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND, preload
+from flexrr.recon.backends import BACKEND_NAMES, DEFAULT_BACKEND
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer, ReconResult
 from flexrr.task.ground import compile_expression
@@ -83,7 +83,6 @@ def add_parser(sub: Any) -> None:
 
 def cmd_reconfigure(args: argparse.Namespace) -> int:
     need_backend(args.backend)
-    preload(args.backend)  # the solvers' import (z3, HiGHS) is start-up, as for a library caller
     deadline = Deadline.after(args.timeout)  # the budget covers the whole command from here
     if args.step != 0 and args.state is None:
         raise UsageError(

@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol
 
-from flexrr.recon.backends.solvers import preload as preload
 from flexrr.recon.dmap import DmapInstance
 from flexrr.recon.result import BackendAnswer, Request
 

@@ -8,7 +8,6 @@ from dataclasses import replace
 from queue import Empty
 from typing import Any
 
-from flexrr.recon.backends.solvers import preload
 from flexrr.recon.dmap import DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 
@@ -32,8 +31,7 @@ class PortfolioBackend:
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
         deadline = request.deadline
-        for name in self.names:  # imported before forking, so that no worker pays for it
-            preload(name)
+        _preload(self.names)
         ctx = mp.get_context("fork")
         queue: Any = ctx.Queue()
         procs = []
@@ -70,6 +68,14 @@ class PortfolioBackend:
         return BackendAnswer(
             Answer.TIMEOUT, detail="no backend answered within the budget", solver="portfolio"
         )
+
+
+def _preload(names: tuple[str, ...]) -> None:
+    if "smt" in names:
+        import z3  # noqa: F401
+    if "milp" in names:
+        import highspy  # noqa: F401
+        import numpy  # noqa: F401
 
 
 def _worker(
