@@ -16,19 +16,14 @@ from pathlib import Path
 
 import pytest
 
+from campaign_jobs import sleep_jobs
 from flexrr.cli.main import main
 from flexrr.experiment.campaign import run_campaign
-from flexrr.experiment.cases import Job, Selection
+from flexrr.experiment.cases import Selection
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _sleep_jobs(n: int, seconds: float) -> list[Job]:
-    return [
-        Job("test", False, f"c{i}", "sleep", "none", "", 60.0, params={"seconds": seconds}) for i in range(n)
-    ]
 
 
 def _run(argv: list[str]) -> tuple[int, str, str]:
@@ -45,7 +40,7 @@ def _digest(path: Path) -> str:
 def _truncated(tmp_path: Path) -> Path:
     good = tmp_path / "good.sqlite"
     with Store(good) as store:
-        run_campaign("test", Selection(), store, LocalRunner(1), "test", None, _sleep_jobs(3, 0.0))
+        run_campaign("test", Selection(), store, LocalRunner(1), "test", None, sleep_jobs(3, 0.0))
         store.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
     data = good.read_bytes()
     bad = tmp_path / "truncated.sqlite"
@@ -99,22 +94,8 @@ def test_an_empty_file_is_a_new_database(tmp_path: Path) -> None:
     db = tmp_path / "empty.sqlite"
     db.touch()
     with Store(db) as store:
-        run_campaign("test", Selection(), store, LocalRunner(1), "test", None, _sleep_jobs(1, 0.0))
+        run_campaign("test", Selection(), store, LocalRunner(1), "test", None, sleep_jobs(1, 0.0))
         assert len(store.runs("test")) == 1
-
-
-def test_a_no_op_rerun_keeps_the_recorded_wall_time(tmp_path: Path) -> None:
-    db = tmp_path / "wall.sqlite"
-    jobs = _sleep_jobs(2, 0.3)
-    with Store(db) as store:
-        first = run_campaign("test", Selection(), store, LocalRunner(1), "test", None, jobs)
-        recorded = store.campaign_row("test", False)
-        assert first.complete and recorded is not None and recorded["wall_s"] >= 0.6
-        again = run_campaign("test", Selection(), store, LocalRunner(1), "test", None, jobs)
-        assert again.ran == 0 and again.complete
-        after = store.campaign_row("test", False)
-        assert after is not None and after["wall_s"] == recorded["wall_s"]
-        assert after["finished_at"] is not None
 
 
 _SHARE = textwrap.dedent(

@@ -19,11 +19,12 @@ from typing import Any
 
 import pytest
 
+from campaign_jobs import sleep_jobs
 from conftest import run_cli
 from flexrr.cli.main import main
 from flexrr.errors import UsageError
 from flexrr.experiment.campaign import run_campaign, summarize
-from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, competence_cases, jobs_for
+from flexrr.experiment.cases import CAMPAIGNS, Selection, competence_cases, jobs_for
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import RUN_COLUMNS, Store
 
@@ -44,20 +45,6 @@ def bench(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, dict[str
 def rows(db: Path, campaign: str | None = None) -> list[dict[str, Any]]:
     with Store(db) as store:
         return store.runs(campaign)
-
-
-def sleep_jobs(
-    n: int,
-    seconds: float,
-    limit_s: float = 60.0,
-    prefix: str = "c",
-    campaign: str = "test",
-    smoke: bool = False,
-) -> list[Job]:
-    return [
-        Job(campaign, smoke, f"{prefix}{i}", "sleep", "none", "", limit_s, params={"seconds": seconds})
-        for i in range(n)
-    ]
 
 
 # ---------------------------------------------------------------------------------------- smoke runs
@@ -410,6 +397,7 @@ def test_a_rerun_with_nothing_to_do_keeps_the_recorded_times(tmp_path: Path) -> 
         again = run_campaign("test", Selection(), store, LocalRunner(1), "test again", None, jobs)
         after = store.campaign_row("test", False)
     assert again.complete and again.ran == 0 and after == recorded  # the wall time is not reset to ~0
+    assert recorded["finished_at"] is not None
 
 
 def test_the_tight_suite_keeps_the_generators_bounds_under_its_own_campaign() -> None:
