@@ -7,8 +7,12 @@ the few wall-clock checks leave seconds of room.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
+from importlib.machinery import ModuleSpec
+from importlib.util import spec_from_loader
+from types import ModuleType
 from typing import Any
 
 import pytest
@@ -16,11 +20,15 @@ import pytest
 from conftest import run_cli, run_json
 from flexrr.deadline import Deadline, OutOfTime, alarm, budget
 from flexrr.errors import UsageError
+from flexrr.loading import load
 from flexrr.plan.planner import PlanStatus, plan
 from flexrr.plan.relaxed import RelaxedTask
-from flexrr.recon.backends import BACKEND_NAMES
+from flexrr.recon.backends import BACKEND_NAMES, BACKENDS, solvers
+from flexrr.recon.dmap import Dmap, DmapInstance
 from flexrr.recon.reconfigure import reconfigure
-from flexrr.recon.result import Answer
+from flexrr.recon.result import Answer, Request
+from flexrr.supervise.environment import SimulatedEnvironment
+from flexrr.supervise.loop import Config, Supervisor
 from flexrr.task.ground import ground
 from recon_cases import generated_case
 
@@ -224,3 +232,132 @@ def test_the_alarm_stops_what_cannot_check_the_clock() -> None:
     with alarm(Deadline.after(0.5)):
         pass
     time.sleep(0.7)  # the alarm was disarmed on leaving: nothing rings
+
+
+# ---------------------------------------------------------------- solver imports: inside the budget, when it pays
+
+
+class SlowImport:
+    """A meta path finder that makes importing ``name`` take ``seconds`` (then gives the real module).
+
+    Installed by :func:`slow_import` with the module taken out of ``sys.modules``,
+    so that the next import of it is a first import again; ``imports`` counts them.
+    """
+
+    def __init__(self, name: str, module: ModuleType, seconds: float) -> None:
+        self.name, self.module, self.seconds = name, module, seconds
+        self.imports = 0
+
+    def find_spec(self, fullname: str, path: object = None, target: object = None) -> ModuleSpec | None:
+        return spec_from_loader(fullname, self) if fullname == self.name else None
+
+    def create_module(self, spec: ModuleSpec) -> ModuleType:
+        self.imports += 1
+        time.sleep(self.seconds)  # what no clock check can interrupt (as a C extension's start-up)
+        return self.module
+
+    def exec_module(self, module: ModuleType) -> None:
+        pass
+
+
+def slow_import(monkeypatch: pytest.MonkeyPatch, name: str, seconds: float) -> SlowImport:
+    module = pytest.importorskip(name)
+    finder = SlowImport(name, module, seconds)
+    monkeypatch.setattr(module, "__spec__", module.__spec__)  # the import replaces it: restored after
+    monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setattr(sys, "meta_path", [finder, *sys.meta_path])
+    return finder
+
+
+@pytest.fixture(scope="module")
+def zeno_instance() -> DmapInstance:
+    """The DMAP of the shipped ZenoTravel plan of Fig. 6.7 from the state of Fig. 6.8 before step 3: small."""
+    loaded = load("zenotravel", "fig6-7", "fig6-7", "fig6-8")
+    assert loaded.plan is not None and loaded.state is not None
+    instance = Dmap(loaded.task, loaded.plan).at(3, loaded.state)
+    assert instance.infeasible is None and not instance.reads_undefined()  # the backend gets to its solver
+    return instance
+
+
+def test_reconfigure_imports_its_solver_inside_the_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The command checks that z3 is installed, but imports it only inside its clock.
+
+    Before, ``flexrr reconfigure --backend smt`` imported z3 before its clock
+    started (outside the budget and outside the start-up a user sees with
+    ``--help``); here the import takes 3 s and the budget is 0.4 s: the
+    answer is ``timeout`` at the budget (the pre-check lets the import start,
+    the command's alarm stops it), not after the import.
+    """
+    slow = slow_import(monkeypatch, "z3", 3.0)
+    t0 = time.perf_counter()
+    args = ("reconfigure", "zenotravel", "fig6-7", "fig6-7", "--state", "fig6-8", "--step", "3")
+    code, doc = run_json(*args, "--timeout", "0.4", "--backend", "smt")
+    assert time.perf_counter() - t0 < 2.0  # the 3 s import did not run to its end
+    assert code == 1 and doc["answer"] == "timeout", doc
+    assert slow.imports <= 1
+
+
+@pytest.mark.parametrize(("backend", "module"), [("smt", "z3"), ("milp", "highspy")])
+def test_a_solver_is_not_imported_when_the_time_left_cannot_pay_for_it(
+    zeno_instance: DmapInstance, monkeypatch: pytest.MonkeyPatch, backend: str, module: str
+) -> None:
+    slow = slow_import(monkeypatch, module, 3.0)
+    left = 0.5 * solvers.IMPORT_COST_S[module]
+    t0 = time.perf_counter()
+    answer = BACKENDS[backend]().solve(zeno_instance, Request(deadline=Deadline.after(left)))
+    assert time.perf_counter() - t0 < 2.0
+    assert answer.status is Answer.TIMEOUT and "too little time left to load" in answer.detail
+    assert slow.imports == 0 and module not in sys.modules
+
+
+@pytest.mark.parametrize(("backend", "module"), [("smt", "z3"), ("milp", "highspy")])
+def test_with_time_enough_the_solver_is_imported_and_runs(
+    zeno_instance: DmapInstance, monkeypatch: pytest.MonkeyPatch, backend: str, module: str
+) -> None:
+    slow = slow_import(monkeypatch, module, 0.05)
+    answer = BACKENDS[backend]().solve(zeno_instance, Request(deadline=Deadline.after(30.0)))
+    assert slow.imports == 1 and sys.modules[module] is slow.module
+    assert answer.status in (Answer.RECONFIGURED, Answer.INFEASIBLE), answer  # a definitive answer
+
+
+def test_the_pre_check_reads_the_deadline_s_clock() -> None:
+    d = Deadline(10.0, Ticks(1.0))  # every reading advances 1 s
+    d.require(8.0)  # read at 1: 9 s left
+    with pytest.raises(OutOfTime):
+        d.require(8.5)  # read at 2: 8 s left
+    assert solvers.import_cost(("flexrr",)) == 0.0  # imported: free
+    assert (
+        solvers.import_cost(("z3", "numpy")) <= solvers.IMPORT_COST_S["z3"] + solvers.IMPORT_COST_S["numpy"]
+    )
+
+
+def test_the_portfolio_starts_no_import_it_cannot_pay_for(
+    zeno_instance: DmapInstance, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With less time left than z3's import, the portfolio imports it neither before nor after forking."""
+    slow = slow_import(monkeypatch, "z3", 3.0)
+    t0 = time.perf_counter()
+    answer = BACKENDS["portfolio"]().solve(zeno_instance, Request(deadline=Deadline.after(0.05)))
+    assert (
+        time.perf_counter() - t0 < 2.0
+    )  # the workers (each forked with the slow finder) did not wait either
+    assert slow.imports == 0 and "z3" not in sys.modules
+    assert answer.solver in ("portfolio", "search", "milp", "smt")
+
+
+def test_a_supervisor_under_a_tight_budget_imports_its_solver_at_its_start(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    slow = slow_import(monkeypatch, "z3", 0.01)
+    solvers.preload_for("smt", 30.0)  # a repair of 30 s pays for the import itself
+    assert slow.imports == 0
+    solvers.preload_for("smt", 0.5)  # one of 0.5 s would lose a fifth of it to the import, or be refused
+    assert slow.imports == 1
+    loaded = load("zenotravel", "fig6-7", "fig6-7")
+    assert loaded.plan is not None
+    env = SimulatedEnvironment(loaded.task)
+    monkeypatch.delitem(sys.modules, "z3")
+    Supervisor(loaded.task, loaded.plan, env, Config(recon_budget_s=30.0, backend="smt"))
+    assert slow.imports == 1  # its smallest repair budget (a proactive one, 3 s) pays for it
+    Supervisor(loaded.task, loaded.plan, env, Config(recon_budget_s=1.0, backend="smt"))
+    assert slow.imports == 2 and "z3" in sys.modules

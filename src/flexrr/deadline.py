@@ -88,6 +88,16 @@ class Deadline:
         if self.clock() >= self.at:
             raise OutOfTime
 
+    def require(self, seconds: float) -> None:
+        """Raise :class:`OutOfTime` unless at least ``seconds`` are left.
+
+        Called before a step that cannot check the clock while it runs (a
+        solver's import, say), with what that step costs: so that it never
+        starts just before the deadline and ends after it.
+        """
+        if self.clock() + seconds > self.at:
+            raise OutOfTime
+
     def within(self, seconds: float) -> Deadline:
         """The earlier of this deadline and ``seconds`` from now (a phase's share of the budget)."""
         return Deadline(min(self.at, self.clock() + max(0.0, seconds)), self.clock)

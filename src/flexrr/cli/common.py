@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 from importlib import import_module
+from importlib.util import find_spec
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING
@@ -117,10 +118,20 @@ def write(text: str, output: str | None) -> None:
         raise UsageError(f"cannot write {output}: {exc.strerror}") from None
 
 
+def installed(extra: str, module: str) -> None:
+    """Check that ``module`` of the ``[extra]`` install is there, without importing it, as :func:`need` does."""
+    if find_spec(module) is None:
+        raise MissingExtra(f"this needs the '{extra}' extra: pip install 'flexrr[{extra}]'")
+
+
 def need_backend(backend: str) -> None:
-    """The ReCon backends that run z3 need the ``[smt]`` extra; the default ``auto`` does not."""
+    """The ReCon backends that run z3 need the ``[smt]`` extra; the default ``auto`` does not.
+
+    Only checked, not imported: the backend imports its solver when it first
+    solves, inside the budget (see :mod:`flexrr.recon.backends.solvers`).
+    """
     if backend in ("smt", "portfolio"):
-        need("smt", "z3")
+        installed("smt", "z3")
 
 
 def need_acts() -> None:

@@ -22,6 +22,9 @@ from flexrr.task.ground import compile_expression
 from flexrr.task.plan import Plan, plan_text
 
 EXIT = {Answer.RECONFIGURED: 0, Answer.ALREADY_VALID: 0}
+#: The alarm that stops ReCon rings this fraction of the budget after its deadline (half the 10 % a
+#: budget may be exceeded by, bench/budgets.py).
+GRACE = 0.05
 
 
 def add_parser(sub: Any) -> None:
@@ -125,18 +128,21 @@ def _reconfigure(args: argparse.Namespace, deadline: Deadline) -> tuple[ReconRes
         except ValueError as exc:
             raise UsageError(f"--{direction} {text}: {exc}") from None
     try:
-        result = reconfigure(
-            task,
-            plan,
-            args.step,
-            state,
-            backend=args.backend,
-            timeout_s=deadline,
-            minimal_change=not args.any,
-            objective=objective,
-            most_slack=args.most_slack,
-            reserve=args.reserve,
-        )
+        # the backstop for what cannot check the clock (a solver's import on a loaded machine), a little
+        # after the deadline so that an answer found by then can still be checked and returned
+        with alarm(deadline, grace_s=GRACE * args.timeout):
+            result = reconfigure(
+                task,
+                plan,
+                args.step,
+                state,
+                backend=args.backend,
+                timeout_s=deadline,
+                minimal_change=not args.any,
+                objective=objective,
+                most_slack=args.most_slack,
+                reserve=args.reserve,
+            )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     return result, plan

@@ -20,6 +20,7 @@ from flexrr.errors import UsageError
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
 from flexrr.recon.backends import DEFAULT_BACKEND
+from flexrr.recon.backends.solvers import preload_for
 from flexrr.recon.dmap import Dmap
 from flexrr.recon.reconfigure import reconfigure, reserve_level
 from flexrr.recon.result import Answer, ReconResult
@@ -175,6 +176,8 @@ class Supervisor:
         self.tracked = bounds.tracked_fluents(task)
         if config.kernel_monitoring or config.kernel_replanning:
             self.kernels = _kernel_support()
+        if config.reconfigures:  # under a tight budget, the solvers' import is start-up, not a repair's
+            preload_for(config.backend, config.recon_budget_s * PROACTIVE_SHARE)
 
     # ------------------------------------------------------------ prediction
     def predict(self, state: State, i: int, trace: bool = False) -> Prediction:

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from flexrr.deadline import Deadline, OutOfTime
+from flexrr.recon.backends.solvers import solver_modules
 from flexrr.recon.dmap import STRICT_MARGIN, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 from flexrr.task import expr as x
@@ -90,6 +91,10 @@ class MilpBackend:
             return BackendAnswer(
                 Answer.INFEASIBLE, conflict=(model.infeasible,), detail="interval propagation"
             )
+        try:
+            solver_modules(("numpy", "highspy"), deadline)
+        except OutOfTime:
+            return BackendAnswer(Answer.TIMEOUT, detail="too little time left to load HiGHS")
         return _Solver(instance, request, model, deadline).run()
 
 

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import multiprocessing as mp
 from collections.abc import Callable
+from contextlib import suppress
 from dataclasses import replace
 from queue import Empty
 from typing import Any
 
+from flexrr.deadline import Deadline, OutOfTime
+from flexrr.recon.backends.solvers import SOLVER_MODULES, solver_modules
 from flexrr.recon.dmap import DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 
@@ -31,12 +34,16 @@ class PortfolioBackend:
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
         deadline = request.deadline
-        _preload(self.names)
+        _preload(self.make, self.names, deadline)
+        # the workers stop a little early, so that their answers are in before the portfolio's budget ends
+        inner = replace(request, deadline=deadline.within(0.95 * deadline.left() - 0.02))
+        if inner.deadline.expired():  # not even the time to start them
+            return BackendAnswer(
+                Answer.TIMEOUT, detail="too little time left to start the workers", solver="portfolio"
+            )
         ctx = mp.get_context("fork")
         queue: Any = ctx.Queue()
         procs = []
-        # the workers stop a little early, so that their answers are in before the portfolio's budget ends
-        inner = replace(request, deadline=deadline.within(0.95 * deadline.left() - 0.02))
         for name in self.names:
             proc = ctx.Process(target=_worker, args=(self.make, name, instance, inner, queue), daemon=True)
             proc.start()
@@ -70,12 +77,16 @@ class PortfolioBackend:
         )
 
 
-def _preload(names: tuple[str, ...]) -> None:
-    if "smt" in names:
-        import z3  # noqa: F401
-    if "milp" in names:
-        import highspy  # noqa: F401
-        import numpy  # noqa: F401
+def _preload(make: Callable[[str], Any], names: tuple[str, ...], deadline: Deadline) -> None:
+    """Build the backends and import their solvers before forking, so that no worker pays for it alone.
+
+    Only the solvers the time left pays for: a worker whose solver is not
+    loaded then finds too little time to load it too, and answers ``timeout``.
+    """
+    for name in names:
+        make(name)
+        with suppress(OutOfTime):
+            solver_modules(SOLVER_MODULES.get(name, ()), deadline)
 
 
 def _worker(

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from flexrr.deadline import Deadline, OutOfTime
+from flexrr.recon.backends.solvers import solver_modules
 from flexrr.recon.dmap import STRICT_MARGIN, Condition, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 from flexrr.task import expr as x
@@ -75,8 +76,6 @@ class SmtBackend:
     bounds_changes = False
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
-        import z3
-
         if instance.infeasible is not None:
             return BackendAnswer(
                 Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
@@ -85,6 +84,10 @@ class SmtBackend:
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
             )
+        try:
+            (z3,) = solver_modules(("z3",), request.deadline)
+        except OutOfTime:
+            return BackendAnswer(Answer.TIMEOUT, detail="too little time left to load z3")
         try:
             if request.objective is None:
                 return self._fewest(z3, instance, request)
