@@ -25,6 +25,11 @@ Prints one table row per (case, command, T) with PASS/FAIL; exit 1 when a row fa
 
     python bench/budgets.py                      # every row, ~4 min on two loaded cores
     python bench/budgets.py --budgets 0.2 --cases rover-n40
+    python bench/budgets.py --budgets 0.2 --no-library --backends smt portfolio milp
+    python bench/budgets.py --imports --repeats 10   # what importing z3, numpy, highspy costs here
+
+``--imports`` checks the import costs :mod:`flexrr.recon.backends.solvers` assumes: a backend
+imports its solver inside the budget only when the time left pays for it.
 """
 
 from __future__ import annotations
@@ -121,13 +126,18 @@ def startup_probe(flexrr: list[str]) -> list[str]:
 
 
 def cli_rows(
-    case: Case, budgets: tuple[float, ...], probe: list[str], startups: list[float], repeats: int
+    case: Case,
+    budgets: tuple[float, ...],
+    probe: list[str],
+    startups: list[float],
+    repeats: int,
+    backends: tuple[str, ...] = BACKENDS,
 ) -> list[Row]:
     flexrr = probe[:-1]
     commands = [("plan", [*flexrr, "plan", case.domain, case.problem, "--quiet", "--json"])]
     if case.plan is not None:
         base = [*flexrr, "reconfigure", case.domain, case.problem, case.plan, "--json"]
-        commands += [(f"reconfigure {b}", [*base, "--backend", b]) for b in BACKENDS]
+        commands += [(f"reconfigure {b}", [*base, "--backend", b]) for b in backends]
     rows = []
     for what, argv in commands:
         # the command's own start-up: the interpreter, the command's modules and its parser (``--help``);
@@ -145,7 +155,7 @@ def cli_rows(
     return rows
 
 
-def library_rows(case: Case, budgets: tuple[float, ...]) -> list[Row]:
+def library_rows(case: Case, budgets: tuple[float, ...], backends: tuple[str, ...] = BACKENDS) -> list[Row]:
     import highspy  # noqa: F401  (the solvers' imports are the library's start-up, paid once per process)
     import z3  # noqa: F401
 
@@ -165,7 +175,7 @@ def library_rows(case: Case, budgets: tuple[float, ...]) -> list[Row]:
         rows.append(Row(case.name, "lib plan()", t, wall, FACTOR * t + LIBRARY_SLACK_S, result.status.value))
     if loaded.plan is None or case.plan is None:
         return rows
-    for backend in BACKENDS:
+    for backend in backends:
         for t in budgets:
             gc.collect()
             t0 = time.perf_counter()
@@ -174,6 +184,38 @@ def library_rows(case: Case, budgets: tuple[float, ...]) -> list[Row]:
             bound = FACTOR * t + LIBRARY_SLACK_S
             rows.append(Row(case.name, f"lib reconfigure() {backend}", t, wall, bound, answer.status.value))
     return rows
+
+
+IMPORT_PROBE = """
+import sys, time
+import flexrr.cli.recon_cmd  # what a reconfigure command has imported when its backend first solves
+took = []
+for name in sys.argv[1:]:
+    t0 = time.perf_counter()
+    __import__(name)
+    took.append(time.perf_counter() - t0)
+print(" ".join(f"{t:.4f}" for t in took))
+"""
+
+
+def import_costs(repeats: int) -> int:
+    """Print what importing each solver module costs in a fresh process, beside ``IMPORT_COST_S``."""
+    from flexrr.recon.backends.solvers import IMPORT_COST_S
+
+    names = list(IMPORT_COST_S)  # in import order: numpy before highspy, as the MILP backend imports them
+    runs = []
+    for _ in range(repeats):
+        done = subprocess.run([sys.executable, "-c", IMPORT_PROBE, *names], capture_output=True, text=True)
+        runs.append([float(v) for v in done.stdout.split()])
+    print("| module | min (s) | median (s) | max (s) | IMPORT_COST_S (s) |")
+    print("|---|---|---|---|---|")
+    for k, name in enumerate(names):
+        took = [run[k] for run in runs]
+        print(
+            f"| {name} | {min(took):.3f} | {statistics.median(took):.3f} | {max(took):.3f} | "
+            f"{IMPORT_COST_S[name]:.3f} |"
+        )
+    return 0
 
 
 def main() -> int:
@@ -185,7 +227,18 @@ def main() -> int:
     ap.add_argument("--no-cli", action="store_true", help="only the library calls")
     ap.add_argument("--no-library", action="store_true", help="only the command line")
     ap.add_argument("--repeats", type=int, default=3, help="probe + command pairs per command line row")
+    ap.add_argument(
+        "--backends", nargs="+", choices=BACKENDS, help="only these ReCon backends (default: every one)"
+    )
+    ap.add_argument(
+        "--imports",
+        action="store_true",
+        help="only measure what importing each solver module costs (--repeats fresh processes)",
+    )
     args = ap.parse_args()
+    if args.imports:
+        return import_costs(args.repeats)
+    backends = tuple(args.backends or BACKENDS)
     budgets = tuple(args.budgets)
     flexrr = flexrr_command()
     probe = startup_probe(flexrr)
@@ -194,9 +247,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="flexrr-budgets-") as tmp:
         for case in cases(Path(tmp), set(args.cases) if args.cases else None):
             if not args.no_cli:
-                rows += cli_rows(case, budgets, probe, startups, args.repeats)
+                rows += cli_rows(case, budgets, probe, startups, args.repeats, backends)
             if not args.no_library:
-                rows += library_rows(case, budgets)
+                rows += library_rows(case, budgets, backends)
     startup = statistics.median(startups)
     print(
         f"start-up (flexrr {probe[-1]}): median {startup:.3f} s of {len(startups)}, "

@@ -18,7 +18,7 @@ from typing import Any
 import pytest
 
 from conftest import run_cli, run_json
-from flexrr.deadline import Deadline, OutOfTime, alarm, budget
+from flexrr.deadline import Deadline, OutOfTime, alarm, budget, held_alarm
 from flexrr.errors import UsageError
 from flexrr.loading import load
 from flexrr.plan.planner import PlanStatus, plan
@@ -361,3 +361,66 @@ def test_a_supervisor_under_a_tight_budget_imports_its_solver_at_its_start(
     assert slow.imports == 1  # its smallest repair budget (a proactive one, 3 s) pays for it
     Supervisor(loaded.task, loaded.plan, env, Config(recon_budget_s=1.0, backend="smt"))
     assert slow.imports == 2 and "z3" in sys.modules
+
+
+def test_the_portfolio_starts_no_more_workers_than_the_time_left_pays_for(
+    zeno_instance: DmapInstance, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Starting a worker takes 1 s here (a fork of a large process on a loaded machine): one is started."""
+    import multiprocessing.process
+
+    from flexrr.recon.backends import portfolio
+
+    costs = vars(portfolio).get("_COSTS")
+    for name in ("start", "stop") if costs is not None else ():  # measured anew here: restored after
+        monkeypatch.setattr(costs, name, getattr(costs, name))
+    original = multiprocessing.process.BaseProcess.start
+    started: list[str] = []
+
+    def slow_start(self: Any) -> None:
+        time.sleep(1.0)
+        started.append(self.name)
+        original(self)
+
+    monkeypatch.setattr(multiprocessing.process.BaseProcess, "start", slow_start)
+    t0 = time.perf_counter()
+    answer = BACKENDS["portfolio"]().solve(zeno_instance, Request(deadline=Deadline.after(1.5)))
+    assert time.perf_counter() - t0 < 2.5  # not the 3 s of three starts
+    assert len(started) == 1
+    assert answer.status in (Answer.RECONFIGURED, Answer.TIMEOUT), answer
+
+
+def test_an_alarm_held_back_rings_when_the_step_ends() -> None:
+    """Lark, stopped while it loads its cached tables, builds them again (~1 s): it is not stopped."""
+    done = []
+    t0 = time.perf_counter()
+    with pytest.raises(OutOfTime), alarm(Deadline.after(0.1)):
+        with held_alarm():
+            time.sleep(0.4)
+            done.append(time.perf_counter() - t0)
+        done.append(-1.0)  # never reached: the held alarm rings as the step ends
+    assert len(done) == 1 and done[0] >= 0.4
+    assert time.perf_counter() - t0 < 3.0
+
+
+def test_the_parser_is_never_stopped_half_loaded(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A fake Lark that, like Lark, rebuilds its tables (3 s) when its cached load is interrupted."""
+    from flexrr.lang import parse
+
+    class RebuildingLark:
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            try:
+                time.sleep(0.4)  # loading the cached tables
+            except OutOfTime:
+                time.sleep(3.0)  # Lark catches every exception there and builds from the grammar
+
+    parse._parser.cache_clear()
+    try:
+        with monkeypatch.context() as patch:
+            patch.setattr(parse, "Lark", RebuildingLark)
+            t0 = time.perf_counter()
+            with pytest.raises(OutOfTime), alarm(Deadline.after(0.1)):
+                parse._parser()
+            assert time.perf_counter() - t0 < 2.0  # rang once the cached tables were in, not inside
+    finally:
+        parse._parser.cache_clear()  # the real parser again for the next test

@@ -154,3 +154,22 @@ def alarm(deadline: Deadline, grace_s: float = 0.0) -> Iterator[None]:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+
+
+@contextmanager
+def held_alarm() -> Iterator[None]:
+    """Hold back :func:`alarm`'s signal while a step runs that an exception would make longer, not shorter.
+
+    A signal that comes meanwhile is delivered as the step ends (its
+    :class:`OutOfTime` raised then). Lark, stopped while it loads its cached
+    parser tables, builds them again from the grammar (~1 s). A no-op off
+    the main thread or where ``pthread_sigmask`` does not exist.
+    """
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)

@@ -28,7 +28,7 @@ from lark.exceptions import (
     VisitError,
 )
 
-from flexrr.deadline import OutOfTime
+from flexrr.deadline import OutOfTime, held_alarm
 from flexrr.errors import InputError
 from flexrr.lang import syntax as s
 
@@ -63,9 +63,10 @@ def _cache_file() -> str | bool:
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
     grammar = resources.files("flexrr.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
-    return Lark(
-        grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=_cache_file()
-    )
+    with held_alarm():  # a budget's alarm must not ring inside: Lark would rebuild its tables (~1 s)
+        return Lark(
+            grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=_cache_file()
+        )
 
 
 def read_text(path: str | Path, kind: str = "PDDL text") -> str:

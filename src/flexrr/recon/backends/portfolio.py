@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing as mp
+import time
 from collections.abc import Callable
 from contextlib import suppress
 from dataclasses import replace
@@ -22,7 +23,11 @@ class PortfolioBackend:
     """Run :data:`PORTFOLIO` in forked processes; the others are stopped once one answers definitively.
 
     The solvers' modules are imported before forking, so that no worker pays
-    for importing z3 or HiGHS on its own. The answer names its ``solver``.
+    for importing z3 or HiGHS on its own (those the time left pays for). A
+    worker is started only while the time left pays for its start and for
+    stopping them all (:class:`_Costs`, measured), and the answers are awaited
+    until what is left only pays for stopping them: the forks and the join are
+    inside the budget. The answer names its ``solver``.
     """
 
     name = "portfolio"
@@ -43,38 +48,75 @@ class PortfolioBackend:
             )
         ctx = mp.get_context("fork")
         queue: Any = ctx.Queue()
-        procs = []
-        for name in self.names:
-            proc = ctx.Process(target=_worker, args=(self.make, name, instance, inner, queue), daemon=True)
-            proc.start()
-            procs.append(proc)
-        best: BackendAnswer | None = None
-        pending = len(procs)
-        wants_optimum = request.minimal_change or request.objective is not None
+        procs: list[Any] = []
         try:
-            while pending and not deadline.expired():
-                try:
-                    answer = queue.get(timeout=max(0.001, deadline.left()))
-                except Empty:
+            for name in self.names:
+                if procs and deadline.left() < _COSTS.start + _COSTS.stop:  # the next start would be late
                     break
-                pending -= 1
-                definitive = answer.status is Answer.INFEASIBLE or (
-                    answer.status is Answer.RECONFIGURED and (answer.optimal or not wants_optimum)
+                proc = ctx.Process(
+                    target=_worker, args=(self.make, name, instance, inner, queue), daemon=True
                 )
-                if definitive:
-                    return answer  # type: ignore[no-any-return]
-                if answer.status is Answer.RECONFIGURED and best is None:
-                    best = answer
+                procs.append(_COSTS.started(proc))
+            # stop waiting when what is left only pays for stopping the workers
+            return _collect(queue, len(procs), deadline.within(deadline.left() - _COSTS.stop), request)
         finally:
-            for proc in procs:
-                if proc.is_alive():
-                    proc.kill()
-                proc.join(timeout=1)
-        if best is not None:
-            return best
-        return BackendAnswer(
-            Answer.TIMEOUT, detail="no backend answered within the budget", solver="portfolio"
+            _COSTS.stopped(procs)
+
+
+class _Costs:
+    """What starting one worker (a fork) and stopping them all cost here: the last measured, in seconds.
+
+    A fork copies the page tables of the whole process (its task, z3, HiGHS):
+    a few ms on an idle machine, 30-60 ms on two loaded cores. The first
+    worker is always started (when there is time for it to run at all), so
+    that every call measures the start again.
+    """
+
+    def __init__(self) -> None:
+        self.start = 0.01
+        self.stop = 0.01
+
+    def started(self, proc: Any) -> Any:
+        t0 = time.perf_counter()
+        proc.start()
+        self.start = time.perf_counter() - t0
+        return proc
+
+    def stopped(self, procs: list[Any]) -> None:
+        """Kill every worker still running, then wait for them all (they die in parallel)."""
+        t0 = time.perf_counter()
+        for proc in procs:
+            if proc.is_alive():
+                proc.kill()
+        for proc in procs:
+            proc.join(timeout=1)
+        if procs:
+            self.stop = time.perf_counter() - t0
+
+
+_COSTS = _Costs()
+
+
+def _collect(queue: Any, pending: int, until: Deadline, request: Request) -> BackendAnswer:
+    """The first definitive answer of ``pending`` workers by ``until``, else the first reconfiguration."""
+    best: BackendAnswer | None = None
+    wants_optimum = request.minimal_change or request.objective is not None
+    while pending and not until.expired():
+        try:
+            answer: BackendAnswer = queue.get(timeout=max(0.001, until.left()))
+        except Empty:
+            break
+        pending -= 1
+        definitive = answer.status is Answer.INFEASIBLE or (
+            answer.status is Answer.RECONFIGURED and (answer.optimal or not wants_optimum)
         )
+        if definitive:
+            return answer
+        if answer.status is Answer.RECONFIGURED and best is None:
+            best = answer
+    if best is not None:
+        return best
+    return BackendAnswer(Answer.TIMEOUT, detail="no backend answered within the budget", solver="portfolio")
 
 
 def _preload(make: Callable[[str], Any], names: tuple[str, ...], deadline: Deadline) -> None:
