@@ -117,7 +117,10 @@ def reconfigure(
     reconfiguration keeps more. ``timeout_s`` (seconds from now, or the
     caller's :class:`~flexrr.deadline.Deadline`) covers the whole call:
     prediction, model building, solving and the simulator's check;
-    ``TIMEOUT`` when it passes first.
+    ``TIMEOUT`` when it passes first. The first call in a process imports the
+    backend's solver (z3, HiGHS: 0.05-0.2 s) inside that budget, and only if
+    the time left pays for it; a caller with tight budgets calls
+    :func:`flexrr.recon.backends.preload` once ahead.
     """
     clock = Stopwatch()
     asked: Options = {**DEFAULTS, **options}

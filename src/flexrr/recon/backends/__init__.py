@@ -3,7 +3,9 @@
 :data:`BACKENDS` is the one registry: a factory per name (imported lazily, so
 that z3 and HiGHS load only when used). :func:`backend` builds each backend
 once per process; a backend is replaceable without touching the supervisor,
-which asks for one by name.
+which asks for one by name. A backend imports its solver inside the budget,
+only when the time left pays for it; :func:`preload` imports it ahead (see
+:mod:`flexrr.recon.backends.solvers`).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol
 
+from flexrr.recon.backends.solvers import preload as preload
 from flexrr.recon.dmap import DmapInstance
 from flexrr.recon.result import BackendAnswer, Request
 
