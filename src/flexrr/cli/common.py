@@ -118,9 +118,11 @@ def write(text: str, output: str | None) -> None:
 
 
 def need_backend(backend: str) -> None:
-    """The ReCon backends that run z3 need the ``[smt]`` extra; the default ``auto`` does not."""
+    """The ReCon backends that run z3 or HiGHS need the ``[smt]`` or ``[milp]`` extra; the default ``auto`` neither."""
     if backend in ("smt", "portfolio"):
         need("smt", "z3")
+    if backend in ("milp", "portfolio"):
+        need("milp", "highspy")
 
 
 def need_acts() -> None:

@@ -18,13 +18,19 @@ for the cores):
    the search again, without a node budget, for the rest of the time.
 
 An objective (§7.4) goes to the MILP first: the search proves optima slowly.
+
+Without HiGHS (a default install: it is the ``[milp]`` extra) the search runs
+alone, without a node budget, for the whole time budget: it is complete, so
+its answers are as definitive (an infeasibility proved, the fewest changes or
+an objective's optimum where asked), only slower on the few DMAPs that need
+many changes.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 
-from flexrr.recon.backends.milp import MilpBackend
+from flexrr.recon.backends.milp import MilpBackend, available
 from flexrr.recon.backends.search import SearchBackend
 from flexrr.recon.dmap import DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
@@ -54,7 +60,7 @@ class AutoBackend:
     def __init__(self, search_nodes: int = SEARCH_NODES) -> None:
         self.search_nodes = search_nodes
         self._first = SearchBackend(node_limit=search_nodes)
-        self._milp = MilpBackend()
+        self._milp = MilpBackend() if available() else None
         self._search = SearchBackend()
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
@@ -62,6 +68,8 @@ class AutoBackend:
             return BackendAnswer(
                 Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
             )
+        if self._milp is None:  # no HiGHS: the search alone, complete
+            return _tagged(self._search.solve(instance, request), "search")
         deadline = request.deadline
         first: BackendAnswer | None = None
         if request.objective is None:

@@ -27,10 +27,15 @@ Intervals of forms are exact per step (one binary of a step is 1).
 
 Fewest changes minimise ``Σ x(k, j)`` over the modalities other than the
 plan's; an objective is minimised first, then the changes under its optimum.
+
+HiGHS is the ``[milp]`` extra (``pip install 'flexrr[milp]'``): without it the
+backend answers ``UNSUPPORTED`` with :data:`MISSING` (:func:`available` tells
+beforehand, without importing HiGHS).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
 import sys
@@ -56,8 +61,20 @@ MAX_CUTS = 50
 MAX_FORM = 20
 
 
+#: What the backend answers when HiGHS is not installed.
+MISSING = "HiGHS is not installed: pip install 'flexrr[milp]'"
+
+
 class _Unsupported(Exception):
     pass
+
+
+def available() -> bool:
+    """Whether HiGHS (the ``[milp]`` extra) can be imported; found, not imported."""
+    try:
+        return importlib.util.find_spec("highspy") is not None
+    except (ImportError, ValueError):  # ValueError: sys.modules["highspy"] is None (a test's stand-in)
+        return False
 
 
 class MilpBackend:
@@ -79,6 +96,8 @@ class MilpBackend:
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
             )
+        if not available():
+            return BackendAnswer(Answer.UNSUPPORTED, detail=MISSING)
         deadline = request.deadline
         try:
             model = _build(instance, request)

@@ -8,6 +8,7 @@ from dataclasses import replace
 from queue import Empty
 from typing import Any
 
+from flexrr.recon.backends.milp import available
 from flexrr.recon.dmap import DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request
 
@@ -73,7 +74,7 @@ class PortfolioBackend:
 def _preload(names: tuple[str, ...]) -> None:
     if "smt" in names:
         import z3  # noqa: F401
-    if "milp" in names:
+    if "milp" in names and available():
         import highspy  # noqa: F401
         import numpy  # noqa: F401
 
