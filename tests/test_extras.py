@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tomllib
+from pathlib import Path
 
 import pytest
 
+ROOT = Path(__file__).resolve().parent.parent
+RECONFIGURE = ["reconfigure", "zenotravel", "fig6-7", "fig6-7", "--state", "fig6-8", "--step", "3"]
 CASES = [
     (
         "z3",
@@ -24,6 +28,8 @@ CASES = [
             "smt",
         ],
     ),
+    ("highspy", "milp", [*RECONFIGURE, "--backend", "milp"]),
+    ("highspy", "milp", [*RECONFIGURE, "--backend", "portfolio"]),
     ("matplotlib", "figures", ["figures", "--db", "none.sqlite"]),
     ("scipy", "acts", ["terrain", "generate", "-o", "t"]),
 ]
@@ -43,11 +49,50 @@ def test_missing_extra_is_one_line_exit_2(module: str, extra: str, argv: list[st
     )
 
 
-def test_the_default_backend_needs_no_extra(tmp_path: object) -> None:
+def _reconfigure(tmp_path: object, missing: tuple[str, ...]) -> str:
     code = (
-        "import sys; sys.modules['z3'] = None; sys.modules['matplotlib'] = None\n"
+        f"import sys; sys.modules.update(dict.fromkeys({missing!r}))\n"
         "from flexrr.cli.main import main\n"
-        "raise SystemExit(main(['reconfigure', 'zenotravel', 'fig6-7', 'fig6-7', '--state', 'fig6-8', '--step', '3']))"
+        f"raise SystemExit(main({RECONFIGURE!r}))"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=str(tmp_path))
     assert done.returncode == 0, done.stderr
+    return done.stdout.split("  model:")[0]  # the model's line has the build and solve times
+
+
+def test_the_default_backend_needs_no_extra_and_answers_alike(tmp_path: object) -> None:
+    """Without z3, HiGHS, numpy and matplotlib the default ``auto`` backend gives the same reconfiguration."""
+    lean = _reconfigure(tmp_path, ("z3", "matplotlib", "highspy", "numpy"))
+    assert "reconfigured" in lean and "zoom → cruise" in lean
+    assert lean == _reconfigure(tmp_path, ())
+
+
+def _pyproject() -> dict[str, object]:
+    return tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+
+
+def test_the_core_needs_only_lark_and_rich() -> None:
+    project = _pyproject()["project"]
+    assert isinstance(project, dict)
+    names = sorted(d.split(">")[0].split("<")[0].split("[")[0] for d in project["dependencies"])
+    assert names == ["lark", "rich"]
+
+
+@pytest.mark.parametrize(
+    ("extra", "package"),
+    [
+        ("milp", "highspy"),
+        ("smt", "z3-solver"),
+        ("figures", "matplotlib"),
+        ("acts", "scipy"),
+        ("up", "unified-planning"),
+        ("enhsp", "up-enhsp"),
+    ],
+)
+def test_each_extra_installs_what_it_names_and_dev_has_them_all(extra: str, package: str) -> None:
+    project = _pyproject()["project"]
+    assert isinstance(project, dict)
+    extras = project["optional-dependencies"]
+    assert any(d.startswith(package) for d in extras[extra])
+    dev = next(d for d in extras["dev"] if d.startswith("flexrr["))
+    assert extra in dev.removeprefix("flexrr[").rstrip("]").split(",")
