@@ -43,12 +43,20 @@ _LOOKS_NUMERIC = re.compile(r"[+-]?\.?\d")
 _ASCII_LOWER = str.maketrans(string.ascii_uppercase, string.ascii_lowercase)
 
 
-def _cache_file() -> str | bool:
+def _cache_file(grammar: str) -> str | bool:
     """Where Lark keeps the built parser tables between processes: a folder only this user may write.
 
-    Lark names the grammar's hash in the file and rebuilds when it differs; without a
-    private folder (no home, read-only), the tables are built in every process.
+    The file is named by a hash of the grammar, Lark's version and Python's, so that
+    checkouts with different grammars (or interpreters) keep a file each instead of
+    rebuilding over one another's (Lark checks its own hash inside too, and rebuilds on a
+    mismatch); without a private folder (no home, read-only), the tables are built in
+    every process.
     """
+    import hashlib
+    import sys
+
+    import lark
+
     folder = Path.home() / ".cache" / "flexrr"
     try:
         folder.mkdir(mode=0o700, parents=True, exist_ok=True)
@@ -57,14 +65,15 @@ def _cache_file() -> str | bool:
         return False
     if info.st_uid != os.getuid() or info.st_mode & 0o022:
         return False
-    return str(folder / "grammar-lalr.cache")
+    key = f"{grammar}\0{lark.__version__}\0{sys.version_info[:2]}".encode()
+    return str(folder / f"grammar-lalr-{hashlib.sha256(key).hexdigest()[:16]}.cache")
 
 
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
     grammar = resources.files("flexrr.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
     return Lark(
-        grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=_cache_file()
+        grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=_cache_file(grammar)
     )
 
 
