@@ -2,23 +2,13 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
-from importlib import resources
-
-from lark import Lark
 from lark.exceptions import UnexpectedInput
 
 from flexrr.errors import InputError
 from flexrr.lang import model as m
 from flexrr.lang import syntax as s
 from flexrr.lang.check import _Checker, _Scope
-from flexrr.lang.parse import _Builder, _syntax_error, precheck
-
-
-@lru_cache(maxsize=1)
-def _parser() -> Lark:
-    grammar = resources.files("flexrr.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", start=["f_exp"], propagate_positions=True, maybe_placeholders=False)
+from flexrr.lang.parse import _Builder, _parser, _syntax_error, precheck
 
 
 def parse_expression(text: str, domain: m.Domain, problem: m.Problem, where: str = "<expression>") -> m.Expr:

@@ -71,9 +71,15 @@ def _cache_file(grammar: str) -> str | bool:
 
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
+    """The one parser of the grammar: files from ``start``, a lone expression (flexrr.lang.expression) from ``f_exp``."""
     grammar = resources.files("flexrr.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
     return Lark(
-        grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=_cache_file(grammar)
+        grammar,
+        parser="lalr",
+        start=["start", "f_exp"],
+        propagate_positions=True,
+        maybe_placeholders=False,
+        cache=_cache_file(grammar),
     )
 
 
@@ -305,7 +311,7 @@ def parse_text(text: str, path: str = "<string>") -> s.SDomain | s.SProblem:
     precheck(text, path)
     parser = _parser()
     try:
-        tree = parser.parse(text.translate(_ASCII_LOWER))
+        tree = parser.parse(text.translate(_ASCII_LOWER), start="start")
     except UnexpectedInput as exc:
         raise _syntax_error(parser, exc, path, text) from None
     try:
