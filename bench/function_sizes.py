@@ -8,8 +8,8 @@ keyword-only ones, without a leading ``self`` or ``cls`` and without
     python bench/function_sizes.py                # every offender in src/
     python bench/function_sizes.py --all 60       # every function of 60 lines or more, longest first
 
-``tests/test_function_size.py`` asserts the limits on the parts of ``src/``
-that already meet them and imports :func:`measure` from here.
+``tests/test_function_size.py`` asserts the limits on all of ``src/`` and
+imports :func:`measure` from here.
 """
 
 from __future__ import annotations

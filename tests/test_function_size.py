@@ -1,8 +1,6 @@
 """The house limits on functions: none over 80 lines, none with more than 7 parameters (see bench/function_sizes.py).
 
-Asserted for the folders of ``src/flexrr`` listed in ``CHECKED`` (those that
-meet the limits today); the offenders elsewhere are reported as a warning, so
-that the list stays visible until their folders join ``CHECKED``.
+Asserted for every function and method of ``src/`` (``CHECKED``).
 """
 
 from __future__ import annotations
@@ -10,24 +8,13 @@ from __future__ import annotations
 import ast
 import importlib.util
 import sys
-import warnings
 from pathlib import Path
 from types import ModuleType
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src"
-#: Folders under src/ where the limits hold and are asserted.
-CHECKED = (
-    "src/flexrr/acts/",
-    "src/flexrr/generate/",
-    "src/flexrr/kernel/",
-    "src/flexrr/lang/",
-    "src/flexrr/plan/",
-    "src/flexrr/simulate/",
-    "src/flexrr/task/",
-    "src/flexrr/terrain/",
-    "src/flexrr/up/",
-)
+#: Where the limits hold and are asserted: all of src/.
+CHECKED = ("src/",)
 
 
 def _sizes() -> ModuleType:
@@ -60,15 +47,8 @@ def test_the_measure_counts_lines_and_parameters() -> None:
     assert [(f.name, f.lines, f.parameters) for f in probe] == [("A.m", 4, 2), ("A.m.inner", 2, 3)]
 
 
-def test_no_function_in_the_checked_folders_breaks_the_limits() -> None:
+def test_no_function_in_src_breaks_the_limits() -> None:
     functions = SIZES.measure(SRC)
-    offenders = [f for f in functions if f.offends]
-    checked = [str(f) for f in offenders if f.path.startswith(CHECKED)]
-    assert not checked, "\n".join(checked)
-    elsewhere = [str(f) for f in offenders if not f.path.startswith(CHECKED)]
-    if elsewhere:
-        warnings.warn(
-            f"{len(elsewhere)} function(s) over the limits outside {', '.join(CHECKED)}:\n"
-            + "\n".join(elsewhere),
-            stacklevel=1,
-        )
+    assert len({f.path for f in functions}) > 100  # every module of src/ is measured, not a part
+    offenders = [str(f) for f in functions if f.offends and f.path.startswith(CHECKED)]
+    assert not offenders, "\n".join(offenders)
