@@ -14,13 +14,12 @@ import statistics
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
+from flexrr.experiment.campaign import ANSWERED
 from flexrr.figures.query import CampaignData, Run
 from flexrr.figures.thesis import BUCKETS, CPU_INTERVALS_S, GROUPS, LENGTH_CLASSES
 
 #: Outcomes of a competence row that count as a repaired case.
 COMPETENCE_SUCCESS = frozenset({"success"})
-#: Outcomes of a scaling row that count as an answer (§7.3: a reconfiguration or a proof that none exists).
-ANSWERED = frozenset({"reconfigured", "infeasible", "already-valid"})
 #: Outcome of a kernel-replanning row that counts as a repair.
 KERNEL_SOLVED = "solved"
 

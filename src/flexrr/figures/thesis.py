@@ -16,6 +16,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from flexrr.experiment.campaign import BUCKETS as CAMPAIGN_BUCKETS
+
 #: Where every value of this module comes from.
 THESIS = "E. Scala, PhD thesis (Univ. of Turin, 2013), Ch. 7 and §8.5"
 
@@ -135,13 +137,12 @@ STABILITY_COSTS = "insert/delete α = 5, change of modality γ = 1, swap θ = 6 
 
 # ---------------------------------------------------------------- §7.3 / §7.4 buckets and classes
 
+#: The ranges §7.3 names its intervals by, one per bucket of :data:`flexrr.experiment.campaign.BUCKETS`.
+_RANGES = ("0-100 ms", "101-1000 ms", "1-5 s", "5-15 s", "15-60 s")
 #: §7.3's six performance intervals: (label, upper bound in seconds); "failure" is beyond the 60 s limit.
-BUCKETS: tuple[tuple[str, float], ...] = (
-    ("very fast (0-100 ms)", 0.1),
-    ("fast (101-1000 ms)", 1.0),
-    ("normal (1-5 s)", 5.0),
-    ("slow (5-15 s)", 15.0),
-    ("very slow (15-60 s)", 60.0),
+#: The campaigns' buckets (one definition), labelled with the thesis' ranges.
+BUCKETS: tuple[tuple[str, float], ...] = tuple(
+    (f"{name} ({span})", limit) for (name, limit), span in zip(CAMPAIGN_BUCKETS, _RANGES, strict=True)
 )
 FAILURE = "failure (no answer in the limit)"
 BUCKET_LABELS: tuple[str, ...] = (*(label for label, _ in BUCKETS), FAILURE)
