@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import sqlite3
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -154,35 +154,19 @@ def _floats(value: Any) -> tuple[float, ...] | None:
         return None
 
 
+#: The fields of :class:`Run` that :func:`_run` converts; every other one is its column as stored.
+_CONVERTED = frozenset({"smoke", "variant", "repair_cpu", "optimal", "stats"})
+
+
 def _run(row: sqlite3.Row) -> Run:
     stats = _json(row["stats"])
     optimal = row["optimal"]
     return Run(
-        campaign=row["campaign"],
+        **{f.name: row[f.name] for f in fields(Run) if f.name not in _CONVERTED},
         smoke=bool(row["smoke"]),
-        case_id=row["case_id"],
-        config=row["config"],
-        domain=row["domain"],
         variant=row["variant"] or "",
-        size=row["size"],
-        seed=row["seed"],
-        noise_seed=row["noise_seed"],
-        noise_level=row["noise_level"],
-        plan_length=row["plan_length"],
-        outcome=row["outcome"],
-        reason=row["reason"],
-        cpu_s=row["cpu_s"],
-        wall_s=row["wall_s"],
-        repairs=row["repairs"],
-        reconfigurations=row["reconfigurations"],
-        replans=row["replans"],
         repair_cpu=_floats(_json(row["repair_cpu"])),
-        stability=row["stability"],
-        final_length=row["final_length"],
         optimal=None if optimal is None else bool(optimal),
-        objective=row["objective"],
-        variables=row["variables"],
-        constraints=row["constraints"],
         stats=stats if isinstance(stats, dict) else {},
     )
 

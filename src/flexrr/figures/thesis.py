@@ -241,6 +241,20 @@ def _rover_scaling_stated() -> dict[str, Stated]:
     return stated
 
 
+#: §8.5.1's two statements about the kernel's CPU time, for both ZenoTravel versions (Figs. 8.1-8.2).
+_KERNEL_UNDER_1S = Stated(
+    0.0,
+    1.0,
+    "§8.5.1, Figs. 8.1-8.2",
+    "in all test cases the amount of the time spent for re-establishing the condition is always under 1 sec.",
+    unit="s",
+)
+_KERNEL_FASTER = _s(
+    1.0,
+    "§8.5.1, Figs. 8.1-8.2",
+    "the repair mechanism outperforms the replanning from scratch in all cases we tested",
+)
+
 FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec(
         "7.2",
@@ -457,18 +471,8 @@ FIGURES: tuple[FigureSpec, ...] = (
         "§8.5.1",
         variant="normal",
         stated={
-            "kernel-faster/normal": _s(
-                1.0,
-                "§8.5.1, Figs. 8.1-8.2",
-                "the repair mechanism outperforms the replanning from scratch in all cases we tested",
-            ),
-            "kernel-max-cpu/normal/kernel": Stated(
-                0.0,
-                1.0,
-                "§8.5.1, Figs. 8.1-8.2",
-                "in all test cases the amount of the time spent for re-establishing the condition is always under 1 sec.",
-                unit="s",
-            ),
+            "kernel-faster/normal": _KERNEL_FASTER,
+            "kernel-max-cpu/normal/kernel": _KERNEL_UNDER_1S,
         },
         notes=(
             "Per-case values only in the plot. 7 hardest IPC-2002 ZenoTravel problems × 5 noise amounts = 35 cases "
@@ -485,18 +489,8 @@ FIGURES: tuple[FigureSpec, ...] = (
         "§8.5.1",
         variant="hard",
         stated={
-            "kernel-faster/hard": _s(
-                1.0,
-                "§8.5.1, Figs. 8.1-8.2",
-                "the repair mechanism outperforms the replanning from scratch in all cases we tested",
-            ),
-            "kernel-max-cpu/hard/kernel": Stated(
-                0.0,
-                1.0,
-                "§8.5.1, Figs. 8.1-8.2",
-                "in all test cases the amount of the time spent for re-establishing the condition is always under 1 sec.",
-                unit="s",
-            ),
+            "kernel-faster/hard": _KERNEL_FASTER,
+            "kernel-max-cpu/hard/kernel": _KERNEL_UNDER_1S,
         },
         notes=(
             "Hard version: refuel only in cities with a refuel station (§8.5). Per-case values only in the plot.",
