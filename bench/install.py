@@ -89,7 +89,11 @@ def install(venv: Path) -> tuple[float, float, list[tuple[str, float]]]:
         if p.name.startswith(VENV_OWN)
     )
     packages = sorted(
-        ((p.name, round(size_mb(p), 1)) for p in site.iterdir() if p.is_dir() and not p.name.endswith("-info")),
+        (
+            (p.name, round(size_mb(p), 1))
+            for p in site.iterdir()
+            if p.is_dir() and not p.name.endswith("-info")
+        ),
         key=lambda item: -item[1],
     )
     return size_mb(site), own, packages
@@ -145,7 +149,10 @@ def main() -> int:
         )
         print("largest: " + ", ".join(f"{n} {s} MB" for n, s in packages[:6]))
         print("exit codes: " + ", ".join(f"{n} {c}" for n, c in codes.items()))
-        print("stdout as with every extra: " + ", ".join(f"{n} {'no' if n in diffs else 'yes'}" for n in COMMANDS))
+        print(
+            "stdout as with every extra: "
+            + ", ".join(f"{n} {'no' if n in diffs else 'yes'}" for n in COMMANDS)
+        )
         for name, diff in diffs.items():
             print(f"{name}:\n  " + "\n  ".join(diff))
         print("ok" if met else "MISSED")

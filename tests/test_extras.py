@@ -49,20 +49,42 @@ def test_missing_extra_is_one_line_exit_2(module: str, extra: str, argv: list[st
     )
 
 
-def _reconfigure(tmp_path: object, missing: tuple[str, ...]) -> str:
+#: What a default install lacks: every extra's modules.
+EXTRAS_MODULES = ("z3", "matplotlib", "highspy", "numpy", "scipy", "skimage", "unified_planning")
+
+
+def _without(tmp_path: object, missing: tuple[str, ...], argv: list[str]) -> str:
+    """The standard output of ``flexrr ARGV`` (which must exit 0) with ``missing`` not importable."""
     code = (
         f"import sys; sys.modules.update(dict.fromkeys({missing!r}))\n"
         "from flexrr.cli.main import main\n"
-        f"raise SystemExit(main({RECONFIGURE!r}))"
+        f"raise SystemExit(main({argv!r}))"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=str(tmp_path))
     assert done.returncode == 0, done.stderr
-    return done.stdout.split("  model:")[0]  # the model's line has the build and solve times
+    return done.stdout
+
+
+def _reconfigure(tmp_path: object, missing: tuple[str, ...]) -> str:
+    return _without(tmp_path, missing, RECONFIGURE).split("  model:")[0]  # the model's line has the times
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["validate", "rover", "fig6-2", "fig6-2"],
+        ["plan", "zenotravel", "fig6-7", "--state", "fig6-9", "--quiet"],
+        ["kernel", "rover", "fig6-2", "fig6-2"],
+        ["run", "zenotravel", "fig6-7", "fig6-7", "--events", "fig6-9"],
+    ],
+)
+def test_the_core_commands_need_no_extra(argv: list[str], tmp_path: object) -> None:
+    assert _without(tmp_path, EXTRAS_MODULES, argv).strip()
 
 
 def test_the_default_backend_needs_no_extra_and_answers_alike(tmp_path: object) -> None:
     """Without z3, HiGHS, numpy and matplotlib the default ``auto`` backend gives the same reconfiguration."""
-    lean = _reconfigure(tmp_path, ("z3", "matplotlib", "highspy", "numpy"))
+    lean = _reconfigure(tmp_path, EXTRAS_MODULES)
     assert "reconfigured" in lean and "zoom → cruise" in lean
     assert lean == _reconfigure(tmp_path, ())
 
