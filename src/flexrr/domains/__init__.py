@@ -9,7 +9,6 @@ be file names inside it without their suffix (``fig6-2``).
 from __future__ import annotations
 
 import os
-from importlib import resources
 from pathlib import Path
 
 from flexrr.errors import UsageError, shorten
@@ -18,7 +17,8 @@ SUFFIX = {"domain": ".pddl", "problem": ".pddl", "plan": ".plan", "state": ".jso
 
 
 def root() -> Path:
-    return Path(str(resources.files("flexrr.domains")))
+    """The folder of the shipped domains (this package's own; importlib.resources is not imported for it)."""
+    return Path(__file__).resolve().parent
 
 
 def shipped() -> list[str]:

@@ -15,7 +15,6 @@ import re
 import string
 from collections.abc import Iterable
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -72,7 +71,7 @@ def _cache_file(grammar: str) -> str | bool:
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
     """The one parser of the grammar: files from ``start``, a lone expression (flexrr.lang.expression) from ``f_exp``."""
-    grammar = resources.files("flexrr.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
+    grammar = (Path(__file__).resolve().parent / "grammar.lark").read_text(encoding="utf-8")
     return Lark(
         grammar,
         parser="lalr",
