@@ -111,6 +111,42 @@ def test_auto_hands_over_to_the_milp_when_the_search_gives_up(seed: int, power: 
         assert result.status is Answer.RECONFIGURED and result.changed == best and result.optimal
 
 
+@pytest.mark.parametrize("seed,power", [(7, 0.9), (10, 1.0), (8, 1.0)])  # 3, 5 changes; infeasible
+def test_auto_without_highs_runs_the_search_alone_and_is_as_definitive(
+    seed: int, power: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A default install (no [milp] extra): the cases the bounded search leaves to the MILP still get the proof."""
+    monkeypatch.setattr("flexrr.recon.backends.auto.available", lambda: False)
+    task, plan = chain_case(seed, 5)
+    state = state_before(task, plan, 0, {"(power)": power})
+    best = brute_force(task, plan, 0, state)
+    result = reconfigure(task, plan, 0, state, backend=AutoBackend(search_nodes=0))
+    assert result.detail.startswith("search")
+    if best is None:
+        assert result.status is Answer.INFEASIBLE
+    else:
+        assert result.status is Answer.RECONFIGURED and result.changed == best and result.optimal
+
+
+def test_the_milp_without_highs_says_which_extra() -> None:
+    import sys
+
+    from flexrr.recon.backends import milp
+
+    saved = sys.modules.get("highspy")
+    sys.modules["highspy"] = None  # type: ignore[assignment]
+    try:
+        assert not milp.available()
+        task = toy_task(PROBLEM.replace("(<= (time) 100)", "(<= (time) 9)"))
+        result = reconfigure(task, toy_plan(task, SLOW_SLOW), 0, task.init, backend="milp")
+    finally:
+        if saved is None:
+            del sys.modules["highspy"]
+        else:
+            sys.modules["highspy"] = saved
+    assert result.status is Answer.UNSUPPORTED and "flexrr[milp]" in result.detail
+
+
 def test_modality_independent_fluents_become_layer_constants() -> None:
     # DriverLog: loading changes a truck's load and fuel rates in the same way in every modality
     task, plan = generated_case("driverlog", 4, 1)
