@@ -158,7 +158,7 @@ def test_a_command_imports_only_its_own_module() -> None:
     code = "from flexrr.cli.main import main\nmain(['validate', 'rover', 'fig6-2', 'fig6-2', '--json'])"
     loaded = _loaded_after(code)
     assert {m for m in loaded if m.endswith("_cmd")} == {"flexrr.cli.validate_cmd"}
-    assert not {"matplotlib", "z3", "scipy", "numpy", "highspy"} & loaded
+    assert not {"matplotlib", "z3", "scipy", "numpy", "highspy", "rich"} & loaded  # --json prints no table
 
 
 def test_front_door_names_stay_functions_after_the_subpackages_are_imported() -> None:

@@ -7,8 +7,6 @@ import json
 import sys
 from typing import Any
 
-from rich.table import Table
-
 from flexrr.cli.common import EXIT_NO, EXIT_OK, add_task_arguments, load_plan, load_task, out
 from flexrr.errors import InputError, UsageError
 from flexrr.lang.parse import section_position
@@ -101,6 +99,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _show_prediction(task: Task, plan: Plan, prediction: Prediction, trace: bool) -> None:
+    from rich.table import Table  # here, so that --json does not import rich
+
     console = out()
     colour = {"valid": "green", "partially-valid": "yellow", "invalid": "red"}[prediction.status.value]
     remaining = len(plan) - prediction.start
