@@ -97,31 +97,20 @@ def test_auto_falls_back_to_the_search_on_a_non_linear_dmap() -> None:
     assert result.detail.startswith("search")
 
 
+@pytest.mark.parametrize("highs", [True, False])
 @pytest.mark.parametrize("seed,power", [(7, 0.9), (10, 1.0), (8, 1.0)])  # 3, 5 changes; infeasible
-def test_auto_hands_over_to_the_milp_when_the_search_gives_up(seed: int, power: float) -> None:
+def test_auto_hands_over_to_the_milp_when_the_search_gives_up(
+    seed: int, power: float, highs: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Without HiGHS (a default install: no [milp] extra) the search runs alone, and proves as much."""
+    if not highs:
+        monkeypatch.setattr("flexrr.recon.backends.auto.available", lambda: False)
     task, plan = chain_case(seed, 5)
     state = state_before(task, plan, 0, {"(power)": power})
     assert predict(task, plan, state, 0).status is Status.PARTIALLY_VALID
     best = brute_force(task, plan, 0, state)
     result = reconfigure(task, plan, 0, state, backend=AutoBackend(search_nodes=0))
-    assert result.detail.startswith("milp")
-    if best is None:
-        assert result.status is Answer.INFEASIBLE
-    else:
-        assert result.status is Answer.RECONFIGURED and result.changed == best and result.optimal
-
-
-@pytest.mark.parametrize("seed,power", [(7, 0.9), (10, 1.0), (8, 1.0)])  # 3, 5 changes; infeasible
-def test_auto_without_highs_runs_the_search_alone_and_is_as_definitive(
-    seed: int, power: float, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """A default install (no [milp] extra): the cases the bounded search leaves to the MILP still get the proof."""
-    monkeypatch.setattr("flexrr.recon.backends.auto.available", lambda: False)
-    task, plan = chain_case(seed, 5)
-    state = state_before(task, plan, 0, {"(power)": power})
-    best = brute_force(task, plan, 0, state)
-    result = reconfigure(task, plan, 0, state, backend=AutoBackend(search_nodes=0))
-    assert result.detail.startswith("search")
+    assert result.detail.startswith("milp" if highs else "search")
     if best is None:
         assert result.status is Answer.INFEASIBLE
     else:
