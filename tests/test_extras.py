@@ -30,6 +30,7 @@ CASES = [
     ),
     ("highspy", "milp", [*RECONFIGURE, "--backend", "milp"]),
     ("highspy", "milp", [*RECONFIGURE, "--backend", "portfolio"]),
+    ("highspy", "milp", [*RECONFIGURE, "--most-slack"]),
     ("matplotlib", "figures", ["figures", "--db", "none.sqlite"]),
     ("scipy", "acts", ["terrain", "generate", "-o", "t"]),
 ]

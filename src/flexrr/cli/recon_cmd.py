@@ -11,7 +11,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from flexrr.cli.common import add_task_arguments, need_backend
+from flexrr.cli.common import add_task_arguments, need, need_backend
 from flexrr.deadline import Deadline, OutOfTime, alarm, seconds
 from flexrr.errors import UsageError
 from flexrr.lang.expression import parse_expression
@@ -67,7 +67,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--most-slack",
         action="store_true",
-        help="of the fewest-change reconfigurations, take the one leaving the goals the most room (MILP)",
+        help="of the fewest-change reconfigurations, take the one leaving the goals the most room (MILP: the "
+        "[milp] extra)",
     )
     p.add_argument(
         "--reserve",
@@ -83,6 +84,8 @@ def add_parser(sub: Any) -> None:
 
 def cmd_reconfigure(args: argparse.Namespace) -> int:
     need_backend(args.backend)
+    if args.most_slack:  # the tie-break bounds the number of changes: the MILP does it
+        need("milp", "highspy")
     deadline = Deadline.after(args.timeout)  # the budget covers the whole command from here
     if args.step != 0 and args.state is None:
         raise UsageError(

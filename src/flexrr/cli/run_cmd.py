@@ -81,7 +81,8 @@ def _common(p: argparse.ArgumentParser) -> None:
         "--most-slack",
         action=argparse.BooleanOptionalAction,
         default=True,
-        help="of the fewest-change reconfigurations, take the one leaving the goals the most room (default: on)",
+        help="of the fewest-change reconfigurations, take the one leaving the goals the most room (default: on; "
+        "by the MILP of the [milp] extra, skipped without it)",
     )
     p.add_argument(
         "--reserve",
