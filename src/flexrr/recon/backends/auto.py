@@ -22,8 +22,9 @@ An objective (§7.4) goes to the MILP first: the search proves optima slowly.
 Without HiGHS (a default install: it is the ``[milp]`` extra) the search runs
 alone, without a node budget, for the whole time budget: it is complete, so
 its answers are as definitive (an infeasibility proved, the fewest changes or
-an objective's optimum where asked), only slower on the few DMAPs that need
-many changes.
+an objective's optimum where asked), only slower, possibly past the time
+budget (a ``TIMEOUT``, with the best reconfiguration found if any), on the few
+DMAPs that need many changes.
 """
 
 from __future__ import annotations
