@@ -120,18 +120,24 @@ def write(text: str, output: str | None) -> None:
 
 def installed(extra: str, module: str) -> None:
     """Check that ``module`` of the ``[extra]`` install is there, without importing it, as :func:`need` does."""
-    if find_spec(module) is None:
+    try:
+        found = find_spec(module) is not None
+    except (ImportError, ValueError):  # ValueError: sys.modules[module] is None (a test's stand-in)
+        found = False
+    if not found:
         raise MissingExtra(f"this needs the '{extra}' extra: pip install 'flexrr[{extra}]'")
 
 
 def need_backend(backend: str) -> None:
-    """The ReCon backends that run z3 need the ``[smt]`` extra; the default ``auto`` does not.
+    """The ReCon backends that run z3 or HiGHS need the ``[smt]`` or ``[milp]`` extra; the default ``auto`` neither.
 
     Only checked, not imported: the backend imports its solver when it first
     solves, inside the budget (see :mod:`flexrr.recon.backends.solvers`).
     """
     if backend in ("smt", "portfolio"):
         installed("smt", "z3")
+    if backend in ("milp", "portfolio"):
+        installed("milp", "highspy")
 
 
 def need_acts() -> None:

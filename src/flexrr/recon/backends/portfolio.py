@@ -123,11 +123,12 @@ def _preload(make: Callable[[str], Any], names: tuple[str, ...], deadline: Deadl
     """Build the backends and import their solvers before forking, so that no worker pays for it alone.
 
     Only the solvers the time left pays for: a worker whose solver is not
-    loaded then finds too little time to load it too, and answers ``timeout``.
+    loaded then finds too little time to load it too, and answers ``timeout``
+    (one whose solver is not installed says so).
     """
     for name in names:
         make(name)
-        with suppress(OutOfTime):
+        with suppress(OutOfTime, ImportError):
             solver_modules(SOLVER_MODULES.get(name, ()), deadline)
 
 
