@@ -36,7 +36,7 @@ SOLVER_MODULES: dict[str, tuple[str, ...]] = {
 #: What importing each module costs on an idle machine, in seconds (about the slowest of
 #: ``bench/budgets.py --imports`` there). Under load an import may take longer: the command line's
 #: alarm (:func:`flexrr.deadline.alarm`) is the backstop there.
-IMPORT_COST_S: dict[str, float] = {"z3": 0.1, "numpy": 0.15, "highspy": 0.05}
+IMPORT_COST_S: dict[str, float] = {"z3": 0.1, "numpy": 0.17, "highspy": 0.05}
 
 
 def import_cost(names: tuple[str, ...]) -> float:
