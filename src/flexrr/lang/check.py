@@ -68,6 +68,8 @@ class _Parts:
     effects: list[tuple[m.NumericEffect, s.Pos]] = field(default_factory=list)
     modal_pre: dict[str, list[m.Comparison]] = field(default_factory=dict)
     modal_eff: dict[str, list[tuple[m.NumericEffect, s.Pos]]] = field(default_factory=dict)
+    formulas: list[m.Formula] = field(default_factory=list)
+    conditional: list[m.ConditionalEffect] = field(default_factory=list)
 
 
 class _Checker:
@@ -77,6 +79,10 @@ class _Checker:
         self.predicates: dict[str, m.Signature] = {}
         self.functions: dict[str, m.Signature] = {}
         self.constants: dict[str, str] = {}
+        self.warnings: list[str] = []
+
+    def warn(self, pos: s.Pos, message: str) -> None:
+        self.warnings.append(f"{self.path}:{pos.line}:{pos.column}: warning: {message}")
 
     def error(self, pos: s.Pos, message: str) -> InputError:
         return InputError(self.path, pos.line, pos.column, message)
@@ -174,8 +180,14 @@ class _Checker:
 
     def signatures(self, skeletons: tuple[s.SSkeleton, ...], into: dict[str, m.Signature], what: str) -> None:
         for sk in skeletons:
-            if sk.name in into or (what == "function" and sk.name in self.predicates):
+            if sk.name in into:
                 raise self.error(sk.pos, f"{what} '{sk.name}' is declared twice")
+            if what == "function" and sk.name in self.predicates:
+                self.warn(
+                    sk.pos,
+                    f"function '{sk.name}' has the name of a predicate; they are kept apart "
+                    "(predicates and functions are separate namespaces)",
+                )
             into[sk.name] = m.Signature(sk.name, self.parameters(sk.params, f"{what} '{sk.name}'"))
 
     def domain(self, node: s.SDomain) -> m.Domain:
@@ -198,6 +210,7 @@ class _Checker:
             functions=tuple(self.functions.values()),
             actions=tuple(actions),
             path=self.path,
+            warnings=tuple(self.warnings),
         )
 
     # ------------------------------------------------------------ terms and expressions
@@ -275,54 +288,105 @@ class _Checker:
         modality: str | None = None,
         allow_modalities: bool = False,
     ) -> None:
-        if isinstance(c, s.SAnd):
-            if not positive and len(c.items) > 1:
-                raise self.error(c.pos, "a negated conjunction is a disjunction, which is not supported")
+        """Split a condition into literals, comparisons and (in negation normal form) compound formulas."""
+        if isinstance(c, s.SAnd) and (positive or len(c.items) == 1):
             for item in c.items:
                 self.condition(item, scope, parts, positive, modality, allow_modalities)
         elif isinstance(c, s.SNot):
             self.condition(c.item, scope, parts, not positive, modality, allow_modalities)
-        elif isinstance(c, s.SUnsupported):
-            raise self.error(
-                c.pos,
-                f"'{c.keyword}' is not supported: conditions must be conjunctions "
-                "of literals and comparisons (PDDL 2.1 level 2)",
-            )
-        elif isinstance(c, s.SAtom):
-            if modality is not None:
-                raise self.error(
-                    c.pos,
-                    f"modality '{modality}' has propositional content "
-                    f"({c.predicate} ...): the propositional part is shared by every "
-                    "modality (Def. 3)",
-                )
-            parts.literals.append(m.Literal(self.atom(c, scope), positive))
-        elif isinstance(c, s.SCompare):
-            left, right = self._as_object_term(c.lhs, scope), self._as_object_term(c.rhs, scope)
-            if c.op == "=" and left is not None and right is not None:
-                if modality is not None:
-                    raise self.error(c.pos, f"modality '{modality}' has propositional content (an equality)")
-                lt, _, _ = self.term(left, scope)
-                rt, _, _ = self.term(right, scope)
-                parts.literals.append(m.Equality(lt, rt, positive))
-                return
-            op = c.op
-            if not positive:
-                if op == "=":
-                    raise self.error(c.pos, "a negated numeric '=' (≠) is not supported")
-                op = m.NEGATED_COMPARISON[op]
-            comparison = m.Comparison(op, self.expr(c.lhs, scope), self.expr(c.rhs, scope))
-            if modality is None:
-                parts.comparisons.append(comparison)
-            else:
-                parts.modal_pre.setdefault(modality, []).append(comparison)
+        elif isinstance(c, s.SOr) and (not positive or len(c.items) == 1):
+            for item in c.items:  # (not (or a b)) is (and (not a) (not b))
+                self.condition(item, scope, parts, positive, modality, allow_modalities)
+        elif isinstance(c, s.SImply) and not positive:
+            self.condition(c.left, scope, parts, True, modality, allow_modalities)
+            self.condition(c.right, scope, parts, False, modality, allow_modalities)
         elif isinstance(c, s.SModalityCond):
             self.modality_label(c.modality, c.pos, scope, allow_modalities, modality, positive)
             parts.modal_pre.setdefault(c.modality, [])
             for item in c.items:
                 self.condition(item, scope, parts, True, c.modality, allow_modalities)
-        else:  # pragma: no cover - the parser builds nothing else
-            raise TypeError(c)
+        elif isinstance(c, (s.SAtom, s.SCompare)):
+            self.leaf_condition(c, scope, parts, positive, modality)
+        else:
+            self.compound(c, scope, parts, positive, modality)
+
+    def leaf_condition(
+        self, c: s.SAtom | s.SCompare, scope: _Scope, parts: _Parts, positive: bool, modality: str | None
+    ) -> None:
+        leaf = self.formula(c, scope, positive)
+        if isinstance(leaf, m.Comparison):
+            if modality is None:
+                parts.comparisons.append(leaf)
+            else:
+                parts.modal_pre.setdefault(modality, []).append(leaf)
+            return
+        if not isinstance(leaf, (m.Literal, m.Equality)):  # a negated numeric '=' is a disjunction
+            self.compound(c, scope, parts, positive, modality)
+            return
+        if modality is not None:
+            what = f"({c.predicate} ...)" if isinstance(c, s.SAtom) else "(an equality)"
+            raise self.error(
+                c.pos,
+                f"modality '{modality}' has propositional content {what}: the propositional "
+                "part is shared by every modality (Def. 3)",
+            )
+        parts.literals.append(leaf)
+
+    def compound(
+        self, c: s.SCond, scope: _Scope, parts: _Parts, positive: bool, modality: str | None
+    ) -> None:
+        """A disjunction or quantifier (after pushing negation in): kept as a formula for grounding."""
+        if modality is not None:
+            raise self.error(
+                c.pos,
+                f"modality '{modality}' has a disjunctive or quantified condition: a modality "
+                "holds a conjunction of numeric conditions (Def. 3)",
+            )
+        parts.formulas.append(self.formula(c, scope, positive))
+
+    def formula(self, c: s.SCond, scope: _Scope, positive: bool = True) -> m.Formula:
+        """``c`` (negated unless ``positive``) in negation normal form."""
+        if isinstance(c, s.SNot):
+            return self.formula(c.item, scope, not positive)
+        if isinstance(c, (s.SAnd, s.SOr)):
+            items = tuple(self.formula(i, scope, positive) for i in c.items)
+            return _junction(isinstance(c, s.SAnd) == positive, items)
+        if isinstance(c, s.SImply):  # a → b is ¬a ∨ b
+            parts = (self.formula(c.left, scope, not positive), self.formula(c.right, scope, positive))
+            return _junction(not positive, parts)
+        if isinstance(c, s.SQuantified):
+            params, inner = self.bound_scope(c.params, scope, "forall" if c.universal else "exists")
+            body = self.formula(c.body, inner, positive)
+            return m.Quantified(c.universal == positive, params, body) if params else body
+        if isinstance(c, s.SAtom):
+            return m.Literal(self.atom(c, scope), positive)
+        if isinstance(c, s.SCompare):
+            return self.comparison(c, scope, positive)
+        raise self.error(c.pos, f"modality block '{c.modality}:' inside a compound condition")
+
+    def comparison(self, c: s.SCompare, scope: _Scope, positive: bool) -> m.Formula:
+        left, right = self._as_object_term(c.lhs, scope), self._as_object_term(c.rhs, scope)
+        if c.op == "=" and left is not None and right is not None:
+            lt, _, _ = self.term(left, scope)
+            rt, _, _ = self.term(right, scope)
+            return m.Equality(lt, rt, positive)
+        lhs, rhs = self.expr(c.lhs, scope), self.expr(c.rhs, scope)
+        if positive:
+            return m.Comparison(c.op, lhs, rhs)
+        if c.op == "=":  # x ≠ y: x < y or x > y
+            return m.Or((m.Comparison("<", lhs, rhs), m.Comparison(">", lhs, rhs)))
+        return m.Comparison(m.NEGATED_COMPARISON[c.op], lhs, rhs)
+
+    def bound_scope(
+        self, typed: tuple[s.STyped, ...], scope: _Scope, what: str
+    ) -> tuple[tuple[m.Parameter, ...], _Scope]:
+        """The variables of a ``forall``/``exists`` and the scope inside it."""
+        params = self.parameters(typed, what)
+        for p, t in zip(params, typed, strict=True):
+            if p.name in scope.variables:
+                raise self.error(t.pos, f"variable '{p.name}' of {what} is already bound outside it")
+        variables = {**scope.variables, **{p.name: p.types for p in params}}
+        return params, _Scope(variables, scope.objects, scope.modalities)
 
     def modality_label(
         self, label: str, pos: s.Pos, scope: _Scope, allowed: bool, outer: str | None, positive: bool = True
@@ -373,8 +437,48 @@ class _Checker:
             parts.modal_eff.setdefault(e.modality, [])
             for item in e.items:
                 self.effect(item, scope, parts, e.modality, allow_modalities)
+        elif isinstance(e, (s.SWhen, s.SForallEff)):
+            if modality is not None:
+                what = "conditional effect ('when')" if isinstance(e, s.SWhen) else "'forall' effect"
+                raise self.error(
+                    e.pos,
+                    f"a {what} inside modality '{modality}': conditional effects are common to every modality",
+                )
+            self.conditional(e, scope, (), (), parts.conditional)
         else:  # pragma: no cover
             raise TypeError(e)
+
+    def conditional(
+        self,
+        e: s.SWhen | s.SForallEff,
+        scope: _Scope,
+        params: tuple[m.Parameter, ...],
+        condition: tuple[m.Formula, ...],
+        out: list[m.ConditionalEffect],
+    ) -> None:
+        """A ``when``/``forall`` effect, nested ones flattened (their variables and conditions accumulate)."""
+        if isinstance(e, s.SForallEff):
+            new, scope = self.bound_scope(e.params, scope, "forall")
+            params = (*params, *new)
+        else:
+            condition = (*condition, self.formula(e.condition, scope))
+        sub = _Parts()
+        pending = [e.effect]
+        while pending:
+            item = pending.pop(0)
+            if isinstance(item, s.SAndEff):
+                pending[:0] = item.items
+            elif isinstance(item, (s.SWhen, s.SForallEff)):
+                self.conditional(item, scope, params, condition, out)
+            elif isinstance(item, s.SModalityEff):
+                raise self.error(item.pos, f"modality block '{item.modality}:' inside a conditional effect")
+            else:
+                self.effect(item, scope, sub)
+        if sub.add or sub.delete or sub.effects:
+            effects = tuple(x for x, _ in sub.effects)
+            out.append(
+                m.ConditionalEffect(params, condition, tuple(sub.add), tuple(sub.delete), effects, e.pos)
+            )
 
     # ------------------------------------------------------------ actions
     def action(self, sa: s.SAction) -> m.Action:
@@ -413,6 +517,10 @@ class _Checker:
             oparts = _Parts()
             for c in condition.value:
                 self.condition(c, scope, oparts)
+            if oparts.formulas:
+                raise self.error(
+                    condition.pos, "an over all condition must be a conjunction of literals and comparisons"
+                )
             over_all = [*oparts.literals, *oparts.comparisons]
         return m.Action(
             name=sa.name,
@@ -425,6 +533,8 @@ class _Checker:
             modalities=tuple(modalities),
             over_all=tuple(over_all),
             pos=sa.pos,
+            formulas=tuple(parts.formulas),
+            conditional=tuple(parts.conditional),
         )
 
     def action_parts(self, sa: s.SAction, fields: dict[str, s.SField], scope: _Scope, inline: bool) -> _Parts:
@@ -518,6 +628,11 @@ class _Checker:
                 atoms.append(atom)
         values: dict[m.FluentTerm, float] = {}
         for sf, number in node.init_values:
+            if sf.name not in self.functions:
+                self.warn(
+                    sf.pos, f"the domain declares no function '{sf.name}': its initial value is ignored"
+                )
+                continue
             fluent = self.fluent(sf, scope)
             if fluent in values and values[fluent] != number.value:
                 raise self.error(
@@ -527,10 +642,12 @@ class _Checker:
                 )
             values[fluent] = number.value
         goal: list[m.Condition] = []
+        goal_formulas: list[m.Formula] = []
         if node.goal is not None:
             parts = _Parts()
             self.condition(node.goal, scope, parts)
             goal = [*parts.literals, *parts.comparisons]
+            goal_formulas = parts.formulas
         metric = None
         if node.metric is not None:
             direction, expr, _ = node.metric
@@ -544,6 +661,8 @@ class _Checker:
             goal=tuple(goal),
             metric=metric,
             path=self.path,
+            goal_formulas=tuple(goal_formulas),
+            warnings=tuple(self.warnings),
         )
 
 
@@ -555,6 +674,15 @@ def check_domain(node: s.SDomain, path: str) -> m.Domain:
 def check_problem(node: s.SProblem, domain: m.Domain, path: str) -> m.Problem:
     """Resolve a parsed problem against ``domain``."""
     return _Checker(path).problem(node, domain)
+
+
+def _junction(conjunction: bool, items: tuple[m.Formula, ...]) -> m.Formula:
+    """``and``/``or`` of ``items``, nested ones of the same kind merged, a single item unwrapped."""
+    kind = m.And if conjunction else m.Or
+    flat: list[m.Formula] = []
+    for item in items:
+        flat.extend(item.items if isinstance(item, kind) else (item,))
+    return flat[0] if len(flat) == 1 else kind(tuple(flat))
 
 
 _F = TypeVar("_F", bound=s.SField)

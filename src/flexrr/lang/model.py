@@ -105,6 +105,50 @@ Condition = Union[Literal, Equality, Comparison]
 
 
 @dataclass(frozen=True, slots=True)
+class And:
+    """A conjunction inside a formula (negation normal form)."""
+
+    items: tuple[Formula, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Or:
+    """A disjunction (``or``, ``imply`` and negated ``and``/``=`` end up here in negation normal form)."""
+
+    items: tuple[Formula, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Quantified:
+    """``forall`` (``universal``) or ``exists`` over typed variables; expanded over the objects at grounding."""
+
+    universal: bool
+    parameters: tuple[Parameter, ...]
+    body: Formula
+
+
+#: A condition in negation normal form: ``not`` only on atoms and object equalities (a negated
+#: comparison is the opposite comparison, a negated numeric ``=`` a disjunction of ``<`` and ``>``).
+Formula = Union[Literal, Equality, Comparison, And, Or, Quantified]
+
+
+@dataclass(frozen=True, slots=True)
+class ConditionalEffect:
+    """``(forall (params) (when (and condition...) effects))``: nested ``forall``/``when`` flattened.
+
+    ``parameters`` are the ``forall`` variables (none for a plain ``when``); an empty ``condition``
+    is a ``forall`` without ``when``. The effects are common to every modality of the action.
+    """
+
+    parameters: tuple[Parameter, ...]
+    condition: tuple[Formula, ...]
+    add: tuple[Atom, ...]
+    delete: tuple[Atom, ...]
+    num_effects: tuple[NumericEffect, ...]
+    pos: Pos = field(default=Pos(1, 1), compare=False)
+
+
+@dataclass(frozen=True, slots=True)
 class Modality:
     """One execution modality: numeric preconditions and effects only (Def. 3)."""
 
@@ -140,6 +184,9 @@ class Action:
     modalities: tuple[Modality, ...]
     over_all: tuple[Condition, ...] = ()
     pos: Pos = field(default=Pos(1, 1), compare=False)
+    #: Conjuncts of the precondition that are not literals or comparisons (``or``, ``forall``, ...).
+    formulas: tuple[Formula, ...] = ()
+    conditional: tuple[ConditionalEffect, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.modalities:
@@ -182,6 +229,8 @@ class Domain:
     functions: tuple[Signature, ...]
     actions: tuple[Action, ...]
     path: str = field(default="<domain>", compare=False)
+    #: What the checker accepted but the user should hear about (``file:line:col: warning: ...``).
+    warnings: tuple[str, ...] = field(default=(), compare=False)
 
     def action(self, name: str) -> Action | None:
         for a in self.actions:
@@ -205,7 +254,11 @@ class Domain:
 
     def static_predicates(self) -> frozenset[str]:
         """Predicates that no action adds or deletes."""
-        changed = {a.predicate for act in self.actions for a in (*act.add, *act.delete)}
+        changed = {
+            a.predicate
+            for act in self.actions
+            for a in (*act.add, *act.delete, *(x for c in act.conditional for x in (*c.add, *c.delete)))
+        }
         return frozenset(p.name for p in self.predicates if p.name not in changed)
 
     def static_functions(self) -> frozenset[str]:
@@ -213,7 +266,11 @@ class Domain:
         changed = {
             e.fluent.function
             for act in self.actions
-            for e in (*act.num_effects, *(e for m in act.modalities for e in m.effects))
+            for e in (
+                *act.num_effects,
+                *(e for m in act.modalities for e in m.effects),
+                *(e for c in act.conditional for e in c.num_effects),
+            )
         }
         return frozenset(f.name for f in self.functions if f.name not in changed)
 
@@ -234,3 +291,6 @@ class Problem:
     goal: tuple[Condition, ...]
     metric: Metric | None = None
     path: str = field(default="<problem>", compare=False)
+    #: Conjuncts of the goal that are not literals or comparisons (``or``, ``forall``, ...).
+    goal_formulas: tuple[Formula, ...] = ()
+    warnings: tuple[str, ...] = field(default=(), compare=False)

@@ -226,9 +226,6 @@ def _describe_expected(parser: Lark, names: Iterable[str]) -> str:
 # PDDL constructs beyond PDDL 2.1 level 2 that the grammar does not know: a
 # parse error right after one of them is reported as "not supported" there.
 _UNSUPPORTED = {
-    "forall": "universal conditions and effects ('forall')",
-    "exists": "existential conditions ('exists')",
-    "when": "conditional effects ('when')",
     "preference": "preferences",
 }
 _UNSUPPORTED_SECTIONS = {
@@ -332,6 +329,13 @@ def _pos(item: Any) -> s.Pos:
     if getattr(meta, "empty", True):
         return s.Pos(1, 1)
     return s.Pos(meta.line, meta.column)
+
+
+def _quantified(children: list[Any]) -> tuple[tuple[s.STyped, ...], Any]:
+    """The variables and the body of a ``forall``/``exists`` (no variables: ``typed_vars`` is absent)."""
+    if len(children) == 1:
+        return (), children[0]
+    return children[0], children[1]
 
 
 def _term(token: Token) -> s.STerm:
@@ -500,11 +504,17 @@ class _Builder(Transformer[Token, Any]):
     def not_gd(self, meta: Any, children: list[Any]) -> s.SNot:
         return s.SNot(children[0], _pos(meta))
 
-    def or_gd(self, meta: Any, children: list[Any]) -> s.SUnsupported:
-        return s.SUnsupported("or", _pos(meta))
+    def or_gd(self, meta: Any, children: list[Any]) -> s.SOr:
+        return s.SOr(tuple(children), _pos(meta))
 
-    def imply_gd(self, meta: Any, children: list[Any]) -> s.SUnsupported:
-        return s.SUnsupported("imply", _pos(meta))
+    def imply_gd(self, meta: Any, children: list[Any]) -> s.SImply:
+        return s.SImply(children[0], children[1], _pos(meta))
+
+    def exists_gd(self, meta: Any, children: list[Any]) -> s.SQuantified:
+        return s.SQuantified(False, *_quantified(children), _pos(meta))
+
+    def forall_gd(self, meta: Any, children: list[Any]) -> s.SQuantified:
+        return s.SQuantified(True, *_quantified(children), _pos(meta))
 
     def comparison(self, meta: Any, children: list[Any]) -> s.SCompare:
         op, lhs, rhs = children
@@ -532,6 +542,13 @@ class _Builder(Transformer[Token, Any]):
 
     def modality_eff(self, meta: Any, children: list[Any]) -> s.SModalityEff:
         return s.SModalityEff(str(children[0])[:-1], tuple(children[1:]), _pos(meta))
+
+    def when_eff(self, meta: Any, children: list[Any]) -> s.SWhen:
+        return s.SWhen(children[0], children[1], _pos(meta))
+
+    def forall_eff(self, meta: Any, children: list[Any]) -> s.SForallEff:
+        params, effect = _quantified(children)
+        return s.SForallEff(params, effect, _pos(meta))
 
     # -- expressions
     def number(self, meta: Any, children: list[Token]) -> s.SNumber:

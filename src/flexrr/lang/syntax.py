@@ -111,10 +111,25 @@ class SNot:
 
 
 @dataclass(frozen=True, slots=True)
-class SUnsupported:
-    """A connective flexrr does not support (``or``, ``imply``); kept for the error."""
+class SOr:
+    items: tuple[SCond, ...]
+    pos: Pos
 
-    keyword: str
+
+@dataclass(frozen=True, slots=True)
+class SImply:
+    left: SCond
+    right: SCond
+    pos: Pos
+
+
+@dataclass(frozen=True, slots=True)
+class SQuantified:
+    """``(forall (vars) body)`` (``universal``) or ``(exists (vars) body)``."""
+
+    universal: bool
+    params: tuple[STyped, ...]
+    body: SCond
     pos: Pos
 
 
@@ -135,7 +150,7 @@ class SModalityCond:
     pos: Pos
 
 
-SCond = Union[SAtom, SAnd, SNot, SUnsupported, SCompare, SModalityCond]
+SCond = Union[SAtom, SAnd, SNot, SOr, SImply, SQuantified, SCompare, SModalityCond]
 
 
 # ---------------------------------------------------------------- effects
@@ -174,7 +189,25 @@ class SModalityEff:
     pos: Pos
 
 
-SEff = Union[SAndEff, SAdd, SDel, SNumEff, SModalityEff]
+@dataclass(frozen=True, slots=True)
+class SWhen:
+    """``(when condition effect)``."""
+
+    condition: SCond
+    effect: SEff
+    pos: Pos
+
+
+@dataclass(frozen=True, slots=True)
+class SForallEff:
+    """``(forall (vars) effect)``."""
+
+    params: tuple[STyped, ...]
+    effect: SEff
+    pos: Pos
+
+
+SEff = Union[SAndEff, SAdd, SDel, SNumEff, SModalityEff, SWhen, SForallEff]
 
 
 # ---------------------------------------------------------------- actions, domains, problems

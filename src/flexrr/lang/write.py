@@ -55,6 +55,33 @@ def condition_text(c: m.Condition, binding: Mapping[str, str] | None = None) -> 
     return f"({c.op} {expr_text(c.lhs, binding)} {expr_text(c.rhs, binding)})"
 
 
+def formula_text(f: m.Formula, binding: Mapping[str, str] | None = None) -> str:
+    """A formula in negation normal form, as PDDL."""
+    if isinstance(f, (m.And, m.Or)):
+        word = "and" if isinstance(f, m.And) else "or"
+        return f"({word} {' '.join(formula_text(i, binding) for i in f.items)})"
+    if isinstance(f, m.Quantified):
+        word = "forall" if f.universal else "exists"
+        return f"({word} ({_params(f.parameters)}) {formula_text(f.body, binding)})"
+    return condition_text(f, binding)
+
+
+def conditional_text(c: m.ConditionalEffect, binding: Mapping[str, str] | None = None) -> str:
+    """A conditional effect as PDDL: ``(forall (vars) (when condition (and effects)))``."""
+    effects = [
+        *(atom_text(a, binding) for a in c.add),
+        *(f"(not {atom_text(a, binding)})" for a in c.delete),
+        *(effect_text(e, binding) for e in c.num_effects),
+    ]
+    text = effects[0] if len(effects) == 1 else f"(and {' '.join(effects)})"
+    if c.condition:
+        cond = c.condition[0] if len(c.condition) == 1 else m.And(c.condition)
+        text = f"(when {formula_text(cond, binding)} {text})"
+    if c.parameters:
+        text = f"(forall ({_params(c.parameters)}) {text})"
+    return text
+
+
 def effect_text(e: m.NumericEffect, binding: Mapping[str, str] | None = None) -> str:
     return f"({e.op} {fluent_text(e.fluent, binding)} {expr_text(e.expr, binding)})"
 
@@ -96,7 +123,10 @@ def _signature(sig: m.Signature) -> str:
 
 
 def _action_pre(a: m.Action) -> list[str]:
-    return [condition_text(c) for c in (*a.preconditions, *a.num_preconditions)]
+    return [
+        *(condition_text(c) for c in (*a.preconditions, *a.num_preconditions)),
+        *(formula_text(f) for f in a.formulas),
+    ]
 
 
 def _action_eff(a: m.Action) -> list[str]:
@@ -104,6 +134,7 @@ def _action_eff(a: m.Action) -> list[str]:
         *(atom_text(x) for x in a.add),
         *(f"(not {atom_text(x)})" for x in a.delete),
         *(effect_text(e) for e in a.num_effects),
+        *(conditional_text(c) for c in a.conditional),
     ]
 
 
@@ -188,7 +219,8 @@ def write_problem(p: m.Problem) -> str:
     init = [atom_text(a) for a in p.init_atoms]
     init += [f"(= {fluent_text(f)} {number_text(v)})" for f, v in p.init_values]
     lines.append("(:init " + "\n       ".join(init) + ")")
-    lines.append(f"(:goal {_conjunction([condition_text(c) for c in p.goal], '')})")
+    goal = [*(condition_text(c) for c in p.goal), *(formula_text(f) for f in p.goal_formulas)]
+    lines.append(f"(:goal {_conjunction(goal, '')})")
     if p.metric is not None:
         lines.append(f"(:metric {p.metric.direction} {expr_text(p.metric.expr)})")
     return "\n".join(lines) + "\n)\n"

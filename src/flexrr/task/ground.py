@@ -19,10 +19,71 @@ from dataclasses import dataclass, field
 from itertools import product
 
 from flexrr.deadline import Deadline
+from flexrr.errors import InputError
 from flexrr.lang import model as m
-from flexrr.lang.write import atom_text, condition_text, effect_text, fluent_text
+from flexrr.lang.parse import section_position
+from flexrr.lang.write import (
+    atom_text,
+    condition_text,
+    conditional_text,
+    effect_text,
+    fluent_text,
+    formula_text,
+)
 from flexrr.task import expr as x
-from flexrr.task.task import DEFAULT_TOLERANCE, Goal, GroundAction, GroundModality, State, Task
+from flexrr.task.task import (
+    DEFAULT_TOLERANCE,
+    Clause,
+    Conjunct,
+    Goal,
+    GroundAction,
+    GroundConditional,
+    GroundModality,
+    State,
+    Task,
+)
+
+#: At most this many alternatives in the disjunctive normal form of one ground condition.
+MAX_ALTERNATIVES = 4096
+
+# One alternative while grounding: atoms true, atoms false, numeric conditions.
+_Option = tuple[frozenset[int], frozenset[int], tuple[x.NumCondition, ...]]
+_TRUE: list[_Option] = [(frozenset(), frozenset(), ())]
+
+
+class TooLarge(Exception):
+    """A condition whose disjunctive normal form has more than :data:`MAX_ALTERNATIVES` alternatives."""
+
+
+def _product(left: list[_Option], right: list[_Option]) -> list[_Option]:
+    """The conjunction of two disjunctions (contradictory alternatives dropped)."""
+    out: dict[_Option, None] = {}
+    for lp, ln, lc in left:
+        for rp, rn, rc in right:
+            pos, neg = lp | rp, ln | rn
+            if pos & neg:
+                continue
+            out[(pos, neg, lc + tuple(c for c in rc if c not in lc))] = None
+            if len(out) > MAX_ALTERNATIVES:
+                raise TooLarge
+    return list(out)
+
+
+def _union(parts: list[list[_Option]]) -> list[_Option]:
+    """The disjunction of disjunctions; an alternative that always holds absorbs the rest."""
+    out: dict[_Option, None] = {}
+    for options in parts:
+        for option in options:
+            if not option[0] and not option[1] and not option[2]:
+                return _TRUE
+            out[option] = None
+    if len(out) > MAX_ALTERNATIVES:
+        raise TooLarge
+    return list(out)
+
+
+def _is_true(options: list[_Option]) -> bool:
+    return any(not p and not n and not c for p, n, c in options)
 
 
 class _Undefined(Exception):
@@ -51,6 +112,7 @@ class _Context:
     atom_ids: dict[str, int] = field(default_factory=dict)
     fluent_ids: dict[str, int] = field(default_factory=dict)
     create: bool = True  # False when grounding one step against a finished task
+    tolerance: float = DEFAULT_TOLERANCE
 
     def atom_id(self, name: str) -> int | None:
         aid = self.atom_ids.get(name)
@@ -112,9 +174,137 @@ class _Context:
             raise ZeroDivisionError(effect_text(e, binding))
         return x.NumEffect(x.EffectOp(e.op), fid, expr, effect_text(e, binding))
 
+    # ---------------------------------------------------------------- formulas
+    def instances(self, params: tuple[m.Parameter, ...], binding: dict[str, str]) -> Iterator[dict[str, str]]:
+        """``binding`` extended by every assignment of objects of the right types to ``params``."""
+        domains = [
+            sorted(frozenset().union(*(self.objects_of_type.get(t, frozenset()) for t in p.types)))
+            for p in params
+        ]
+        for combo in product(*domains):
+            yield {**binding, **{p.name: o for p, o in zip(params, combo, strict=True)}}
+
+    def dnf(self, f: m.Formula, binding: dict[str, str]) -> list[_Option]:
+        """The ground formula in disjunctive normal form, static facts folded ([]: it can never hold)."""
+        if isinstance(f, m.Literal):
+            if f.atom.predicate in self.static_predicates:
+                return _TRUE if self.literal_holds_static(f, binding) else []
+            aid = self.atom_id(atom_text(f.atom, binding))
+            if aid is None:
+                return [] if f.positive else _TRUE
+            one = frozenset((aid,))
+            return [(one, frozenset(), ())] if f.positive else [(frozenset(), one, ())]
+        if isinstance(f, m.Equality):
+            return _TRUE if self.literal_holds_static(f, binding) else []
+        if isinstance(f, m.Comparison):
+            try:
+                cond = self.condition(f, binding)
+            except (_Undefined, ZeroDivisionError):
+                return []
+            if isinstance(cond.expr, x.Linear) and cond.expr.is_constant:
+                return _TRUE if cond.holds((), self.tolerance) else []
+            return [(frozenset(), frozenset(), (cond,))]
+        if isinstance(f, m.Quantified):
+            parts = (self.dnf(f.body, b) for b in self.instances(f.parameters, binding))
+            return self._conjoin(parts) if f.universal else _union(list(parts))
+        if isinstance(f, m.And):
+            return self._conjoin(self.dnf(i, binding) for i in f.items)
+        return _union([self.dnf(i, binding) for i in f.items])
+
+    def _conjoin(self, parts: Iterator[list[_Option]]) -> list[_Option]:
+        result = _TRUE
+        for options in parts:
+            result = _product(result, options)
+            if not result:
+                return []
+        return result
+
+    def formulas(
+        self, formulas: tuple[m.Formula, ...], binding: dict[str, str], blocked: list[str]
+    ) -> tuple[_Option, list[Clause]] | None:
+        """Ground compound conditions: the conjunctive part they add, and the real disjunctions.
+
+        None when one can never hold (its text is added to ``blocked``).
+        """
+        pos: frozenset[int] = frozenset()
+        neg: frozenset[int] = frozenset()
+        numeric: tuple[x.NumCondition, ...] = ()
+        clauses: list[Clause] = []
+        for f in formulas:
+            options = self.dnf(f, binding)
+            if not options:
+                blocked.append(f"{formula_text(f, binding)} can never hold")
+                return None
+            if _is_true(options):
+                continue
+            if len(options) == 1:
+                pos, neg, numeric = pos | options[0][0], neg | options[0][1], numeric + options[0][2]
+            else:
+                clauses.append(Clause(tuple(Conjunct(*o) for o in options), formula_text(f, binding)))
+        return (pos, neg, numeric), clauses
+
+    def conditionals(
+        self, action: m.Action, binding: dict[str, str]
+    ) -> tuple[list[GroundConditional], GroundConditional]:
+        """The action's conditional effects, and the part of them that always fires (one merged effect)."""
+        out: list[GroundConditional] = []
+        always_add: set[int] = set()
+        always_delete: set[int] = set()
+        always_effects: list[x.NumEffect] = []
+        for ce in action.conditional:
+            for b in self.instances(ce.parameters, binding):
+                options = self._conjoin(self.dnf(f, b) for f in ce.condition)
+                if not options:
+                    continue
+                gc = self.conditional(ce, b, options)
+                if _is_true(options) and not gc.undefined:
+                    always_add |= gc.add
+                    always_delete |= gc.delete
+                    always_effects.extend(gc.effects)
+                else:
+                    out.append(gc)
+        always = GroundConditional(
+            (), frozenset(always_add), frozenset(always_delete), tuple(always_effects), ""
+        )
+        return out, always
+
+    def conditional(
+        self, ce: m.ConditionalEffect, binding: dict[str, str], options: list[_Option]
+    ) -> GroundConditional:
+        add: set[int] = set()
+        delete: set[int] = set()
+        for atoms, into in ((ce.add, add), (ce.delete, delete)):
+            for a in atoms:
+                aid = self.atom_id(atom_text(a, binding))
+                if aid is not None:
+                    into.add(aid)
+        effects: list[x.NumEffect] = []
+        undefined: list[str] = []
+        for e in ce.num_effects:
+            try:
+                effects.append(self.effect(e, binding))
+            except _Undefined as exc:
+                undefined.append(exc.fluent)
+            except ZeroDivisionError:
+                undefined.append(f"{effect_text(e, binding)} divides by zero")
+        condition = () if _is_true(options) else tuple(Conjunct(*o) for o in options)
+        return GroundConditional(
+            condition,
+            frozenset(add),
+            frozenset(delete),
+            tuple(effects),
+            conditional_text(ce, binding),
+            tuple(undefined),
+        )
+
     # ---------------------------------------------------------------- actions
     def modality(
-        self, action: m.Action, mod: m.Modality, binding: dict[str, str], tol: float
+        self,
+        action: m.Action,
+        mod: m.Modality,
+        binding: dict[str, str],
+        tol: float,
+        extra: tuple[tuple[x.NumCondition, ...], tuple[x.NumEffect, ...]] = ((), ()),
     ) -> tuple[GroundModality, bool]:
         """Compile one modality; the flag says whether it can ever run."""
         conditions: list[x.NumCondition] = []
@@ -129,8 +319,10 @@ class _Context:
                         continue
                     possible = False
                 conditions.append(cond)
+            conditions.extend(extra[0])
             for e in (*action.num_effects, *mod.effects):
                 effects.append(self.effect(e, binding))
+            effects.extend(extra[1])
         except _Undefined as exc:
             blocked.append(f"reads {exc.fluent}, which is undefined")
         except ZeroDivisionError:
@@ -168,12 +360,19 @@ class _Context:
                     blocked.append(f"{name} can never hold")
                 continue
             (pre_pos if lit.positive else pre_neg).add(aid)
+        compound = self.formulas(action.formulas, binding, blocked)
+        if compound is None and strict:
+            return None
+        (more_pos, more_neg, more_num), clauses = compound if compound is not None else (_TRUE[0], [])
+        pre_pos |= more_pos
+        pre_neg |= more_neg
         if pre_pos & pre_neg:
             if strict:
                 return None
             blocked.append("needs an atom both true and false")
-        add: set[int] = set()
-        delete: set[int] = set()
+        conditional, always = self.conditionals(action, binding) if action.conditional else ([], _ALWAYS)
+        add: set[int] = set(always.add)
+        delete: set[int] = set(always.delete)
         for atoms, into in ((action.add, add), (action.delete, delete)):
             for a in atoms:
                 aid = self.atom_id(atom_text(a, binding))
@@ -183,7 +382,7 @@ class _Context:
                     blocked.append(f"makes {atom_text(a, binding)} true, which no reachable state has")
         modalities: list[GroundModality] = []
         for mod in action.modalities:
-            gm, possible = self.modality(action, mod, binding, tol)
+            gm, possible = self.modality(action, mod, binding, tol, (more_num, always.effects))
             if possible or not strict:
                 modalities.append(gm)
         if not modalities:
@@ -217,7 +416,12 @@ class _Context:
             over_all_pos=frozenset(over_pos),
             over_all_neg=frozenset(over_neg),
             over_all_num=tuple(over_num),
+            clauses=tuple(clauses),
+            conditional=tuple(conditional),
         )
+
+
+_ALWAYS = GroundConditional((), frozenset(), frozenset(), (), "")
 
 
 @dataclass
@@ -371,6 +575,7 @@ def ground(
     """
     clock = deadline if deadline is not None else Deadline.none()
     ctx = _context(domain, problem)
+    ctx.tolerance = tolerance
     facts = _Facts()
     for a in problem.init_atoms:
         facts.add(a.predicate, tuple(t.name for t in a.args))
@@ -394,13 +599,16 @@ def ground(
                 seen.add(key)
                 if (len(seen) & 15) == 0:
                     clock.check()
-                ga = ctx.action(join.action, args, strict=True, tol=tolerance)
+                ga = _ground_action(ctx, join.action, args, tolerance)
                 if ga is None:
                     continue
                 actions[ga.name] = ga
                 binding = {p.name: v for p, v in zip(join.action.parameters, args, strict=True)}
                 for atom in join.action.add:
                     new_atoms.append((atom.predicate, ctx.bind(atom.args, binding)))
+                for ce in join.action.conditional:  # relaxed: as if every condition could hold
+                    for b in ctx.instances(ce.parameters, binding) if ce.add else ():
+                        new_atoms.extend((atom.predicate, ctx.bind(atom.args, b)) for atom in ce.add)
         clock.check()
         fresh = {pred for pred, args in new_atoms if facts.add(pred, args)}
         if not fresh:
@@ -431,11 +639,39 @@ def ground(
     )
 
 
+def _ground_action(ctx: _Context, action: m.Action, args: tuple[str, ...], tol: float) -> GroundAction | None:
+    try:
+        return ctx.action(action, args, strict=True, tol=tol)
+    except TooLarge:
+        raise InputError(
+            ctx.domain.path,
+            action.pos.line,
+            action.pos.column,
+            f"the precondition or a conditional effect of ({action.name} {' '.join(args)}) has more than "
+            f"{MAX_ALTERNATIVES} alternatives in disjunctive normal form (too large to compile)",
+        ) from None
+
+
 def _goal(ctx: _Context, problem: m.Problem, tol: float) -> Goal:
     pos: set[int] = set()
     neg: set[int] = set()
     numeric: list[x.NumCondition] = []
     blocked: list[str] = []
+    try:
+        compound = ctx.formulas(problem.goal_formulas, {}, blocked)
+    except TooLarge:
+        raise InputError(
+            problem.path,
+            *section_position(problem.path, "goal"),
+            f"a disjunction of the goal has more than {MAX_ALTERNATIVES} alternatives in disjunctive normal form "
+            "(too large to compile)",
+        ) from None
+    clauses: list[Clause] = []
+    if compound is not None:
+        (more_pos, more_neg, more_num), clauses = compound
+        pos |= more_pos
+        neg |= more_neg
+        numeric.extend(more_num)
     for c in problem.goal:
         if isinstance(c, m.Comparison):
             try:
@@ -451,7 +687,7 @@ def _goal(ctx: _Context, problem: m.Problem, tol: float) -> Goal:
             aid = ctx.atom_id(atom_text(c.atom))
             assert aid is not None
             (pos if c.positive else neg).add(aid)
-    return Goal(frozenset(pos), frozenset(neg), tuple(numeric), tuple(blocked))
+    return Goal(frozenset(pos), frozenset(neg), tuple(numeric), tuple(blocked), tuple(clauses))
 
 
 def ground_step(task: Task, schema: m.Action, args: tuple[str, ...]) -> GroundAction:

@@ -9,6 +9,7 @@ into the actions at grounding and live in the :class:`Task`.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from flexrr.lang.model import Domain, Problem
@@ -23,6 +24,60 @@ class State:
 
     atoms: frozenset[int]
     values: tuple[float, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Conjunct:
+    """One alternative of a disjunctive condition: atoms true, atoms false, numeric conditions."""
+
+    pos: frozenset[int]
+    neg: frozenset[int]
+    numeric: tuple[NumCondition, ...] = ()
+
+    def holds_atoms(self, atoms: frozenset[int] | set[int]) -> bool:
+        return self.pos <= atoms and self.neg.isdisjoint(atoms)
+
+    def holds(self, atoms: frozenset[int] | set[int], values: Sequence[float], tol: float) -> bool:
+        return self.holds_atoms(atoms) and all(c.holds(values, tol) for c in self.numeric)
+
+
+@dataclass(frozen=True, slots=True)
+class Clause:
+    """A disjunction of conjuncts (a compound precondition or goal, in disjunctive normal form).
+
+    Grounding expands quantifiers over the objects, folds static facts and keeps
+    only clauses with two alternatives or more (one alternative is merged into
+    the plain conjunctive part). ``text`` is the ground formula, for messages.
+    """
+
+    options: tuple[Conjunct, ...]
+    text: str
+
+    def holds_atoms(self, atoms: frozenset[int] | set[int]) -> bool:
+        return any(o.holds_atoms(atoms) for o in self.options)
+
+    def holds(self, atoms: frozenset[int] | set[int], values: Sequence[float], tol: float) -> bool:
+        return any(o.holds(atoms, values, tol) for o in self.options)
+
+
+@dataclass(frozen=True, slots=True)
+class GroundConditional:
+    """A conditional effect: it fires when one of ``condition``'s alternatives holds before the action.
+
+    Its effects are common to every modality; ``undefined`` names a static
+    fluent an effect reads that the problem leaves undefined (firing it makes
+    the action inapplicable).
+    """
+
+    condition: tuple[Conjunct, ...]
+    add: frozenset[int]
+    delete: frozenset[int]
+    effects: tuple[NumEffect, ...]
+    text: str
+    undefined: tuple[str, ...] = ()
+
+    def fires(self, atoms: frozenset[int] | set[int], values: Sequence[float], tol: float) -> bool:
+        return any(o.holds(atoms, values, tol) for o in self.condition)
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,6 +115,9 @@ class GroundAction:
     over_all_pos: frozenset[int] = frozenset()
     over_all_neg: frozenset[int] = frozenset()
     over_all_num: tuple[NumCondition, ...] = ()
+    #: Disjunctive parts of the precondition (each must hold; empty for a conjunctive precondition).
+    clauses: tuple[Clause, ...] = ()
+    conditional: tuple[GroundConditional, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.modalities:
@@ -80,6 +138,7 @@ class Goal:
     neg: frozenset[int]
     numeric: tuple[NumCondition, ...]
     blocked: tuple[str, ...] = ()
+    clauses: tuple[Clause, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
