@@ -23,6 +23,8 @@ def _applicable(op: Operator, state: State, tol: float) -> bool:
     action = op.action
     if not action.pre_pos <= state.atoms or action.pre_neg & state.atoms:
         return False
+    if action.clauses and not all(c.holds(state.atoms, state.values, tol) for c in action.clauses):
+        return False
     return all(c.holds(state.values, tol) for c in op.modality.preconditions)
 
 
@@ -35,7 +37,7 @@ def _without(
     for op in ops[i + 1 :]:
         if _applicable(op, state, tol):
             kept.append(op)
-            state = successor(state, op)
+            state = successor(state, op, tol)
     return kept if is_goal(goal, state, tol) else None
 
 
@@ -58,6 +60,6 @@ def eliminate(ops: Sequence[Operator], start: State, goal: PlanningGoal, tol: fl
                 plan = shorter
                 changed = True
                 continue  # the state before step i is unchanged: try the step now at i
-            state = successor(state, plan[i])
+            state = successor(state, plan[i], tol)
             i += 1
     return plan

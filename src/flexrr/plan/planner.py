@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
 from flexrr.deadline import Deadline, OutOfTime, deadline_of
@@ -48,6 +48,7 @@ from flexrr.plan.search import (
     sound_dominance,
     weighted,
 )
+from flexrr.plan.view import View, needs_view, planning_view
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
@@ -82,6 +83,7 @@ PROBE_S = 1.0
 #: ... and plan-then-allocate until this share of the time budget has passed.
 ALLOCATE_SHARE = 0.75
 _RELAXED: dict[int, RelaxedTask] = {}
+_VIEWS: dict[tuple[int, int], View] = {}
 
 
 def relaxed_task(task: Task, deadline: Deadline | None = None) -> RelaxedTask:
@@ -92,6 +94,18 @@ def relaxed_task(task: Task, deadline: Deadline | None = None) -> RelaxedTask:
         if len(_RELAXED) > 8:
             _RELAXED.clear()
         _RELAXED[id(task)] = cached
+    return cached
+
+
+def _view(task: Task, goal: Goal) -> View:
+    """The conjunctive view of ``task`` and ``goal``, compiled once and cached while both live."""
+    key = (id(task), id(goal))
+    cached = _VIEWS.get(key)
+    if cached is None or cached.original is not task or cached.goal_of is not goal:
+        cached = planning_view(task, goal)
+        if len(_VIEWS) > 8:
+            _VIEWS.clear()
+        _VIEWS[key] = cached
     return cached
 
 
@@ -135,6 +149,10 @@ def _plan(
         return PlanResult(
             PlanStatus.UNSOLVABLE, (), "builtin", detail=f"goal cannot hold: {wanted.blocked[0]}"
         )
+    if needs_view(task, wanted):  # disjunctions: plan on the conjunctive view, map the plan back
+        view = _view(task, wanted)
+        found = _plan(view.task, state, view.goal, search, deadline, max_nodes, progress)
+        return replace(found, plan=view.back(found.plan))
     deadline.check()
     relaxed = relaxed_task(task, deadline)
     start = task.init if state is None else state
@@ -145,7 +163,7 @@ def _plan(
         dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target), deadline)
         deadline.check()
         complete = _Complete(relaxed, target, dominance, progress)
-        if spend:
+        if spend and not any(a.conditional for a in task.actions):  # ReCon cannot allocate with them
             return _budgeted(task, complete, start, wanted, spend, deadline, max_nodes)
         return _result(complete.search(start, deadline, max_nodes), search)
     weight, kind = (2.0, "hff") if search == "wastar" else (1.0, "hadd")

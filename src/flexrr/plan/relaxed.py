@@ -158,6 +158,10 @@ class RelaxedTask:
                 increments[e.target] = increments.get(e.target, 0.0) + k
             else:
                 complex_targets.add(e.target)
+        # conditional effects, relaxed: their adds as if the condition held; a fluent they change is
+        # re-evaluated after the (unconditional) effects, which is what the relaxation can predict of it
+        add = action.add.union(*(ce.add for ce in action.conditional))
+        complex_targets.update(e.target for ce in action.conditional for e in ce.effects)
         for f in complex_targets:
             increments.pop(f, None)
         return Operator(
@@ -166,7 +170,7 @@ class RelaxedTask:
             modality,
             tuple(sorted(action.pre_pos)),
             conds,
-            tuple(sorted(action.add)),
+            tuple(sorted(add)),
             tuple(sorted(increments.items())),
             tuple(sorted(complex_targets)),
         )

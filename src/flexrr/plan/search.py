@@ -22,9 +22,10 @@ from enum import Enum
 from flexrr.deadline import Deadline, OutOfTime
 from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal, form_need
 from flexrr.plan.relaxed import Operator, RelaxedTask
+from flexrr.simulate.apply import apply, fired
 from flexrr.task import expr as x
 from flexrr.task.expr import EffectOp, apply_effects
-from flexrr.task.task import State
+from flexrr.task.task import DEFAULT_TOLERANCE, GroundAction, State
 
 
 class SearchStatus(Enum):
@@ -81,6 +82,8 @@ def applicable(relaxed: RelaxedTask, state: State) -> Iterator[Operator]:
                 break
         if not ok:
             continue
+        if action.conditional and _conditional_undefined(relaxed, state, action):
+            continue
         if defined and total[op.index]:
             yield op
             continue
@@ -89,7 +92,18 @@ def applicable(relaxed: RelaxedTask, state: State) -> Iterator[Operator]:
         yield op
 
 
-def successor(state: State, op: Operator) -> State:
+def _conditional_undefined(relaxed: RelaxedTask, state: State, action: GroundAction) -> bool:
+    """A conditional effect that fires in ``state`` cannot be applied (PDDL 2.1: the action cannot run)."""
+    for effect in fired(relaxed.task, state, action):
+        if effect.undefined or any(x.effect_undefined(e, state.values) for e in effect.effects):
+            return True
+    return False
+
+
+def successor(state: State, op: Operator, tol: float = DEFAULT_TOLERANCE) -> State:
+    """The state after ``op`` (conditional effects fire by their condition compared with ``tol``)."""
+    if op.action.conditional:
+        return apply(state, op.action, op.modality, tol)
     atoms = (state.atoms - op.action.delete) | op.action.add
     if not op.modality.effects:
         return State(atoms, state.values)
@@ -108,11 +122,13 @@ def relevant_fluents(relaxed: RelaxedTask, goal: PlanningGoal) -> tuple[int, ...
     for op in relaxed.operators:
         for c in op.modality.preconditions:
             relevant |= c.expr.fluents()
+        for ce in op.action.conditional:
+            relevant |= {f for o in ce.condition for c in o.numeric for f in c.expr.fluents()}
     changed = True
     while changed:
         changed = False
         for op in relaxed.operators:
-            for e in op.modality.effects:
+            for e in (*op.modality.effects, *(e for ce in op.action.conditional for e in ce.effects)):
                 if e.target in relevant:
                     new = e.expr.fluents() - relevant
                     if new:
@@ -155,6 +171,9 @@ def sound_dominance(
             mixed.update(e.expr.fluents() & keyed)
             if e.op not in (EffectOp.INCREASE, EffectOp.DECREASE, EffectOp.ASSIGN):
                 mixed.add(e.target)
+        for ce in op.action.conditional:  # a condition or a conditional effect on a fluent: no dominance
+            mixed.update(f for o in ce.condition for c in o.numeric for f in c.expr.fluents())
+            mixed.update(f for e in ce.effects for f in (e.target, *e.expr.fluents()))
     return [(f, d) for f, d in sorted(sign.items()) if f not in mixed]
 
 
@@ -216,7 +235,7 @@ def _lookahead(
             chosen = _repair(relaxed, todo, current, costs)
             if chosen is None:
                 break
-        nxt = successor(current, chosen)
+        nxt = successor(current, chosen, tol)
         if nxt.atoms in seen:
             break
         seen.add(nxt.atoms)
@@ -376,7 +395,10 @@ class _Search:
         # (the cheapest, with costs) stands for them all
         keyed = set(self.relevant)
         self.keyless = (
-            [not any(e.target in keyed for e in op.modality.effects) for op in relaxed.operators]
+            [
+                not op.action.conditional and not any(e.target in keyed for e in op.modality.effects)
+                for op in relaxed.operators
+            ]
             if options.key_fluents is not None
             else None
         )
@@ -478,7 +500,7 @@ class _Search:
     def child(
         self, state: State, g: float, op: Operator, evaluations: list[Evaluation], helpful: bool
     ) -> None:
-        child = successor(state, op)
+        child = successor(state, op, self.tol)
         child_key = self.key_of(child)
         if child_key in self.closed or self.doomed(child):
             return

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum
 
-from flexrr.simulate.apply import goal_violation, numeric_violation, propositional_violation
+from flexrr.simulate.apply import apply, goal_violation, numeric_violation, propositional_violation
 from flexrr.task.expr import EffectOp, apply_effect
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import State, Task
@@ -94,7 +94,12 @@ def predict(
     for index in range(start, len(plan)):
         step = plan[index]
         action = step.action
-        if action.blocked or not action.pre_pos <= atoms or not atoms.isdisjoint(action.pre_neg):
+        if (
+            action.blocked
+            or not action.pre_pos <= atoms
+            or not atoms.isdisjoint(action.pre_neg)
+            or (action.clauses and not all(c.holds_atoms(atoms) for c in action.clauses))
+        ):
             if states is None:
                 current = State(frozenset(atoms), tuple(values))
             violation = propositional_violation(task, current, action)
@@ -103,15 +108,21 @@ def predict(
             return Prediction(
                 Status.INVALID, failure, current, tuple(states) if states is not None else None, start
             )
-        if check:
-            numeric_failure = _numeric_step(task, atoms, values, index, step, check)
-            check = numeric_failure is None
+        if action.clauses or action.conditional:  # the general (slower) path
+            found = _compound_step(task, atoms, values, index, step, check)
+            if check:
+                numeric_failure = found
+                check = found is None
         else:
-            _numeric_step(task, atoms, values, index, step, check)
-        if action.delete:
-            atoms.difference_update(action.delete)
-        if action.add:
-            atoms.update(action.add)
+            if check:
+                numeric_failure = _numeric_step(task, atoms, values, index, step, check)
+                check = numeric_failure is None
+            else:
+                _numeric_step(task, atoms, values, index, step, check)
+            if action.delete:
+                atoms.difference_update(action.delete)
+            if action.add:
+                atoms.update(action.add)
         if states is not None:
             current = State(frozenset(atoms), tuple(values))
             states.append(current)
@@ -161,6 +172,24 @@ def _numeric_step(
     return failure
 
 
+def _compound_step(
+    task: Task, atoms: set[int], values: list[float], index: int, step: Step, check: bool
+) -> Failure | None:
+    """A step with disjunctive preconditions or conditional effects: applied to ``atoms`` and ``values`` in
+    place; with ``check``, why its numeric part fails (its propositional part holds)."""
+    state = State(frozenset(atoms), tuple(values))
+    failure: Failure | None = None
+    if check:
+        violation = numeric_violation(task, state, step.modality, step.action)
+        if violation is not None:
+            failure = Failure(index, step.text(), violation.kind, violation.condition, violation.undefined)
+    after = apply(state, step.action, step.modality, task.tolerance)
+    atoms.clear()
+    atoms.update(after.atoms)
+    values[:] = after.values
+    return failure
+
+
 def _classified(
     task: Task,
     current: State,
@@ -195,7 +224,7 @@ def _numeric_failure(
     task: Task, atoms: set[int], values: list[float], index: int, step: Step
 ) -> Failure | None:
     """The numeric failure of ``step`` in the state before it (slow path, rare)."""
-    violation = numeric_violation(task, State(frozenset(atoms), tuple(values)), step.modality)
+    violation = numeric_violation(task, State(frozenset(atoms), tuple(values)), step.modality, step.action)
     if violation is None:
         return None
     return Failure(index, step.text(), violation.kind, violation.condition, violation.undefined)
@@ -224,7 +253,7 @@ def rss_of_changes(values: Sequence[float | None]) -> float:
 def goal_fluents(task: Task) -> list[str]:
     """The dynamic fluents the numeric goal reads, in id order (what the report shows)."""
     ids: set[int] = set()
-    for cond in task.goal.numeric:
+    for cond in (*task.goal.numeric, *(c for cl in task.goal.clauses for o in cl.options for c in o.numeric)):
         ids |= cond.expr.fluents()
     return [task.fluents[i] for i in sorted(ids)]
 
