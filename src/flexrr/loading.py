@@ -76,8 +76,9 @@ def load_task(
     prob = load_problem(problem_path, dom)
     clock.check()
     task = ground(dom, prob, tolerance=tolerance, deadline=clock)
+    notes = (*dom.warnings, *prob.warnings)
     if state is None:
-        return Loaded(dom, prob, task, task.init, domain_path, problem_path)
+        return Loaded(dom, prob, task, task.init, domain_path, problem_path, warnings=notes)
     state_path = domains.resolve_in(domain_path, str(state), "state")
     obs = read_observation(state_path, dom, prob)
     warnings = _missing_statics(task, obs, state_path, strict)
@@ -85,7 +86,7 @@ def load_task(
     if start is None:  # the observation changes what grounding took as static: ground from it
         task = ground(dom, problem_from_observation(prob, obs), tolerance=tolerance, deadline=clock)
         start = task.init
-    return Loaded(dom, prob, task, start, domain_path, problem_path, state_path, warnings=warnings)
+    return Loaded(dom, prob, task, start, domain_path, problem_path, state_path, warnings=(*notes, *warnings))
 
 
 def _missing_statics(task: Task, obs: Observation, state_path: str, strict: bool) -> tuple[str, ...]:

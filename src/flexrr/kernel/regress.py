@@ -34,6 +34,7 @@ from flexrr.kernel.kernel import Comparison, Kernel, KernelSet, NumKernel, PropK
 from flexrr.kernel.normal import simplify
 from flexrr.kernel.substitute import assigned, compose, has_division, is_undefined, quotient, substitute
 from flexrr.task.expr import EffectOp, Linear, NumExpr
+from flexrr.task.features import refuse_compound
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, GroundAction, Task
 
@@ -146,6 +147,7 @@ def regress(task: Task, kernel: Kernel, step: Step, index: int) -> Kernel:
 
 def compute_kernels(task: Task, plan: Plan, goal: Goal | None = None) -> KernelSet:
     """K⁰ … Kⁿ of ``plan`` with its modalities for ``goal`` (default: the task's goal); O(n·|K|)."""
+    refuse_compound(task, plan, "Kernel regression", goal)
     wanted = task.goal if goal is None else goal
     kernel = goal_kernel(task, wanted)
     out = [kernel]

@@ -34,6 +34,7 @@ from flexrr.recon.result import Answer, Objective, ReconResult
 from flexrr.recon.solve import apply_assignment, solve_instance
 from flexrr.simulate.predict import Prediction, Status, predict
 from flexrr.task import expr as x
+from flexrr.task.features import refuse_compound
 from flexrr.task.plan import Plan
 from flexrr.task.task import State, Task
 
@@ -119,6 +120,7 @@ def reconfigure(
     prediction, model building, solving and the simulator's check;
     ``TIMEOUT`` when it passes first.
     """
+    refuse_compound(task, plan, "ReCon")
     clock = Stopwatch()
     asked: Options = {**DEFAULTS, **options}
     deadline = deadline_of(asked["timeout_s"])
