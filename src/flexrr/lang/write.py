@@ -77,7 +77,7 @@ def conditional_text(c: m.ConditionalEffect, binding: Mapping[str, str] | None =
     if c.condition:
         cond = c.condition[0] if len(c.condition) == 1 else m.And(c.condition)
         text = f"(when {formula_text(cond, binding)} {text})"
-    if c.parameters:
+    if c.parameters and not (binding is not None and all(p.name in binding for p in c.parameters)):
         text = f"(forall ({_params(c.parameters)}) {text})"
     return text
 

@@ -1,0 +1,7 @@
+(define (problem briefcase-1)
+  (:domain briefcase)
+  (:objects office shop - place book pen laptop - item)
+  (:init (case-at home) (at book home) (at pen office) (at laptop shop)
+         (= (moves) 0) (= (load) 0) (= (wear) 0)
+         (= (weight book) 2) (= (weight pen) 1) (= (weight laptop) 3))
+  (:goal (and (at book office) (at laptop home) (not (in laptop)) (<= (wear) 12))))

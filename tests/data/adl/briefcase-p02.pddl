@@ -1,0 +1,8 @@
+(define (problem briefcase-2)
+  (:domain briefcase)
+  (:objects office shop lab - place book pen laptop mug - item)
+  (:init (case-at home) (at book home) (at pen office) (at laptop shop) (at mug lab)
+         (= (moves) 0) (= (load) 0) (= (wear) 0)
+         (= (weight book) 2) (= (weight pen) 1) (= (weight laptop) 3) (= (weight mug) 1))
+  (:goal (and (forall (?i - item) (imply (not (= ?i laptop)) (at ?i home)))
+              (exists (?p - place) (and (at laptop ?p) (not (= ?p shop)))))))
