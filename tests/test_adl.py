@@ -10,7 +10,7 @@ step, same final state.
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -50,7 +50,7 @@ def _pairs() -> list[tuple[Path, Path]]:
 PAIRS = _pairs()
 
 
-@lru_cache(maxsize=None)
+@cache
 def _loaded(domain: Path, problem: Path) -> tuple[Task, Reference]:
     dom = load_domain(domain)
     prob = load_problem(problem, dom)
@@ -83,9 +83,13 @@ def _plans(draw: st.DrawFn, task: Task, ref: Reference) -> Plan:
 
 
 @pytest.mark.parametrize("domain,problem", PAIRS, ids=[f"{d.parent.name}/{p.stem}" for d, p in PAIRS])
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large]
+)
 @given(data=st.data())
-def test_the_predictor_agrees_with_a_direct_evaluation(domain: Path, problem: Path, data: st.DataObject) -> None:
+def test_the_predictor_agrees_with_a_direct_evaluation(
+    domain: Path, problem: Path, data: st.DataObject
+) -> None:
     task, ref = _loaded(domain, problem)
     steps = data.draw(_plans(task, ref))
     prediction = predict(task, steps)
@@ -152,7 +156,10 @@ def _domain(pre: str = "(p ?x)", eff: str = "(q ?x)") -> str:
 
 def test_a_predicate_and_a_function_of_one_name_are_apart_with_a_warning() -> None:
     dom = domain_from_text(_domain(), "d.pddl")
-    assert any("function 'has-r' has the name of a predicate" in w and w.startswith("d.pddl:2:") for w in dom.warnings)
+    assert any(
+        "function 'has-r' has the name of a predicate" in w and w.startswith("d.pddl:2:")
+        for w in dom.warnings
+    )
     prob = problem_from_text(
         "(define (problem x) (:domain d) (:objects o - t) (:init (has-r o) (= (has-r o) 2) (= (f) 1)"
         " (= (gone) 3)) (:goal (q o)))",
@@ -189,7 +196,11 @@ def test_the_domain_writer_keeps_compound_conditions_and_conditional_effects() -
     ],
 )
 def test_bad_compound_constructs_are_located_errors(pre: str, eff: str, message: str) -> None:
-    text = _domain(pre, eff).replace(":effect", ":modalities (safe) :effect") if "safe:" in eff else _domain(pre, eff)
+    text = (
+        _domain(pre, eff).replace(":effect", ":modalities (safe) :effect")
+        if "safe:" in eff
+        else _domain(pre, eff)
+    )
     with pytest.raises(InputError, match=message):
         domain_from_text(text, "d.pddl")
 

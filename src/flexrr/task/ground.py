@@ -338,6 +338,28 @@ class _Context:
         name = ground_name(lit.atom.predicate, self.bind(lit.atom.args, binding))
         return (name in self.static_true) == lit.positive
 
+    def over_all(
+        self, action: m.Action, binding: dict[str, str], blocked: list[str]
+    ) -> tuple[set[int], set[int], list[x.NumCondition]]:
+        """The action's over all conditions: atoms true, atoms false, numeric (what cannot hold: ``blocked``)."""
+        over_pos: set[int] = set()
+        over_neg: set[int] = set()
+        over_num: list[x.NumCondition] = []
+        for c in action.over_all:
+            if isinstance(c, m.Comparison):
+                try:
+                    over_num.append(self.condition(c, binding))
+                except (_Undefined, ZeroDivisionError):
+                    blocked.append(f"over all {condition_text(c, binding)} cannot be evaluated")
+            elif isinstance(c, m.Equality) or c.atom.predicate in self.static_predicates:
+                if not self.literal_holds_static(c, binding):
+                    blocked.append(f"over all {condition_text(c, binding)} is false")
+            else:
+                aid = self.atom_id(atom_text(c.atom, binding))
+                if aid is not None:
+                    (over_pos if c.positive else over_neg).add(aid)
+        return over_pos, over_neg, over_num
+
     def action(
         self, action: m.Action, args: tuple[str, ...], strict: bool, tol: float
     ) -> GroundAction | None:
@@ -387,22 +409,7 @@ class _Context:
                 modalities.append(gm)
         if not modalities:
             return None
-        over_pos: set[int] = set()
-        over_neg: set[int] = set()
-        over_num: list[x.NumCondition] = []
-        for c in action.over_all:
-            if isinstance(c, m.Comparison):
-                try:
-                    over_num.append(self.condition(c, binding))
-                except (_Undefined, ZeroDivisionError):
-                    blocked.append(f"over all {condition_text(c, binding)} cannot be evaluated")
-            elif isinstance(c, m.Equality) or c.atom.predicate in self.static_predicates:
-                if not self.literal_holds_static(c, binding):
-                    blocked.append(f"over all {condition_text(c, binding)} is false")
-            else:
-                aid = self.atom_id(atom_text(c.atom, binding))
-                if aid is not None:
-                    (over_pos if c.positive else over_neg).add(aid)
+        over_pos, over_neg, over_num = self.over_all(action, binding, blocked)
         return GroundAction(
             name=ground_name(action.name, args),
             schema=action.name,

@@ -1,4 +1,4 @@
-; 'or' in a precondition is not supported
+; a disjunction inside a modality (a modality holds a conjunction of numeric conditions)
 (define (domain rovers)
   (:requirements :typing :fluents :negative-preconditions)
   (:types robot site - object)
@@ -13,7 +13,7 @@
    :modalities
      ((safe :precondition (>= (power ?r) (cost ?from ?to))
             :effect (decrease (power ?r) (cost ?from ?to)))
-      (cruise :precondition (>= (power ?r) (* 2 (cost ?from ?to)))
+      (cruise :precondition (or (>= (power ?r) (* 2 (cost ?from ?to))) (> (power ?r) 100))
               :effect (decrease (power ?r) (* 2 (cost ?from ?to))))))
   (:action recharge
    :parameters (?r - robot ?s - site)

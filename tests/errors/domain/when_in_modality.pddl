@@ -1,4 +1,4 @@
-; a universal precondition (not PDDL 2.1 level 2)
+; a conditional effect inside a modality (conditional effects are common to every modality)
 (define (domain rovers)
   (:requirements :typing :fluents :negative-preconditions)
   (:types robot site - object)
@@ -14,8 +14,8 @@
      ((safe :precondition (>= (power ?r) (cost ?from ?to))
             :effect (decrease (power ?r) (cost ?from ?to)))
       (cruise :precondition (>= (power ?r) (* 2 (cost ?from ?to)))
-              :effect (decrease (power ?r) (* 2 (cost ?from ?to))))))
+              :effect (when (road ?to ?to) (decrease (power ?r) (* 2 (cost ?from ?to)))))))
   (:action recharge
    :parameters (?r - robot ?s - site)
-   :precondition (forall (?x - site) (road ?s ?x))
-   :effect (increase (power ?r) 5)))
+   :precondition (in ?r ?s)
+   :effect (when (road ?s ?s) (increase (power ?r) 5))))

@@ -1,4 +1,4 @@
-; a conditional effect
+; a universal precondition that binds a parameter of the action again
 (define (domain rovers)
   (:requirements :typing :fluents :negative-preconditions)
   (:types robot site - object)
@@ -17,5 +17,5 @@
               :effect (decrease (power ?r) (* 2 (cost ?from ?to))))))
   (:action recharge
    :parameters (?r - robot ?s - site)
-   :precondition (in ?r ?s)
-   :effect (when (road ?s ?s) (increase (power ?r) 5))))
+   :precondition (forall (?s - site) (road ?s ?s))
+   :effect (increase (power ?r) 5)))
