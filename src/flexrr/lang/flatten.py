@@ -121,6 +121,8 @@ def _rename_effect(e: m.NumericEffect, names: dict[str, str]) -> m.NumericEffect
 def _signature(a: m.Action) -> tuple[object, ...]:
     """What must be equal for two plain actions to be modalities of one MMA (Def. 4's abstraction)."""
     names = {p.name: f"?x{i}" for i, p in enumerate(a.parameters)}
+    if a.formulas or a.conditional:  # compound conditions and conditional effects: never grouped
+        return (a.name,)
     return (
         tuple(p.types for p in a.parameters),
         frozenset(_rename_condition(c, names) for c in a.preconditions),
