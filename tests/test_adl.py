@@ -225,3 +225,22 @@ def test_recon_and_kernels_name_conditional_effects_and_exit_2(command: str, tmp
     code, _, err = run_cli(command, domain, problem, str(plan_file))
     assert code == 2
     assert "does not support conditional effects ('when'" in err and "briefcase-domain.pddl:8:" in err
+
+
+def test_a_goal_only_a_conditional_effect_can_reach_is_planned() -> None:
+    """Nothing but a conditional increase raises (x): the planner must not take the goal for a dead end."""
+    dom = domain_from_text(
+        "(define (domain c) (:predicates (on)) (:functions (x) (y))"
+        " (:action switch :parameters () :precondition (not (on)) :effect (on))"
+        " (:action tick :parameters () :precondition (< (y) 10)"
+        "  :effect (and (increase (y) 1) (when (on) (increase (x) 1)) (when (not (on)) (decrease (x) 1)))))",
+        "c.pddl",
+    )
+    prob = problem_from_text(
+        "(define (problem c1) (:domain c) (:init (= (x) 0) (= (y) 0)) (:goal (>= (x) 3)))", dom, "c1.pddl"
+    )
+    task = ground(dom, prob)
+    result = plan(task, timeout_s=20)
+    assert result.status is PlanStatus.SOLVED
+    assert predict(task, result.plan).status is Status.VALID
+    assert [s.action.name for s in result.plan][0] == "(switch)"

@@ -228,7 +228,9 @@ class RelaxedTask:
         if self._directions is not None and self._directions[0] == key:
             return list(self._directions[1]), list(self._directions[2])
         clock = deadline if deadline is not None else Deadline.none()
-        nonneg = {f for f, v in enumerate(values) if v >= 0}
+        # a fluent a conditional effect changes may move either way (not analysed)
+        conditional = {e.target for op in self.operators for ce in op.action.conditional for e in ce.effects}
+        nonneg = {f for f, v in enumerate(values) if v >= 0} - conditional
 
         def nonneg_expr(e: x.NumExpr) -> bool:
             if isinstance(e, x.Linear):
@@ -275,6 +277,8 @@ class RelaxedTask:
                     down[e.target] = True
                 else:
                     up[e.target] = down[e.target] = True
+        for f in conditional:
+            up[f] = down[f] = True
         self._directions = (key, tuple(up), tuple(down))
         return up, down
 
