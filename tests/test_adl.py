@@ -243,4 +243,4 @@ def test_a_goal_only_a_conditional_effect_can_reach_is_planned() -> None:
     result = plan(task, timeout_s=20)
     assert result.status is PlanStatus.SOLVED
     assert predict(task, result.plan).status is Status.VALID
-    assert [s.action.name for s in result.plan][0] == "(switch)"
+    assert result.plan[0].action.name == "(switch)"
