@@ -552,6 +552,11 @@ class _ToUp:
             raise Unsupported(
                 f"{a.name} has invariants (:condition (over all ...)); UP's actions here are instantaneous"
             )
+        if a.formulas or a.conditional:
+            raise Unsupported(
+                f"{a.name} has disjunctive or quantified preconditions or conditional effects, "
+                "which the conversion to UP does not write"
+            )
         act = ups.InstantaneousAction(a.name, **self._params(a.parameters))
         scope = {p.name: act.parameter(p.name) for p in act.parameters}
         for c in (*a.preconditions, *a.num_preconditions):
@@ -596,6 +601,8 @@ def to_up(domain: m.Domain, problem: m.Problem) -> tuple[Any, FlatteningMap]:
         )
     for fluent, value in problem.init_values:
         build.up.set_initial_value(build.expr(fluent, {}), build.expr(m.Number(value), {}))
+    if problem.goal_formulas:
+        raise Unsupported("the goal is disjunctive or quantified, which the conversion to UP does not write")
     for c in problem.goal:
         build.up.add_goal(build.condition(c, {}))
     if problem.metric is not None and _declared(problem.metric.expr, build.fluents):
