@@ -49,6 +49,7 @@ from flexrr.plan.search import (
     weighted,
 )
 from flexrr.plan.view import View, needs_view, planning_view
+from flexrr.simulate.apply import apply
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
@@ -83,7 +84,7 @@ PROBE_S = 1.0
 #: ... and plan-then-allocate until this share of the time budget has passed.
 ALLOCATE_SHARE = 0.75
 _RELAXED: dict[int, RelaxedTask] = {}
-_VIEWS: dict[tuple[int, int], View] = {}
+_VIEWS: dict[tuple[int, int, tuple[int, ...]], View] = {}
 
 
 def relaxed_task(task: Task, deadline: Deadline | None = None) -> RelaxedTask:
@@ -97,16 +98,54 @@ def relaxed_task(task: Task, deadline: Deadline | None = None) -> RelaxedTask:
     return cached
 
 
-def _view(task: Task, goal: Goal) -> View:
-    """The conjunctive view of ``task`` and ``goal``, compiled once and cached while both live."""
-    key = (id(task), id(goal))
+def _view(task: Task, goal: Goal, active: tuple[int, ...]) -> View:
+    """The conjunctive view of ``task`` for ``goal`` with its clauses ``active`` only, cached while both live."""
+    key = (id(task), id(goal), active)
     cached = _VIEWS.get(key)
     if cached is None or cached.original is not task or cached.goal_of is not goal:
-        cached = planning_view(task, goal)
+        sub = replace(goal, clauses=tuple(goal.clauses[i] for i in active))
+        cached = replace(planning_view(task, sub), goal_of=goal)
         if len(_VIEWS) > 8:
             _VIEWS.clear()
         _VIEWS[key] = cached
     return cached
+
+
+def _plan_clauses(
+    task: Task,
+    state: State | None,
+    goal: Goal,
+    search: str,
+    deadline: Deadline,
+    max_nodes: int | None,
+    progress: Callable[[int, float], None] | None,
+) -> PlanResult:
+    """Plan for a goal with clauses, adding clauses as the plans found violate them.
+
+    The first round plans for the goal's conjunctive part only; every clause the plan's final state
+    violates joins the goal (as goal actions, :mod:`flexrr.plan.view`) and the search starts again
+    from ``state``. Each round's goal is a relaxation of the real one, so ``unsolvable`` there is
+    final; a plan whose final state satisfies every clause is returned.
+    """
+    start = task.init if state is None else state
+    active: tuple[int, ...] = ()
+    while True:
+        view = _view(task, goal, active)
+        found = _plan(view.task, start, view.goal, search, deadline, max_nodes, progress)
+        steps = view.back(found.plan)
+        if found.status is not PlanStatus.SOLVED:
+            return replace(found, plan=steps)
+        final = start
+        for step in steps:
+            final = apply(final, step.action, step.modality, task.tolerance)
+        violated = [
+            i
+            for i, c in enumerate(goal.clauses)
+            if i not in active and not c.holds(final.atoms, final.values, task.tolerance)
+        ]
+        if not violated:
+            return replace(found, plan=steps)
+        active = tuple(sorted((*active, *violated)))
 
 
 def plan(
@@ -149,10 +188,8 @@ def _plan(
         return PlanResult(
             PlanStatus.UNSOLVABLE, (), "builtin", detail=f"goal cannot hold: {wanted.blocked[0]}"
         )
-    if needs_view(task, wanted):  # disjunctions: plan on the conjunctive view, map the plan back
-        view = _view(task, wanted)
-        found = _plan(view.task, state, view.goal, search, deadline, max_nodes, progress)
-        return replace(found, plan=view.back(found.plan))
+    if needs_view(task, wanted):  # disjunctions: plan on conjunctive views, map the plan back
+        return _plan_clauses(task, state, wanted, search, deadline, max_nodes, progress)
     deadline.check()
     relaxed = relaxed_task(task, deadline)
     start = task.init if state is None else state
