@@ -244,3 +244,20 @@ def test_a_goal_only_a_conditional_effect_can_reach_is_planned() -> None:
     assert result.status is PlanStatus.SOLVED
     assert predict(task, result.plan).status is Status.VALID
     assert result.plan[0].action.name == "(switch)"
+
+
+def test_a_clause_the_first_round_violates_joins_the_goal() -> None:
+    """The conjunctive part holds at once; the clause (x ≠ 0) does not: a second round plans for it."""
+    dom = domain_from_text(
+        "(define (domain g) (:functions (x)) (:action right :parameters () :precondition (< (x) 3)"
+        " :effect (increase (x) 1)))",
+        "g.pddl",
+    )
+    prob = problem_from_text(
+        "(define (problem g1) (:domain g) (:init (= (x) 0)) (:goal (and (>= (x) 0) (not (= (x) 0)))))", dom
+    )
+    task = ground(dom, prob)
+    assert len(task.goal.clauses) == 1 and task.goal.numeric
+    result = plan(task, timeout_s=20)
+    assert result.status is PlanStatus.SOLVED and len(result.plan) >= 1
+    assert predict(task, result.plan).status is Status.VALID
