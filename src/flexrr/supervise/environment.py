@@ -120,10 +120,12 @@ class SimulatedEnvironment:
         modality = action.modality(step.modality.name)
         if modality is None:
             raise ExecutionError(f"{step.text()}: no such modality")
-        violation = propositional_violation(task, state, action) or numeric_violation(task, state, modality)
+        violation = propositional_violation(task, state, action) or numeric_violation(
+            task, state, modality, action
+        )
         if violation is not None:
             raise ExecutionError(f"{step.text()} cannot run: {violation.condition} does not hold")
-        after = apply(state, action, modality)
+        after = apply(state, action, modality, task.tolerance)
         values = list(after.values)
         for f in range(len(values)):
             old, new = state.values[f], after.values[f]
