@@ -122,20 +122,27 @@ def _plan_clauses(
 ) -> PlanResult:
     """Plan for a goal with clauses, adding clauses as the plans found violate them.
 
-    The first round plans for the goal's conjunctive part only; every clause the plan's final state
-    violates joins the goal (as goal actions, :mod:`flexrr.plan.view`) and the search starts again
-    from ``state``. Each round's goal is a relaxation of the real one, so ``unsolvable`` there is
-    final; a plan whose final state satisfies every clause is returned.
+    The first round plans for the goal's conjunctive part only; the clauses the plan's final state
+    violates join the goal (as goal actions, :mod:`flexrr.plan.view`) and the next round plans on
+    from that final state, the plan so far kept. When a round from such a state finds no plan, the
+    search starts again from ``state`` with every clause that joined so far (a relaxation of the
+    goal, so ``unsolvable`` there is final). A plan whose final state satisfies every clause is
+    returned.
     """
-    start = task.init if state is None else state
+    origin = task.init if state is None else state
+    start: State = origin
+    prefix: Plan = ()
     active: tuple[int, ...] = ()
     while True:
         view = _view(task, goal, active)
         found = _plan(view.task, start, view.goal, search, deadline, max_nodes, progress)
-        steps = view.back(found.plan)
+        steps = (*prefix, *view.back(found.plan))
+        if found.status is PlanStatus.UNSOLVABLE and prefix:
+            start, prefix = origin, ()  # planning on from a reached state failed: from the start again
+            continue
         if found.status is not PlanStatus.SOLVED:
             return replace(found, plan=steps)
-        final = start
+        final = origin
         for step in steps:
             final = apply(final, step.action, step.modality, task.tolerance)
         violated = [
@@ -146,6 +153,7 @@ def _plan_clauses(
         if not violated:
             return replace(found, plan=steps)
         active = tuple(sorted((*active, *violated)))
+        start, prefix = final, steps
 
 
 def plan(
