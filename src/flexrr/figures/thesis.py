@@ -16,6 +16,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from flexrr.experiment.campaign import BUCKETS as CAMPAIGN_BUCKETS
+
 #: Where every value of this module comes from.
 THESIS = "E. Scala, PhD thesis (Univ. of Turin, 2013), Ch. 7 and §8.5"
 
@@ -135,13 +137,12 @@ STABILITY_COSTS = "insert/delete α = 5, change of modality γ = 1, swap θ = 6 
 
 # ---------------------------------------------------------------- §7.3 / §7.4 buckets and classes
 
+#: The ranges §7.3 names its intervals by, one per bucket of :data:`flexrr.experiment.campaign.BUCKETS`.
+_RANGES = ("0-100 ms", "101-1000 ms", "1-5 s", "5-15 s", "15-60 s")
 #: §7.3's six performance intervals: (label, upper bound in seconds); "failure" is beyond the 60 s limit.
-BUCKETS: tuple[tuple[str, float], ...] = (
-    ("very fast (0-100 ms)", 0.1),
-    ("fast (101-1000 ms)", 1.0),
-    ("normal (1-5 s)", 5.0),
-    ("slow (5-15 s)", 15.0),
-    ("very slow (15-60 s)", 60.0),
+#: The campaigns' buckets (one definition), labelled with the thesis' ranges.
+BUCKETS: tuple[tuple[str, float], ...] = tuple(
+    (f"{name} ({span})", limit) for (name, limit), span in zip(CAMPAIGN_BUCKETS, _RANGES, strict=True)
 )
 FAILURE = "failure (no answer in the limit)"
 BUCKET_LABELS: tuple[str, ...] = (*(label for label, _ in BUCKETS), FAILURE)
@@ -239,6 +240,20 @@ def _rover_scaling_stated() -> dict[str, Stated]:
     )
     return stated
 
+
+#: §8.5.1's two statements about the kernel's CPU time, for both ZenoTravel versions (Figs. 8.1-8.2).
+_KERNEL_UNDER_1S = Stated(
+    0.0,
+    1.0,
+    "§8.5.1, Figs. 8.1-8.2",
+    "in all test cases the amount of the time spent for re-establishing the condition is always under 1 sec.",
+    unit="s",
+)
+_KERNEL_FASTER = _s(
+    1.0,
+    "§8.5.1, Figs. 8.1-8.2",
+    "the repair mechanism outperforms the replanning from scratch in all cases we tested",
+)
 
 FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec(
@@ -456,18 +471,8 @@ FIGURES: tuple[FigureSpec, ...] = (
         "§8.5.1",
         variant="normal",
         stated={
-            "kernel-faster/normal": _s(
-                1.0,
-                "§8.5.1, Figs. 8.1-8.2",
-                "the repair mechanism outperforms the replanning from scratch in all cases we tested",
-            ),
-            "kernel-max-cpu/normal/kernel": Stated(
-                0.0,
-                1.0,
-                "§8.5.1, Figs. 8.1-8.2",
-                "in all test cases the amount of the time spent for re-establishing the condition is always under 1 sec.",
-                unit="s",
-            ),
+            "kernel-faster/normal": _KERNEL_FASTER,
+            "kernel-max-cpu/normal/kernel": _KERNEL_UNDER_1S,
         },
         notes=(
             "Per-case values only in the plot. 7 hardest IPC-2002 ZenoTravel problems × 5 noise amounts = 35 cases "
@@ -484,18 +489,8 @@ FIGURES: tuple[FigureSpec, ...] = (
         "§8.5.1",
         variant="hard",
         stated={
-            "kernel-faster/hard": _s(
-                1.0,
-                "§8.5.1, Figs. 8.1-8.2",
-                "the repair mechanism outperforms the replanning from scratch in all cases we tested",
-            ),
-            "kernel-max-cpu/hard/kernel": Stated(
-                0.0,
-                1.0,
-                "§8.5.1, Figs. 8.1-8.2",
-                "in all test cases the amount of the time spent for re-establishing the condition is always under 1 sec.",
-                unit="s",
-            ),
+            "kernel-faster/hard": _KERNEL_FASTER,
+            "kernel-max-cpu/hard/kernel": _KERNEL_UNDER_1S,
         },
         notes=(
             "Hard version: refuel only in cities with a refuel station (§8.5). Per-case values only in the plot.",
