@@ -84,6 +84,8 @@ PROBE_S = 1.0
 #: ... and plan-then-allocate until this share of the time budget has passed.
 ALLOCATE_SHARE = 0.75
 _RELAXED: dict[int, RelaxedTask] = {}
+#: A clause round that plans on from the last round's final state gets this share of the time left.
+CONTINUE_SHARE = 1 / 3
 _VIEWS: dict[tuple[int, int, tuple[int, ...]], View] = {}
 
 
@@ -124,8 +126,9 @@ def _plan_clauses(
 
     The first round plans for the goal's conjunctive part only; the clauses the plan's final state
     violates join the goal (as goal actions, :mod:`flexrr.plan.view`) and the next round plans on
-    from that final state, the plan so far kept. When a round from such a state finds no plan, the
-    search starts again from ``state`` with every clause that joined so far (a relaxation of the
+    from that final state, the plan so far kept, within :data:`CONTINUE_SHARE` of the time left.
+    When a round from such a state finds no plan in that time, the search starts again from
+    ``state`` with every clause that joined so far (a relaxation of the
     goal, so ``unsolvable`` there is final). A plan whose final state satisfies every clause is
     returned.
     """
@@ -135,9 +138,15 @@ def _plan_clauses(
     active: tuple[int, ...] = ()
     while True:
         view = _view(task, goal, active)
-        found = _plan(view.task, start, view.goal, search, deadline, max_nodes, progress)
+        budget = deadline.share(CONTINUE_SHARE) if prefix else deadline
+        try:
+            found = _plan(view.task, start, view.goal, search, budget, max_nodes, progress)
+        except OutOfTime:
+            if budget is deadline or deadline.expired():
+                raise
+            found = PlanResult(PlanStatus.TIMEOUT, (), f"builtin-{search}")
         steps = (*prefix, *view.back(found.plan))
-        if found.status is PlanStatus.UNSOLVABLE and prefix:
+        if found.status is not PlanStatus.SOLVED and prefix:
             start, prefix = origin, ()  # planning on from a reached state failed: from the start again
             continue
         if found.status is not PlanStatus.SOLVED:
