@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None, optimise_default: bool = False) -> int:
         runner = LocalRunner(max(1, args.workers))
         command = " ".join(sys.argv)
         run_campaign(sb.CAMPAIGN, Selection(smoke=args.smoke), store, runner, command, progress, jobs=jobs)
-        stored = {(r["case_id"], r["config"]): r for r in store.runs(sb.CAMPAIGN, args.smoke)}
+        stored = {r.key: r for r in store.runs(sb.CAMPAIGN, args.smoke)}
     rows = [sb.row_of(stored[j.key]) for j in jobs if j.key in stored]
     summary, verdicts = sb.report(rows, args.optimise, args.extended, sys.stdout)
     print("", file=sys.stdout)
@@ -82,7 +82,11 @@ def main(argv: list[str] | None = None, optimise_default: bool = False) -> int:
         f"\nwall time {time.perf_counter() - t0:.1f} s (cases are generated and grounded outside the timings)"
     )
     if args.json:
-        doc = {"summary": summary, "verdicts": verdicts, "rows": [asdict(r) for r in rows]}
+        doc = {
+            "summary": {k: asdict(v) for k, v in summary.items()},
+            "verdicts": verdicts,
+            "rows": [asdict(r) for r in rows],
+        }
         Path(args.json).write_text(json.dumps(doc, indent=1), encoding="utf-8")
     return 0
 

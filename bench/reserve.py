@@ -24,6 +24,7 @@ import argparse
 import json
 import sys
 import tempfile
+from dataclasses import asdict
 from pathlib import Path
 
 from flexrr.experiment import reserve_bench
@@ -50,23 +51,23 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp, Store(args.db or Path(tmp) / "reserve.sqlite") as store:
         command = " ".join(sys.argv)
         run_campaign(reserve_bench.CAMPAIGN, selection, store, LocalRunner(args.workers), command, jobs=jobs)
-        stored = {(r["case_id"], r["config"]): r for r in store.runs(reserve_bench.CAMPAIGN, False)}
+        stored = {r.key: r for r in store.runs(reserve_bench.CAMPAIGN, False)}
     summary = reserve_bench.summarise(jobs, stored)
     if args.json:
-        json.dump(summary, sys.stdout, indent=2)
+        json.dump([asdict(s) for s in summary], sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
         for s in summary:
-            stab = "-" if s["stability"] is None else f"{s['stability']:.3f}"
+            stab = "-" if s.stability is None else f"{s.stability:.3f}"
             print(
-                f"{s['group']:<13} reserve {s['reserve']:g}: {s['solved']}/{s['cases']} solved, stability {stab}, "
-                f"{s['reconfigurations']} reconfigurations, {s['replans']} replans, proactive CPU/run "
-                f"{1000 * s['proactive_cpu_median_s']:.1f} ms (median); failed: {', '.join(s['failed']) or '-'}"
+                f"{s.group:<13} reserve {s.reserve:g}: {s.solved}/{s.cases} solved, stability {stab}, "
+                f"{s.reconfigurations} reconfigurations, {s.replans} replans, proactive CPU/run "
+                f"{1000 * s.proactive_cpu_median_s:.1f} ms (median); failed: {', '.join(s.failed) or '-'}"
             )
-    default = [s for s in summary if s["reserve"] == RESERVE]
+    default = [s for s in summary if s.reserve == RESERVE]
     if default:
-        solved = sum(s["solved"] for s in default)
-        cases = sum(s["cases"] for s in default)
+        solved = sum(s.solved for s in default)
+        cases = sum(s.cases for s in default)
         verdict = "PASS" if solved == cases else "FAIL"
         print(f"{verdict}: with the default reserve ({RESERVE:g}) FLEX-RR repairs {solved}/{cases} cases")
         return 0 if solved == cases else 1

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ from flexrr.cli.main import main
 from flexrr.errors import UsageError
 from flexrr.experiment.acts import acts_job, acts_jobs, acts_summary, example_drive, rover_invariant
 from flexrr.experiment.cases import Selection
+from flexrr.experiment.row import ActsStats, DriveResult, RowOutcome
 from flexrr.terrain import store
 from flexrr.terrain.dem import Terrain, generate_nominal, real_map
 from flexrr.terrain.missions import find_missions, random_sites
@@ -235,12 +237,13 @@ def test_campaign_jobs_and_summary() -> None:
         if j.noise_level == 0.15 and j.variant == "difficult"
     ]
     rows = [acts_job(j) for j in smoke]
-    assert [len(r["stats"]["drives"]) for r in rows] == [2, 2]
-    off, on = (r["stats"]["drives"] for r in rows)
-    assert [d["mission"] for d in off] == [d["mission"] for d in on]  # paired: the same drives
-    assert all(d["slowed"] == 0 for d in off)
-    (table, claims) = acts_summary(rows)["tables"]
-    assert {r["config"] for r in table["rows"]} == {"acts-off", "acts-on"} and len(claims["rows"]) == 1
+    assert all(isinstance(r.stats, ActsStats) for r in rows)
+    off, on = (r.stats.drives for r in rows if isinstance(r.stats, ActsStats))
+    assert len(off) == len(on) == 2
+    assert [d.mission for d in off] == [d.mission for d in on]  # paired: the same drives
+    assert all(d.slowed == 0 for d in off)
+    (table, claims) = acts_summary(rows).tables
+    assert {r["config"] for r in table.rows} == {"acts-off", "acts-on"} and len(claims.rows) == 1
 
 
 def test_fig_9_8_from_the_database(tmp_path: Path) -> None:
@@ -251,12 +254,10 @@ def test_fig_9_8_from_the_database(tmp_path: Path) -> None:
     with Store(db) as s:
         for job in acts_jobs(Selection(smoke=True)):
             ok = job.config == "acts-on" or job.variant == "easy"
-            drive = {
-                "completed": ok,
-                "progress": 1.0 if ok else 0.5,
-                "slowed": 0.1 if job.config == "acts-on" else 0,
-            }
-            s.write_run({**job.base_row(), "outcome": "done", "stats": {"drives": [drive] * 5}})
+            drive = DriveResult(
+                "m", 10.0, 0.1, ok, 1.0 if ok else 0.5, 0.1 if job.config == "acts-on" else 0, None, 9.0, 0
+            )
+            s.write_run(replace(job.row(RowOutcome.DONE), stats=ActsStats((drive,) * 5)))
     files, skipped = draw(db, tmp_path)
     assert [f.name for f in files] == ["fig9-7.png", "fig9-8.png"] and not skipped
     assert (tmp_path / "fig9-8.png").read_bytes().startswith(b"\x89PNG")

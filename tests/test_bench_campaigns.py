@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,7 @@ from flexrr.experiment import scaling_bench as sb
 from flexrr.experiment.campaign import run_campaign
 from flexrr.experiment.cases import Selection
 from flexrr.experiment.jobs import run_job
+from flexrr.experiment.row import RowOutcome, RunRow
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
 from flexrr.experiment.worker import kill_tree
@@ -43,17 +45,25 @@ def test_a_planner_job_replays_its_plan() -> None:
     assert why is None and len(cases) == 1
     (job,) = pb.planner_jobs(cases, ["builtin"], grace=1.0, smoke=True)
     row = run_job(job)
-    run = pb.run_from_row(cases[0], {**row, "wall_s": 0.1})
+    run = pb.run_from_row(cases[0], replace(row, wall_s=0.1))
     assert run.outcome in ("solved", "unsolvable", "timeout"), row
     if run.solved:
-        assert run.raw["valid"] is True and run.length == row["final_length"] > 0
+        assert run.valid is True and run.length == row.final_length and (row.final_length or 0) > 0
+        assert run.raw_json()["valid"] is True and run.raw_json()["prediction"] == "valid"
 
 
 def test_a_killed_job_is_a_killed_run() -> None:
     case = pb.Case("ipc2002", "rovers-numeric", "p01", "", "", 5.0)
-    row = {"config": "builtin", "outcome": "timeout", "stats": None, "reason": "killed", "wall_s": 66.0}
-    run = pb.run_from_row(case, row)
-    assert (run.outcome, run.time_s, run.raw["status"]) == ("killed", 66.0, "killed")
+    row = RunRow(
+        pb.CAMPAIGN, False, "x", "builtin", "rovers-numeric", "ipc2002", RowOutcome.TIMEOUT, wall_s=66.0
+    )
+    run = pb.run_from_row(case, replace(row, reason="killed"))
+    assert (run.outcome, run.time_s, run.status, run.raw_json()) == (
+        "killed",
+        66.0,
+        "killed",
+        {"status": "killed", "detail": "killed"},
+    )
 
 
 def test_scaling_rows_are_stored_and_a_second_run_resumes(tmp_path: Path) -> None:

@@ -138,7 +138,7 @@ def test_two_processes_share_one_campaign(tmp_path: Path) -> None:
     assert all(n > 0 for n in ran), ran  # the work was shared
     with Store(db) as store:
         rows = store.runs("test")
-        assert sorted(r["case_id"] for r in rows) == sorted(f"c{i}" for i in range(16))
+        assert sorted(r.case_id for r in rows) == sorted(f"c{i}" for i in range(16))
         assert store.db.execute("SELECT COUNT(*) FROM claims").fetchone()[0] == 0  # claims released
 
 

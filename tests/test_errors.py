@@ -484,4 +484,4 @@ def test_bench_output_names_no_tracker_issue() -> None:
     from flexrr.experiment.campaign import summarize
 
     doc = summarize("competence", [], 1.0)
-    assert "issue" not in json.dumps(doc)
+    assert "issue" not in json.dumps(doc.as_json())

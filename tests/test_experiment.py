@@ -14,6 +14,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +26,9 @@ from flexrr.cli.main import main
 from flexrr.errors import UsageError
 from flexrr.experiment.campaign import run_campaign, summarize
 from flexrr.experiment.cases import CAMPAIGNS, Selection, competence_cases, jobs_for
+from flexrr.experiment.row import KernelAttempt, KernelRepair, KernelStats, OtherStats, RowOutcome, RunRow
 from flexrr.experiment.runner import LocalRunner
-from flexrr.experiment.store import RUN_COLUMNS, Store
+from flexrr.experiment.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -42,7 +44,7 @@ def bench(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, dict[str
     return code, json.loads(out) if out.strip() else {}
 
 
-def rows(db: Path, campaign: str | None = None) -> list[dict[str, Any]]:
+def rows(db: Path, campaign: str | None = None) -> list[RunRow]:
     with Store(db) as store:
         return store.runs(campaign)
 
@@ -79,35 +81,35 @@ def test_limited_smoke_completes(
     assert doc["complete"] and doc["errors"] == 0
     mine = rows(db, campaign)
     assert len(mine) == doc["jobs"] > 0
-    keys = {(r["case_id"], r["config"]) for r in mine}
+    keys = {r.key for r in mine}
     assert len(keys) == len(mine)
     with Store(db) as store:
         meta = store.campaign_row(campaign, True)
-    assert meta is not None and meta["finished_at"] is not None and meta["wall_s"] > 0
-    assert "--smoke" in meta["command"] and json.loads(meta["versions"])["python"]
+    assert meta is not None and meta.finished_at is not None and meta.wall_s > 0
+    assert "--smoke" in meta.command and meta.versions["python"]
     assert doc["summary"]["tables"] and doc["summary"]["tables"][0]["rows"]
 
 
 def test_competence_rows_are_real(smoke_db: tuple[Path, dict[str, tuple[int, dict[str, Any]]]]) -> None:
     db, _ = smoke_db
     competence = rows(db, "competence")
-    assert {r["config"] for r in competence} == {"flex-rr", "flex-r", "flex-replan"}
-    assert {r["domain"] for r in competence} == {"zenotravel", "driverlog", "rover"}
-    assert {r["variant"] for r in competence if r["domain"] == "rover"} == {"medium", "hard"}
+    assert {r.config for r in competence} == {"flex-rr", "flex-r", "flex-replan"}
+    assert {r.domain for r in competence} == {"zenotravel", "driverlog", "rover"}
+    assert {r.variant for r in competence if r.domain == "rover"} == {"medium", "hard"}
     for r in competence:
-        assert r["outcome"] in ("success", "failure", "timeout"), r
-        assert r["plan_length"] > 0 and r["noise_seed"] is not None and r["seed_info"]["noise"]
+        assert r.outcome in ("success", "failure", "timeout"), r
+        assert r.plan_length > 0 and r.noise_seed is not None and r.seed_info["noise"]
         # every case is partially valid at least once, so every configuration faces at least one repair
-        assert r["outcome"] == "timeout" or r["repairs"] >= 1, r
-        if r["outcome"] == "success":
-            assert 0.0 <= r["stability"] <= 1.0
-            assert len(r["repair_cpu"]) == r["repairs"]
-            assert r["cpu_s"] == pytest.approx(sum(r["repair_cpu"]), abs=1e-6)
-            assert r["final_length"] > 0
-        if r["config"] == "flex-r":
-            assert r["replans"] == 0
-        if r["config"] == "flex-replan":
-            assert r["reconfigurations"] == 0
+        assert r.outcome == "timeout" or r.repairs >= 1, r
+        if r.outcome == "success":
+            assert 0.0 <= r.stability <= 1.0
+            assert len(r.repair_cpu) == r.repairs
+            assert r.cpu_s == pytest.approx(sum(r.repair_cpu), abs=1e-6)
+            assert r.final_length > 0
+        if r.config == "flex-r":
+            assert r.replans == 0
+        if r.config == "flex-replan":
+            assert r.reconfigurations == 0
 
 
 def test_scaling_and_kernel_rows_are_real(
@@ -116,19 +118,20 @@ def test_scaling_and_kernel_rows_are_real(
     db, _ = smoke_db
     for campaign in ("scaling", "optimise"):
         for r in rows(db, campaign):
-            assert r["config"] in ("auto", "search", "smt", "milp")
-            assert r["outcome"] in ("reconfigured", "infeasible", "already-valid", "timeout"), r
-            if r["outcome"] == "reconfigured":
-                assert r["variables"] > 0 and r["constraints"] > 0 and r["cpu_s"] >= 0
-            if campaign == "optimise" and r["outcome"] == "reconfigured":
-                assert r["optimal"] in (0, 1) and r["objective"] is not None
+            assert r.config in ("auto", "search", "smt", "milp")
+            assert r.outcome in ("reconfigured", "infeasible", "already-valid", "timeout"), r
+            if r.outcome == "reconfigured":
+                assert r.variables > 0 and r.constraints > 0 and r.cpu_s >= 0
+            if campaign == "optimise" and r.outcome == "reconfigured":
+                assert r.optimal in (0, 1) and r.objective is not None
     kernel = rows(db, "kernel-replanning")
-    assert {r["config"] for r in kernel} == {"kernel", "scratch"}
+    assert {r.config for r in kernel} == {"kernel", "scratch"}
     for r in kernel:
-        assert r["outcome"] in ("solved", "unsolved", "timeout"), r
-        failed_at = r["stats"]["failed_at"]
-        if r["outcome"] == "solved" and failed_at is not None:
-            assert r["final_length"] == failed_at + r["stats"]["repair_length"]
+        assert r.outcome in ("solved", "unsolved", "timeout"), r
+        assert isinstance(r.stats, KernelStats), r
+        failed_at = r.stats.failed_at
+        if r.outcome == "solved" and failed_at is not None:
+            assert r.final_length == failed_at + (r.stats.repair_length or 0)
 
 
 def test_status_lists_campaigns(
@@ -163,7 +166,7 @@ def test_worker_killed_and_campaign_interrupted_resume_with_every_job_once(tmp_p
     runner = LocalRunner(2)
     killed: list[int] = []
 
-    def kill_one_then_interrupt(row: dict[str, Any], done: int, total: int) -> None:
+    def kill_one_then_interrupt(row: RunRow, done: int, total: int) -> None:
         if not killed:
             pids = runner.worker_pids()
             assert pids
@@ -180,8 +183,8 @@ def test_worker_killed_and_campaign_interrupted_resume_with_every_job_once(tmp_p
         result = run_campaign("test", Selection(), store, LocalRunner(2), "test", None, jobs)
         assert result.complete and result.skipped == len(partial)
     final = rows(db)
-    assert sorted(r["case_id"] for r in final) == sorted(j.case_id for j in jobs)
-    assert all(r["outcome"] == "success" for r in final)  # the killed worker's job ran again
+    assert sorted(r.case_id for r in final) == sorted(j.case_id for j in jobs)
+    assert all(r.outcome == "success" for r in final)  # the killed worker's job ran again
 
 
 def _workers_of(pid: int) -> list[int]:
@@ -233,9 +236,9 @@ def test_campaign_process_sigkilled_resumes_without_loss_or_duplicates(tmp_path:
     assert finished.returncode == 0, finished.stderr
     after = rows(db, "scaling")
     expected = jobs_for("scaling", Selection(smoke=True, budget_scale=0.4))
-    assert sorted((r["case_id"], r["config"]) for r in after) == sorted(j.key for j in expected)
-    kept = {(r["case_id"], r["config"]): r["finished_at"] for r in before}
-    assert all(kept[k] == r["finished_at"] for r in after if (k := (r["case_id"], r["config"])) in kept)
+    assert sorted((r.case_id, r.config) for r in after) == sorted(j.key for j in expected)
+    kept = {(r.case_id, r.config): r.finished_at for r in before}
+    assert all(kept[k] == r.finished_at for r in after if (k := (r.case_id, r.config)) in kept)
 
 
 def test_hard_limit_kills_a_stuck_job_and_the_campaign_goes_on(tmp_path: Path) -> None:
@@ -244,10 +247,10 @@ def test_hard_limit_kills_a_stuck_job_and_the_campaign_goes_on(tmp_path: Path) -
     with Store(tmp_path / "limit.sqlite") as store:
         result = run_campaign("test", Selection(), store, LocalRunner(1), "test", None, stuck + quick)
         assert result.complete
-        by_case = {r["case_id"]: r for r in store.runs("test")}
-    assert by_case["stuck0"]["outcome"] == "timeout"
-    assert "hard limit" in by_case["stuck0"]["reason"]
-    assert by_case["quick0"]["outcome"] == by_case["quick1"]["outcome"] == "success"
+        by_case = {r.case_id: r for r in store.runs("test")}
+    assert by_case["stuck0"].outcome == "timeout"
+    assert "hard limit" in by_case["stuck0"].reason
+    assert by_case["quick0"].outcome == by_case["quick1"].outcome == "success"
 
 
 def test_dask_local_cluster_runs_a_campaign(tmp_path: Path) -> None:
@@ -268,29 +271,44 @@ def test_dask_local_cluster_runs_a_campaign(tmp_path: Path) -> None:
         finally:
             runner.close()
     assert result.complete and result.ran == len(jobs)
-    by_key = {(r["case_id"], r["config"]): r for r in stored}
-    assert by_key[("stuck0", "sleep")]["outcome"] == "timeout"
-    scaling = [r for r in stored if r["config"] != "sleep"]
-    assert {r["config"] for r in scaling} == {"auto", "search", "smt", "milp"}
-    assert all(r["outcome"] in ("reconfigured", "infeasible", "already-valid", "timeout") for r in scaling)
+    by_key = {(r.case_id, r.config): r for r in stored}
+    assert by_key[("stuck0", "sleep")].outcome == "timeout"
+    scaling = [r for r in stored if r.config != "sleep"]
+    assert {r.config for r in scaling} == {"auto", "search", "smt", "milp"}
+    assert all(r.outcome in ("reconfigured", "infeasible", "already-valid", "timeout") for r in scaling)
 
 
 # ---------------------------------------------------------------------------------------- store, suites, usage
 
 
 def test_store_writes_a_row_once(tmp_path: Path) -> None:
-    row = {**sleep_jobs(1, 0)[0].base_row(), "outcome": "success", "stats": {"a": 1}, "repair_cpu": [0.5]}
+    job = sleep_jobs(1, 0)[0]
+    row = replace(
+        job.row(RowOutcome.SUCCESS), stats=OtherStats({"a": 1}), repair_cpu=(0.5,), seed_info={"s": 3}
+    )
     with Store(tmp_path / "s.sqlite") as store:
         assert store.write_run(row)
-        assert not store.write_run({**row, "outcome": "failure"})
+        assert not store.write_run(replace(row, outcome=RowOutcome.FAILURE))
         assert store.done("test", False) == {("c0", "sleep")}
         (stored,) = store.runs()
-    assert stored["outcome"] == "success" and stored["stats"] == {"a": 1} and stored["repair_cpu"] == [0.5]
-    assert set(stored) == set(RUN_COLUMNS)
+    assert stored.finished_at is not None and replace(stored, finished_at=None) == row  # read back as written
     with sqlite3.connect(tmp_path / "s.sqlite") as con:
         assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-    with pytest.raises(ValueError, match="not columns"):
-        Store(tmp_path / "s.sqlite").write_run({**row, "colour": "red"})
+        cells = con.execute("SELECT outcome, stats, repair_cpu, smoke FROM runs").fetchone()
+    assert cells == ("success", '{"a": 1}', "[0.5]", 0)  # JSON columns as JSON text, booleans as 0/1
+
+
+def test_rows_cross_the_worker_pipe_as_json_and_come_back_typed() -> None:
+    job = sleep_jobs(1, 0)[0]
+    stats = KernelStats(
+        0.5, False, 14, 3, "patched", 9, KernelRepair(2, 4, 0.1, (KernelAttempt(4, "solved", 0.1),), "")
+    )
+    row = replace(job.row(RowOutcome.SOLVED), campaign="kernel-replanning", stats=stats, cpu_s=0.2)
+    again = RunRow.from_json(json.loads(json.dumps(row.as_json())))
+    assert again == row and isinstance(again.stats, KernelStats) and again.stats.repair is not None
+    assert RunRow.from_json({**row.as_json(), "stats": {"drives": 3}}).stats == OtherStats({"drives": 3})
+    with pytest.raises(ValueError):
+        RunRow.from_json({**row.as_json(), "outcome": "splendid"})
 
 
 def test_competence_suite_counts_and_noise_condition() -> None:
@@ -338,15 +356,14 @@ def test_bad_usage_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
 
 
 def test_summary_of_competence_rows_checks_the_targets() -> None:
-    base = {"variant": "", "stats": {}, "repair_cpu": None, "cpu_s": None, "stability": None}
-    fake = [
-        {**base, "domain": "zenotravel", "config": "flex-rr", "case_id": "a", "outcome": "success",
-         "repair_cpu": [0.01, 0.03], "cpu_s": 0.04, "stability": 0.98},
-        {**base, "domain": "zenotravel", "config": "flex-replan", "case_id": "a", "outcome": "success",
-         "repair_cpu": [0.5], "cpu_s": 0.5, "stability": 0.6},
-    ]  # fmt: skip
-    summary = summarize("competence", fake)
-    (check,) = summary["tables"][1]["rows"]
+    def row(config: str, repair_cpu: tuple[float, ...], stability: float) -> RunRow:
+        return RunRow(
+            "competence", False, "a", config, "zenotravel", "", RowOutcome.SUCCESS,
+            repair_cpu=repair_cpu, cpu_s=sum(repair_cpu), stability=stability,
+        )  # fmt: skip
+
+    summary = summarize("competence", [row("flex-rr", (0.01, 0.03), 0.98), row("flex-replan", (0.5,), 0.6)])
+    (check,) = summary.tables[1].rows
     assert check["flex_rr_competence_100"] and check["stability_at_least_thesis"]
     assert check["stability_above_flex_replan"] and check["cpu_ratio_replan_over_rr"] == pytest.approx(25.0)
 
@@ -392,12 +409,12 @@ def test_a_rerun_with_nothing_to_do_keeps_the_recorded_times(tmp_path: Path) -> 
     with Store(db) as store:
         first = run_campaign("test", Selection(), store, LocalRunner(1), "test first", None, jobs)
         recorded = store.campaign_row("test", False)
-    assert first.complete and recorded is not None and recorded["wall_s"] >= 0.2
+    assert first.complete and recorded is not None and recorded.wall_s >= 0.2
     with Store(db) as store:
         again = run_campaign("test", Selection(), store, LocalRunner(1), "test again", None, jobs)
         after = store.campaign_row("test", False)
     assert again.complete and again.ran == 0 and after == recorded  # the wall time is not reset to ~0
-    assert recorded["finished_at"] is not None
+    assert recorded.finished_at is not None
 
 
 def test_the_tight_suite_keeps_the_generators_bounds_under_its_own_campaign() -> None:

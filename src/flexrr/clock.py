@@ -12,6 +12,16 @@ def cpu() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
+def fine_cpu() -> float:
+    """CPU seconds of this process on a nanosecond clock, and of its reaped children (the ReCon portfolio).
+
+    :func:`cpu` (``os.times``) counts in clock ticks (10 ms): most reconfigurations take less than one tick,
+    and their CPU time would read 0; the campaigns time each repair with this one.
+    """
+    t = os.times()
+    return time.process_time() + t.children_user + t.children_system
+
+
 class Stopwatch:
     """Wall and CPU time since it was made."""
 

@@ -36,7 +36,9 @@ from rich.table import Table
 from flexrr.errors import UsageError
 from flexrr.experiment.campaign import CampaignResult, run_campaign, summarize
 from flexrr.experiment.cases import CAMPAIGNS, SUITES, Job, Selection, jobs_for, stored_campaign
+from flexrr.experiment.row import RowOutcome, RunRow
 from flexrr.experiment.store import Store, check_database
+from flexrr.experiment.tables import Summary
 
 EXIT_OK, EXIT_ERRORS, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -139,8 +141,8 @@ class Reporter:
         else:
             self.console.print(f"{campaign}: {total} jobs, {skipped} already done")
 
-    def __call__(self, row: dict[str, Any], done: int, total: int) -> None:
-        outcome = str(row.get("outcome"))
+    def __call__(self, row: RunRow, done: int, total: int) -> None:
+        outcome = row.outcome.value
         self.counts[outcome] = self.counts.get(outcome, 0) + 1
         if self.quiet:
             return
@@ -185,13 +187,13 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-def print_summary(summary: dict[str, Any], console: Console) -> None:
-    for table_doc in summary["tables"]:
-        table = Table(title=table_doc["title"], title_justify="left")
-        for _, label in table_doc["columns"]:
+def print_summary(summary: Summary, console: Console) -> None:
+    for table_doc in summary.tables:
+        table = Table(title=table_doc.title, title_justify="left")
+        for _, label in table_doc.columns:
             table.add_column(label)
-        for row in table_doc["rows"]:
-            table.add_row(*(_fmt(row.get(key)) for key, _ in table_doc["columns"]))
+        for row in table_doc.rows:
+            table.add_row(*(_fmt(row.get(key)) for key, _ in table_doc.columns))
         console.print(table)
 
 
@@ -227,18 +229,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
                 )
                 return EXIT_INTERRUPTED
             reporter.close()
-            rows = [
-                r
-                for r in store.runs(campaign, selection.smoke)
-                if (r["case_id"], r["config"]) in set(result.keys)
-            ]
+            keys = set(result.keys)
+            rows = [r for r in store.runs(campaign, selection.smoke) if r.key in keys]
     finally:
         close = getattr(runner, "close", None)
         if close is not None:
             close()
     summary = summarize(campaign, rows, selection.scale)
     _report(result, summary, args)
-    return EXIT_ERRORS if any(r["outcome"] == "error" for r in rows) else EXIT_OK
+    return EXIT_ERRORS if any(r.outcome is RowOutcome.ERROR for r in rows) else EXIT_OK
 
 
 def _terminate(signum: int, frame: object) -> None:
@@ -273,12 +272,12 @@ def _command(args: argparse.Namespace) -> str:
 def _check_benchmarks(selection: Selection) -> None:
     from flexrr.experiment.jobs import benchmarks_dir
 
-    folder = benchmarks_dir({"benchmarks": selection.benchmarks})
+    folder = benchmarks_dir(selection.benchmarks)
     if not (folder / "zenotravel-numeric" / "p14.pddl").is_file():
         raise UsageError(f"--benchmarks {folder}: no zenotravel-numeric/p14.pddl in it")
 
 
-def _report(result: CampaignResult, summary: dict[str, Any], args: argparse.Namespace) -> None:
+def _report(result: CampaignResult, summary: Summary, args: argparse.Namespace) -> None:
     doc = {
         "campaign": result.campaign,
         "smoke": result.smoke,
@@ -289,7 +288,7 @@ def _report(result: CampaignResult, summary: dict[str, Any], args: argparse.Name
         "errors": result.errors,
         "complete": result.complete,
         "wall_s": result.wall_s,
-        "summary": summary,
+        "summary": summary.as_json(),
     }
     if args.json:
         sys.stdout.write(json.dumps(doc, indent=2, default=str) + "\n")

@@ -18,12 +18,15 @@ the same real map with the same sensor noise, so the comparison is paired.
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
 from flexrr.experiment.job import Job, Selection
+from flexrr.experiment.row import ActsStats, DriveResult, RowOutcome, RunRow
+from flexrr.experiment.tables import Summary, SummaryTable, TableRow
 from flexrr.terrain.dem import NOISE_DEGREES_M, Terrain, generate_nominal, real_map
 from flexrr.terrain.missions import CLASSES, Mission, find_missions, random_sites
 from flexrr.terrain.paths import PathPlanner
@@ -104,7 +107,7 @@ def campaign_terrain(seed: int, per: int) -> tuple[Terrain, tuple[Mission, ...],
 
 def drive_missions(
     terrain: Terrain, missions: list[Mission], planner: PathPlanner, real: Any, acts_on: bool, seed: int
-) -> list[dict[str, Any]]:
+) -> list[DriveResult]:
     """Drive each mission on ``real`` at cruise under ActS on or off; one result per drive."""
     from flexrr.acts.acts import ActS, speed_of
     from flexrr.acts.knowledge import load_knowledge
@@ -122,17 +125,17 @@ def drive_missions(
         acts = ActS(kb, "drive", modalities, invariant)
         record = supervise_run(run, acts, mission.name, {}, ActsOptions(enabled=acts_on))
         out.append(
-            {
-                "mission": mission.name,
-                "length_m": round(mission.length_m, 2),
-                "hazard": round(mission.hazard, 3),
-                "completed": record.completed,
-                "progress": round(record.progress, 4),
-                "slowed": round(record.slowed_fraction(slow_modalities(acts, "cruise")), 4),
-                "violation": record.violation,
-                "duration_s": round(record.duration_s, 2),
-                "switches": len(record.switches),
-            }
+            DriveResult(
+                mission=mission.name,
+                length_m=round(mission.length_m, 2),
+                hazard=round(mission.hazard, 3),
+                completed=record.completed,
+                progress=round(record.progress, 4),
+                slowed=round(record.slowed_fraction(slow_modalities(acts, "cruise")), 4),
+                violation=record.violation,
+                duration_s=round(record.duration_s, 2),
+                switches=len(record.switches),
+            )
         )
     return out
 
@@ -150,7 +153,7 @@ def rover_invariant() -> Any:
     return invariant_from_action(schema, kb=load_knowledge("rover"))
 
 
-def acts_job(job: Job) -> dict[str, Any]:
+def acts_job(job: Job) -> RunRow:
     """One batch: the job's class of drives on its terrain, at its noise degree, ActS off or on."""
     assert job.seed is not None and job.noise_level is not None
     per = int(job.params.get("drives", PER_BATCH))
@@ -159,43 +162,81 @@ def acts_job(job: Job) -> dict[str, Any]:
     real = real_map(terrain.nominal, float(job.noise_level), job.seed)
     drives = drive_missions(terrain, mine, planner, real, job.config == "acts-on", job.seed)
     n = len(drives)
-    return {
-        **job.base_row(),
-        "outcome": "done" if n == per else "short",
-        "reason": None if n == per else f"the terrain has only {n} {job.variant} missions",
-        "plan_length": n,
-        "final_length": sum(d["completed"] for d in drives),
-        "stats": {"drives": drives},
-        "seed_info": {"terrain_seed": job.seed, "noise_seed": job.seed, "noise_m": job.noise_level},
-    }
+    return replace(
+        job.row(
+            RowOutcome.DONE if n == per else RowOutcome.SHORT,
+            None if n == per else f"the terrain has only {n} {job.variant} missions",
+        ),
+        plan_length=n,
+        final_length=sum(d.completed for d in drives),
+        stats=ActsStats(tuple(drives)),
+        seed_info={"terrain_seed": job.seed, "noise_seed": job.seed, "noise_m": job.noise_level},
+    )
 
 
 def _pct(values: list[float]) -> float | None:
     return 100.0 * sum(values) / len(values) if values else None
 
 
-def aggregate(rows: list[dict[str, Any]]) -> dict[tuple[float, str, str], dict[str, Any]]:
+@dataclass(frozen=True, slots=True)
+class ActsGroup:
+    """The drives of one (noise degree, class, configuration): how many, success %, progress %, slowed %."""
+
+    noise_cm: float
+    kind: str
+    config: str
+    drives: int
+    success: float | None
+    progress: float | None
+    slowed: float | None
+
+    def table_row(self) -> TableRow:
+        doc = asdict(self)
+        doc["class"] = doc.pop("kind")
+        return doc
+
+
+@dataclass(frozen=True, slots=True)
+class ClaimCheck:
+    """What our data say of the §9.6 claims, for one class of drives."""
+
+    kind: str
+    success_gain_every_degree: bool
+    progress_gain_every_degree: bool
+    success_gain_pp: str
+    gain_smallest_noise_pp: float
+    gain_largest_noise_pp: float
+    slowed_grows_with_noise: bool
+    slowed_pct: str
+
+    def table_row(self) -> TableRow:
+        doc = asdict(self)
+        doc["class"] = doc.pop("kind")
+        return doc
+
+
+def aggregate(rows: list[RunRow]) -> dict[tuple[float, str, str], ActsGroup]:
     """Per (noise degree, class, configuration): drives, success %, progress %, slowed %."""
-    groups: dict[tuple[float, str, str], list[dict[str, Any]]] = {}
+    groups: dict[tuple[float, str, str], list[DriveResult]] = {}
     for r in rows:
-        drives = (r.get("stats") or {}).get("drives") or []
-        key = (round(float(r["noise_level"]), 4), str(r["variant"]), str(r["config"]))
+        drives = list(r.stats.drives) if isinstance(r.stats, ActsStats) else []
+        key = (round(float(r.noise_level or 0.0), 4), r.variant, r.config)
         groups.setdefault(key, []).extend(drives)
     out = {}
     for key, drives in sorted(groups.items()):
-        out[key] = {
-            "noise_cm": round(key[0] * 100, 1),
-            "class": key[1],
-            "config": key[2],
-            "drives": len(drives),
-            "success": _pct([float(d["completed"]) for d in drives]),
-            "progress": _pct([float(d["progress"]) for d in drives]),
-            "slowed": _pct([float(d["slowed"]) for d in drives]),
-        }
+        out[key] = ActsGroup(
+            noise_cm=round(key[0] * 100, 1),
+            kind=key[1],
+            config=key[2],
+            drives=len(drives),
+            success=_pct([float(d.completed) for d in drives]),
+            progress=_pct([float(d.progress) for d in drives]),
+            slowed=_pct([float(d.slowed) for d in drives]),
+        )
     return out
 
 
-def claim_checks(table: dict[tuple[float, str, str], dict[str, Any]]) -> list[dict[str, Any]]:
+def claim_checks(table: dict[tuple[float, str, str], ActsGroup]) -> list[ClaimCheck]:
     """Each §9.6 claim, per class, with what our data say."""
     degrees = sorted({k[0] for k in table})
     checks = []
@@ -207,28 +248,28 @@ def claim_checks(table: dict[tuple[float, str, str], dict[str, Any]]) -> list[di
         ]
         if not pairs:
             continue
-        gains = [b["success"] - a["success"] for a, b in pairs]
-        progress = [b["progress"] - a["progress"] for a, b in pairs]
-        slowed = [b["slowed"] for _, b in pairs]
+        gains = [(b.success or 0.0) - (a.success or 0.0) for a, b in pairs]
+        progress = [(b.progress or 0.0) - (a.progress or 0.0) for a, b in pairs]
+        slowed = [b.slowed or 0.0 for _, b in pairs]
         checks.append(
-            {
-                "class": kind,
-                "success_gain_every_degree": all(g > 0 for g in gains),
-                "progress_gain_every_degree": all(g > 0 for g in progress),
-                "success_gain_pp": " ".join(f"{g:+.0f}" for g in gains),
-                "gain_smallest_noise_pp": gains[0],
-                "gain_largest_noise_pp": gains[-1],
-                "slowed_grows_with_noise": slowed[-1] > slowed[0],
-                "slowed_pct": " ".join(f"{s:.1f}" for s in slowed),
-            }
+            ClaimCheck(
+                kind=kind,
+                success_gain_every_degree=all(g > 0 for g in gains),
+                progress_gain_every_degree=all(g > 0 for g in progress),
+                success_gain_pp=" ".join(f"{g:+.0f}" for g in gains),
+                gain_smallest_noise_pp=gains[0],
+                gain_largest_noise_pp=gains[-1],
+                slowed_grows_with_noise=slowed[-1] > slowed[0],
+                slowed_pct=" ".join(f"{s:.1f}" for s in slowed),
+            )
         )
     return checks
 
 
-def acts_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def acts_summary(rows: list[RunRow]) -> Summary:
     """The §9.6 figures as tables: Fig. 9.8 a-c per degree, class and configuration; the claims."""
     table = aggregate(rows)
-    columns = [
+    columns = (
         ("noise_cm", "noise cm"),
         ("class", "class"),
         ("config", "ActS"),
@@ -236,22 +277,24 @@ def acts_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         ("success", "success %"),
         ("progress", "progress %"),
         ("slowed", "slowed %"),
-    ]
-    check_columns = [
+    )
+    check_columns = (
         ("class", "class"),
         ("success_gain_every_degree", "success ↑ every degree"),
         ("progress_gain_every_degree", "progress ↑ every degree"),
         ("success_gain_pp", "success gain (pp) by degree"),
         ("slowed_grows_with_noise", "slowed ↑ with noise"),
         ("slowed_pct", "slowed % by degree"),
-    ]
-    return {
-        "campaign": "acts",
-        "tables": [
-            {"title": "§9.6 ActS off / on (Fig. 9.8 a-c)", "columns": columns, "rows": list(table.values())},
-            {"title": "§9.6 claims", "columns": check_columns, "rows": claim_checks(table)},
-        ],
-    }
+    )
+    return Summary(
+        "acts",
+        (
+            SummaryTable(
+                "§9.6 ActS off / on (Fig. 9.8 a-c)", columns, tuple(g.table_row() for g in table.values())
+            ),
+            SummaryTable("§9.6 claims", check_columns, tuple(c.table_row() for c in claim_checks(table))),
+        ),
+    )
 
 
 #: Fig. 9.7's drive: navigate(A, B) of the running example (§9.5), on the Situation B terrain with 5 cm of

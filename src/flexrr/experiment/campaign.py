@@ -19,25 +19,27 @@ import subprocess
 import time
 import urllib.parse
 from collections import Counter
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Protocol
 
 from flexrr.errors import UsageError
 from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, jobs_for
+from flexrr.experiment.row import CompetenceStats, KernelStats, RowOutcome, RunRow
 from flexrr.experiment.store import Store, owner_id
+from flexrr.experiment.tables import Cell, Summary, SummaryTable, TableRow
 
 
 class Runner(Protocol):
     """Runs jobs somewhere and yields their rows as they end (local processes, a Dask cluster)."""
 
-    def run(self, jobs: list[Job]) -> Iterable[dict[str, Any]]: ...
+    def run(self, jobs: list[Job]) -> Iterable[RunRow]: ...
 
     def stop(self) -> None: ...
 
 
-Progress = Callable[[dict[str, Any], int, int], None]  # (row, done so far, total)
+Progress = Callable[[RunRow, int, int], None]  # (row, done so far, total)
 
 
 @dataclass
@@ -129,17 +131,17 @@ def run_campaign(
     previous = store.campaign_row(campaign, selection.smoke)
     if (
         previous is not None
-        and abs(float(previous["budget_scale"]) - selection.scale) > 1e-12
+        and abs(previous.budget_scale - selection.scale) > 1e-12
         and store.done(campaign, selection.smoke)
     ):
         raise UsageError(
-            f"{store.path} holds {campaign} rows run with budgets × {previous['budget_scale']:g}, not "
+            f"{store.path} holds {campaign} rows run with budgets × {previous.budget_scale:g}, not "
             f"× {selection.scale:g}: use the same --budget-scale to resume, or another --db"
         )
     all_jobs = jobs if jobs is not None else jobs_for(campaign, selection)
     done = store.done(campaign, selection.smoke)
     todo = [j for j in all_jobs if j.key not in done]
-    pending = bool(todo) or previous is None or previous["finished_at"] is None
+    pending = bool(todo) or previous is None or previous.finished_at is None
     if pending:
         # a re-run with nothing left to do keeps the recorded command, start, end and wall time
         store.start_campaign(campaign, selection.smoke, command, selection.scale, versions())
@@ -188,7 +190,7 @@ def _run_claimed(
         for row in runner.run(batch):
             store.write_run(row)
             result.ran += 1
-            result.errors += row.get("outcome") == "error"
+            result.errors += row.outcome is RowOutcome.ERROR
             finished += 1
             if progress is not None:
                 progress(row, finished, result.total)
@@ -216,7 +218,7 @@ LENGTH_CLASSES = {
     "rover": ((1, 10), (11, 20), (21, 30), (31, 40), (41, 50)),
     "driverlog": ((1, 15), (16, 30), (31, 45), (46, 60), (61, 75)),
 }
-ANSWERED = ("reconfigured", "infeasible", "already-valid")
+ANSWERED = (RowOutcome.RECONFIGURED, RowOutcome.INFEASIBLE, RowOutcome.ALREADY_VALID)
 
 
 def _median(values: list[float]) -> float | None:
@@ -227,21 +229,21 @@ def _mean(values: list[float]) -> float | None:
     return statistics.fmean(values) if values else None
 
 
-def bucket(row: dict[str, Any], optimise: bool) -> str:
+def bucket(row: RunRow, optimise: bool) -> str:
     """The §7.3 bucket of a scaling row: by its solve CPU time, ``failure`` when not answered (optimum not proven)."""
-    answered = row["outcome"] in ANSWERED
-    if optimise and row["outcome"] == "reconfigured" and not row.get("optimal"):
+    answered = row.outcome in ANSWERED
+    if optimise and row.outcome is RowOutcome.RECONFIGURED and not row.optimal:
         answered = False
-    if not answered or row["cpu_s"] is None:
+    if not answered or row.cpu_s is None:
         return "failure"
     for name, limit in BUCKETS:
-        if row["cpu_s"] <= limit:
+        if row.cpu_s <= limit:
             return name
     return "failure"
 
 
-def summarize(campaign: str, rows: list[dict[str, Any]], budget_scale: float = 1.0) -> dict[str, Any]:
-    """The campaign's figures as tables: ``{"campaign", "tables": [{"title", "columns", "rows"}], ...}``."""
+def summarize(campaign: str, rows: list[RunRow], budget_scale: float = 1.0) -> Summary:
+    """The campaign's figures as tables."""
     if campaign in ("competence", "competence-tight"):
         return _competence_summary(rows)
     if campaign in ("scaling", "optimise"):
@@ -252,141 +254,162 @@ def summarize(campaign: str, rows: list[dict[str, Any]], budget_scale: float = 1
         from flexrr.experiment.acts import acts_summary
 
         return acts_summary(rows)
-    return {"campaign": campaign, "tables": []}
+    return Summary(campaign)
 
 
 def _group_label(domain: str, variant: str) -> str:
     return f"{domain} {variant}".strip()
 
 
-def _competence_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    groups = sorted({(r["domain"], r["variant"]) for r in rows}, key=lambda g: (g[0] != "zenotravel", g))
-    table = []
-    checks = []
-    for domain, variant in groups:
-        mine = [r for r in rows if r["domain"] == domain and r["variant"] == variant]
-        per_config: dict[str, dict[str, Any]] = {}
-        for config in ("flex-rr", "flex-r", "flex-replan"):
-            rs = [r for r in mine if r["config"] == config]
-            if not rs:
-                continue
-            ok = [r for r in rs if r["outcome"] == "success"]
-            repairs = [float(c) for r in rs for c in (r["repair_cpu"] or [])]
-            outcomes = Counter(r["outcome"] for r in rs)
-            entry = {
-                "group": _group_label(domain, variant),
-                "config": config,
-                "cases": len(rs),
-                "competence": len(ok) / len(rs),
-                "outcomes": dict(outcomes),
-                "repairs": len(repairs),
-                "median_repair_cpu_s": _median(repairs),
-                "median_case_cpu_s": _median([float(r["cpu_s"]) for r in ok if r["cpu_s"] is not None]),
-                "mean_stability": _mean([float(r["stability"]) for r in ok if r["stability"] is not None]),
-            }
-            if config != "flex-r":
-                # failures where the planner proved the goal unreachable from the observed state: no repair existed
-                entry["unreachable_failures"] = sum(
-                    1
-                    for r in rs
-                    if r["outcome"] == "failure"
-                    and ((r["stats"] or {}).get("calls", {}).get("replan", {}).get("unsolvable", 0) > 0)
-                )
-            if config == "flex-rr":
-                via = [
-                    float(r["stability"])
-                    for r in ok
-                    if r["stability"] is not None and (r["stats"] or {}).get("via_replan")
-                ]
-                entry["stability_via_replan"] = _mean(via)
-                entry["cases_via_replan"] = len(via)
-            thesis = THESIS_STABILITY.get((domain, variant))
-            if thesis is not None:
-                entry["thesis_stability"] = {"flex-rr": thesis[0], "flex-replan": thesis[1]}.get(config)
-            per_config[config] = entry
-            table.append(entry)
-        rr, rp = per_config.get("flex-rr"), per_config.get("flex-replan")
-        if rr is not None and rp is not None:
-            thesis = THESIS_STABILITY.get((domain, variant))
-            ratio = None
-            if rr["median_repair_cpu_s"] and rp["median_repair_cpu_s"] is not None:
-                ratio = rp["median_repair_cpu_s"] / rr["median_repair_cpu_s"]
-            checks.append(
-                {
-                    "group": _group_label(domain, variant),
-                    "flex_rr_competence_100": rr["competence"] == 1.0,
-                    "stability_at_least_thesis": None
-                    if thesis is None or rr["mean_stability"] is None
-                    else rr["mean_stability"] >= thesis[0],
-                    "stability_above_flex_replan": None
-                    if rr["mean_stability"] is None or rp["mean_stability"] is None
-                    else rr["mean_stability"] > rp["mean_stability"],
-                    "cpu_ratio_replan_over_rr": ratio,
-                    "cpu_10x_lower": None if ratio is None else ratio >= 10,
-                    "thesis_competence": THESIS_COMPETENCE.get((domain, variant)),
-                }
-            )
-    columns = [
-        ("group", "domain"),
-        ("config", "config"),
-        ("cases", "cases"),
-        ("competence", "competence"),
-        ("repairs", "repairs"),
-        ("median_repair_cpu_s", "median repair CPU s"),
-        ("median_case_cpu_s", "median case CPU s"),
-        ("mean_stability", "stability"),
-        ("thesis_stability", "thesis (T. 7.1)"),
-        ("stability_via_replan", "via replan"),
-        ("unreachable_failures", "failed: goal unreachable"),
-    ]
-    check_columns = [
-        ("group", "domain"),
-        ("flex_rr_competence_100", "FLEX-RR 100 %"),
-        ("stability_at_least_thesis", "stability ≥ thesis"),
-        ("stability_above_flex_replan", "stability > FLEX-REPLAN"),
-        ("cpu_ratio_replan_over_rr", "median CPU REPLAN / RR"),
-        ("cpu_10x_lower", "≥ 10×"),
-    ]
+def _competence_stats(row: RunRow) -> CompetenceStats | None:
+    return row.stats if isinstance(row.stats, CompetenceStats) else None
+
+
+def _unreachable(row: RunRow) -> bool:
+    """A failure where the planner proved the goal unreachable from the observed state: no repair existed."""
+    stats = _competence_stats(row)
+    return (
+        row.outcome is RowOutcome.FAILURE and stats is not None and stats.calls_of("replan", "unsolvable") > 0
+    )
+
+
+def _config_entry(domain: str, variant: str, config: str, rs: list[RunRow]) -> dict[str, Cell]:
+    """One line of the §7.2 table: a configuration's competence, repair CPU and stability on a domain."""
+    ok = [r for r in rs if r.outcome is RowOutcome.SUCCESS]
+    repairs = [float(c) for r in rs for c in (r.repair_cpu or ())]
+    entry: dict[str, Cell] = {
+        "group": _group_label(domain, variant),
+        "config": config,
+        "cases": len(rs),
+        "competence": len(ok) / len(rs),
+        "outcomes": {str(k): n for k, n in Counter(r.outcome.value for r in rs).items()},
+        "repairs": len(repairs),
+        "median_repair_cpu_s": _median(repairs),
+        "median_case_cpu_s": _median([float(r.cpu_s) for r in ok if r.cpu_s is not None]),
+        "mean_stability": _mean([float(r.stability) for r in ok if r.stability is not None]),
+    }
+    if config != "flex-r":
+        entry["unreachable_failures"] = sum(1 for r in rs if _unreachable(r))
+    if config == "flex-rr":
+        via = [
+            float(r.stability)
+            for r in ok
+            if r.stability is not None and (stats := _competence_stats(r)) is not None and stats.via_replan
+        ]
+        entry["stability_via_replan"] = _mean(via)
+        entry["cases_via_replan"] = len(via)
+    thesis = THESIS_STABILITY.get((domain, variant))
+    if thesis is not None:
+        entry["thesis_stability"] = {"flex-rr": thesis[0], "flex-replan": thesis[1]}.get(config)
+    return entry
+
+
+def _number(cell: Cell) -> float | None:
+    return float(cell) if isinstance(cell, int | float) and not isinstance(cell, bool) else None
+
+
+def _competence_check(domain: str, variant: str, rr: Mapping[str, Cell], rp: Mapping[str, Cell]) -> TableRow:
+    """The §7.2 targets on a domain: FLEX-RR's competence, its stability against the thesis and FLEX-REPLAN's."""
+    thesis = THESIS_STABILITY.get((domain, variant))
+    rr_cpu, rp_cpu = _number(rr["median_repair_cpu_s"]), _number(rp["median_repair_cpu_s"])
+    rr_stability, rp_stability = _number(rr["mean_stability"]), _number(rp["mean_stability"])
+    ratio = rp_cpu / rr_cpu if rr_cpu and rp_cpu is not None else None
     return {
-        "campaign": "competence",
-        "tables": [
-            {"title": "§7.2 competence, repair CPU and stability", "columns": columns, "rows": table},
-            {"title": "§7.2 targets", "columns": check_columns, "rows": checks},
-        ],
+        "group": _group_label(domain, variant),
+        "flex_rr_competence_100": rr["competence"] == 1.0,
+        "stability_at_least_thesis": None
+        if thesis is None or rr_stability is None
+        else rr_stability >= thesis[0],
+        "stability_above_flex_replan": None
+        if rr_stability is None or rp_stability is None
+        else rr_stability > rp_stability,
+        "cpu_ratio_replan_over_rr": ratio,
+        "cpu_10x_lower": None if ratio is None else ratio >= 10,
+        "thesis_competence": THESIS_COMPETENCE.get((domain, variant)),
     }
 
 
-def _scaling_summary(campaign: str, rows: list[dict[str, Any]], budget_scale: float) -> dict[str, Any]:
+COMPETENCE_COLUMNS = (
+    ("group", "domain"),
+    ("config", "config"),
+    ("cases", "cases"),
+    ("competence", "competence"),
+    ("repairs", "repairs"),
+    ("median_repair_cpu_s", "median repair CPU s"),
+    ("median_case_cpu_s", "median case CPU s"),
+    ("mean_stability", "stability"),
+    ("thesis_stability", "thesis (T. 7.1)"),
+    ("stability_via_replan", "via replan"),
+    ("unreachable_failures", "failed: goal unreachable"),
+)
+COMPETENCE_CHECK_COLUMNS = (
+    ("group", "domain"),
+    ("flex_rr_competence_100", "FLEX-RR 100 %"),
+    ("stability_at_least_thesis", "stability ≥ thesis"),
+    ("stability_above_flex_replan", "stability > FLEX-REPLAN"),
+    ("cpu_ratio_replan_over_rr", "median CPU REPLAN / RR"),
+    ("cpu_10x_lower", "≥ 10×"),
+)
+
+
+def _competence_summary(rows: list[RunRow]) -> Summary:
+    groups = sorted({(r.domain, r.variant) for r in rows}, key=lambda g: (g[0] != "zenotravel", g))
+    table: list[TableRow] = []
+    checks: list[TableRow] = []
+    for domain, variant in groups:
+        mine = [r for r in rows if r.domain == domain and r.variant == variant]
+        per_config: dict[str, dict[str, Cell]] = {}
+        for config in ("flex-rr", "flex-r", "flex-replan"):
+            rs = [r for r in mine if r.config == config]
+            if rs:
+                per_config[config] = _config_entry(domain, variant, config, rs)
+                table.append(per_config[config])
+        rr, rp = per_config.get("flex-rr"), per_config.get("flex-replan")
+        if rr is not None and rp is not None:
+            checks.append(_competence_check(domain, variant, rr, rp))
+    return Summary(
+        "competence",
+        (
+            SummaryTable("§7.2 competence, repair CPU and stability", COMPETENCE_COLUMNS, tuple(table)),
+            SummaryTable("§7.2 targets", COMPETENCE_CHECK_COLUMNS, tuple(checks)),
+        ),
+    )
+
+
+def _scaling_entry(domain: str, config: str, group: list[RunRow], label: str, optimise: bool) -> TableRow:
+    """One line of the §7.3/§7.4 table: the share of each bucket in a length class (``all``: with averages)."""
+    counts = Counter(bucket(r, optimise) for r in group)
+    entry: dict[str, Cell] = {
+        "domain": domain,
+        "backend": config,
+        "length": label,
+        "cases": len(group),
+        **{name: counts[name] / len(group) for name, _ in BUCKETS},
+        "failure": counts["failure"] / len(group),
+    }
+    if label == "all":
+        entry["outcomes"] = {str(k): n for k, n in Counter(r.outcome.value for r in group).items()}
+        entry["median_cpu_s"] = _median([float(r.cpu_s) for r in group if r.cpu_s is not None])
+        entry["mean_variables"] = _mean([float(r.variables) for r in group if r.variables])
+        entry["mean_constraints"] = _mean([float(r.constraints) for r in group if r.constraints])
+        if optimise:
+            entry["proven_optimal"] = sum(1 for r in group if r.optimal)
+    return entry
+
+
+def _scaling_summary(campaign: str, rows: list[RunRow], budget_scale: float) -> Summary:
     optimise = campaign == "optimise"
     table = []
-    for domain, config in sorted({(r["domain"], r["config"]) for r in rows}):
-        mine = [r for r in rows if r["domain"] == domain and r["config"] == config]
+    for domain, config in sorted({(r.domain, r.config) for r in rows}):
+        mine = [r for r in rows if r.domain == domain and r.config == config]
         classes = LENGTH_CLASSES.get(domain, ((1, 10**9),))
         for lo, hi in (*classes, (classes[-1][1] + 1, 10**9), (0, 10**9)):
-            group = [r for r in mine if lo <= (r["plan_length"] or 0) <= hi]
-            if not group or (lo == 0 and len(group) == 0):
+            group = [r for r in mine if lo <= (r.plan_length or 0) <= hi]
+            if not group:
                 continue
-            counts = Counter(bucket(r, optimise) for r in group)
             label = "all" if lo == 0 else (f"{lo}-{hi}" if hi < 10**9 else f"{lo}+")
-            entry: dict[str, Any] = {
-                "domain": domain,
-                "backend": config,
-                "length": label,
-                "cases": len(group),
-                **{name: counts[name] / len(group) for name, _ in BUCKETS},
-                "failure": counts["failure"] / len(group),
-            }
-            if lo == 0:
-                entry["outcomes"] = dict(Counter(r["outcome"] for r in group))
-                entry["median_cpu_s"] = _median([float(r["cpu_s"]) for r in group if r["cpu_s"] is not None])
-                entry["mean_variables"] = _mean([float(r["variables"]) for r in group if r["variables"]])
-                entry["mean_constraints"] = _mean(
-                    [float(r["constraints"]) for r in group if r["constraints"]]
-                )
-                if optimise:
-                    entry["proven_optimal"] = sum(1 for r in group if r.get("optimal"))
-            table.append(entry)
-    columns = [
+            table.append(_scaling_entry(domain, config, group, label, optimise))
+    columns = (
         ("domain", "domain"),
         ("backend", "backend"),
         ("length", "DMAP length"),
@@ -394,50 +417,60 @@ def _scaling_summary(campaign: str, rows: list[dict[str, Any]], budget_scale: fl
         *((name, f"≤{limit:g} s") for name, limit in BUCKETS),
         ("failure", "failure"),
         ("median_cpu_s", "median CPU s"),
-    ]
+    )
     title = (
         "§7.4 optimisation: optimum proven, by CPU time" if optimise else "§7.3 scaling: answered by CPU time"
     )
     note = f" (budgets × {budget_scale:g}: failure = no answer within them)" if budget_scale != 1.0 else ""
-    return {"campaign": campaign, "tables": [{"title": title + note, "columns": columns, "rows": table}]}
+    return Summary(campaign, (SummaryTable(title + note, columns, tuple(table)),))
 
 
-def _kernel_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def _kernel_stats(row: RunRow) -> KernelStats | None:
+    return row.stats if isinstance(row.stats, KernelStats) else None
+
+
+def _kernel_entry(variant: str, config: str, mine: list[RunRow], rs: list[RunRow]) -> TableRow:
+    """One line of the §8.5 table: a configuration's repairs of the cases that needed one, on a domain."""
+    scratch_cpu = {
+        r.case_id: r.cpu_s
+        for r in mine
+        if r.config == "scratch" and r.outcome is RowOutcome.SOLVED and r.cpu_s is not None
+    }
+    ok = [r for r in rs if r.outcome is RowOutcome.SOLVED]
+    cpus = [float(r.cpu_s) for r in ok if r.cpu_s is not None]
+    entry: dict[str, Cell] = {
+        "variant": variant,
+        "config": config,
+        "cases": len([r for r in mine if r.config == config]),
+        "repaired_cases": len(rs),
+        "solved": len(ok),
+        "median_cpu_s": _median(cpus),
+        "max_cpu_s": max(cpus) if cpus else None,
+        "under_1s": sum(1 for c in cpus if c < 1.0),
+        "mean_repair_length": _mean(
+            [float((s.repair_length if (s := _kernel_stats(r)) is not None else None) or 0) for r in ok]
+        ),
+    }
+    if config == "kernel":
+        entry["patched"] = sum(1 for r in ok if (s := _kernel_stats(r)) is not None and s.status == "patched")
+        entry["faster_than_scratch"] = sum(
+            1
+            for r in ok
+            if r.case_id in scratch_cpu and r.cpu_s is not None and r.cpu_s < scratch_cpu[r.case_id]
+        )
+    return entry
+
+
+def _kernel_summary(rows: list[RunRow]) -> Summary:
     table = []
-    for variant in sorted({r["variant"] for r in rows}, key=lambda v: (v != "normal", v)):
-        mine = [r for r in rows if r["variant"] == variant]
-        needing = {r["case_id"] for r in mine if (r["stats"] or {}).get("failed_at") is not None}
-        scratch_cpu = {
-            r["case_id"]: r["cpu_s"] for r in mine if r["config"] == "scratch" and r["outcome"] == "solved"
-        }
+    for variant in sorted({r.variant for r in rows}, key=lambda v: (v != "normal", v)):
+        mine = [r for r in rows if r.variant == variant]
+        needing = {r.case_id for r in mine if (s := _kernel_stats(r)) is not None and s.failed_at is not None}
         for config in ("kernel", "scratch"):
-            rs = [r for r in mine if r["config"] == config and r["case_id"] in needing]
-            if not rs:
-                continue
-            ok = [r for r in rs if r["outcome"] == "solved"]
-            cpus = [float(r["cpu_s"]) for r in ok if r["cpu_s"] is not None]
-            entry: dict[str, Any] = {
-                "variant": variant,
-                "config": config,
-                "cases": len([r for r in mine if r["config"] == config]),
-                "repaired_cases": len(rs),
-                "solved": len(ok),
-                "median_cpu_s": _median(cpus),
-                "max_cpu_s": max(cpus) if cpus else None,
-                "under_1s": sum(1 for c in cpus if c < 1.0),
-                "mean_repair_length": _mean(
-                    [float((r["stats"] or {}).get("repair_length") or 0) for r in ok]
-                ),
-            }
-            if config == "kernel":
-                entry["patched"] = sum(1 for r in ok if (r["stats"] or {}).get("status") == "patched")
-                entry["faster_than_scratch"] = sum(
-                    1
-                    for r in ok
-                    if r["case_id"] in scratch_cpu and float(r["cpu_s"]) < float(scratch_cpu[r["case_id"]])
-                )
-            table.append(entry)
-    columns = [
+            rs = [r for r in mine if r.config == config and r.case_id in needing]
+            if rs:
+                table.append(_kernel_entry(variant, config, mine, rs))
+    columns = (
         ("variant", "domain"),
         ("config", "config"),
         ("repaired_cases", "needed repair"),
@@ -448,15 +481,9 @@ def _kernel_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         ("max_cpu_s", "max CPU s"),
         ("under_1s", "< 1 s"),
         ("mean_repair_length", "mean plan length"),
-    ]
-    return {
-        "campaign": "kernel-replanning",
-        "tables": [
-            {
-                "title": "§8.5 kernel replanning vs replanning from scratch (thesis: kernel always < 1 s, "
-                "never slower; lengths similar)",
-                "columns": columns,
-                "rows": table,
-            }
-        ],
-    }
+    )
+    title = (
+        "§8.5 kernel replanning vs replanning from scratch (thesis: kernel always < 1 s, "
+        "never slower; lengths similar)"
+    )
+    return Summary("kernel-replanning", (SummaryTable(title, columns, tuple(table)),))

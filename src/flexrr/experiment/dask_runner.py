@@ -2,7 +2,8 @@
 
 Each job is submitted as :func:`flexrr.experiment.worker.run_isolated`, which
 runs it in a child process of the Dask worker under the job's hard limit
-(a Dask task cannot be killed, a process can), and returns its row; the
+(a Dask task cannot be killed, a process can), and returns its row (job and
+row cross to and from the cluster pickled, as the typed records they are); the
 campaign process collects the rows as they complete and alone writes the
 database. At most ``2 × the cluster's threads`` jobs are in flight, so that
 an interrupted campaign has not queued the whole suite. The workers need
@@ -17,6 +18,7 @@ from typing import Any
 
 from flexrr.errors import UsageError
 from flexrr.experiment.cases import Job
+from flexrr.experiment.row import RunRow
 
 
 class DaskRunner:
@@ -44,7 +46,7 @@ class DaskRunner:
         for future in self.futures:
             future.cancel()
 
-    def run(self, jobs: Sequence[Job]) -> Iterator[dict[str, Any]]:
+    def run(self, jobs: Sequence[Job]) -> Iterator[RunRow]:
         from distributed import as_completed
 
         from flexrr.experiment.worker import run_isolated
@@ -56,7 +58,7 @@ class DaskRunner:
         def submit() -> None:
             job = pending.pop(0)
             future = self.client.submit(
-                run_isolated, job.as_json(), pure=False, key=f"flexrr-{_key(job)}-{uuid.uuid4().hex[:8]}"
+                run_isolated, job, pure=False, key=f"flexrr-{_key(job)}-{uuid.uuid4().hex[:8]}"
             )
             self.futures.append(future)
             completed.add(future)
@@ -65,7 +67,7 @@ class DaskRunner:
             submit()
         try:
             for future in completed:
-                row: dict[str, Any] = future.result()
+                row: RunRow = future.result()
                 self.futures.remove(future)
                 if pending:
                     submit()

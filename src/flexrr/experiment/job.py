@@ -10,6 +10,8 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from flexrr.experiment.row import RowOutcome, RunRow
+
 #: Extra budget factor of ``--smoke`` (on top of ``--budget-scale``).
 SMOKE_SCALE = 0.05
 
@@ -50,21 +52,23 @@ class Job:
     def from_json(cls, doc: Mapping[str, Any]) -> Job:
         return cls(**{**doc, "params": dict(doc.get("params", {}))})
 
-    def base_row(self) -> dict[str, Any]:
-        """The columns every row of this job has, whatever its outcome."""
-        return {
-            "campaign": self.campaign,
-            "smoke": int(self.smoke),
-            "case_id": self.case_id,
-            "config": self.config,
-            "domain": self.domain,
-            "variant": self.variant,
-            "size": self.size,
-            "seed": self.seed,
-            "noise_seed": self.noise_seed,
-            "noise_level": self.noise_level,
-            "plan_length": self.plan_length,
-        }
+    def row(self, outcome: RowOutcome, reason: str | None = None) -> RunRow:
+        """The row of this job with ``outcome``: the columns every row of it has (the job adds the rest)."""
+        return RunRow(
+            campaign=self.campaign,
+            smoke=self.smoke,
+            case_id=self.case_id,
+            config=self.config,
+            domain=self.domain,
+            variant=self.variant,
+            outcome=outcome,
+            size=self.size,
+            seed=self.seed,
+            noise_seed=self.noise_seed,
+            noise_level=self.noise_level,
+            plan_length=self.plan_length,
+            reason=reason,
+        )
 
 
 @dataclass(frozen=True, slots=True)

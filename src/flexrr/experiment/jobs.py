@@ -25,13 +25,25 @@ import os
 import random
 import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from flexrr import benchmarks as shipped_benchmarks
+from flexrr.clock import fine_cpu
 from flexrr.experiment.cases import Job, cache_dir, load_generated, scaling_generated
+from flexrr.experiment.row import (
+    CompetenceStats,
+    KernelAttempt,
+    KernelRepair,
+    KernelStats,
+    OtherStats,
+    Proactive,
+    RowOutcome,
+    RunRow,
+    ScalingStats,
+)
 from flexrr.experiment.slack import apply_bounds
 from flexrr.generate import generate
 from flexrr.supervise.loop import Supervisor
@@ -39,37 +51,27 @@ from flexrr.supervise.records import Outcome, Repair, RepairAnswer, RepairKind, 
 from flexrr.task.plan import Plan
 from flexrr.task.task import State
 
-JobFunction = Callable[[Job], dict[str, Any]]
-
-
-def _cpu() -> float:
-    """CPU seconds of this process (nanosecond clock) and of its reaped children (the ReCon portfolio).
-
-    ``os.times`` alone counts in clock ticks (10 ms): most reconfigurations
-    take less than one tick, and their CPU time would read 0.
-    """
-    t = os.times()
-    return time.process_time() + t.children_user + t.children_system
+JobFunction = Callable[[Job], RunRow]
 
 
 class TimedSupervisor(Supervisor):
-    """The supervisor, with ``cpu_fine_s`` in every repair record, measured with :func:`_cpu`."""
+    """The supervisor, with ``cpu_fine_s`` in every repair record, measured with :func:`~flexrr.clock.fine_cpu`."""
 
     def timed(self, record: Repair, cpu0: float) -> Repair:
-        return self.amend(record, replace(record, cpu_fine_s=_cpu() - cpu0))
+        return self.amend(record, replace(record, cpu_fine_s=fine_cpu() - cpu0))
 
     def reconfigure(self, state: State, i: int) -> tuple[Plan | None, Repair]:
-        cpu0 = _cpu()
+        cpu0 = fine_cpu()
         new, record = super().reconfigure(state, i)
         return new, self.timed(record, cpu0)
 
     def replan(self, state: State, i: int) -> tuple[Plan | None, Repair]:
-        cpu0 = _cpu()
+        cpu0 = fine_cpu()
         new, record = super().replan(state, i)
         return new, self.timed(record, cpu0)
 
     def keep_reserve(self, state: State, i: int, trace: tuple[State, ...]) -> Repair | None:
-        cpu0 = _cpu()
+        cpu0 = fine_cpu()
         record = super().keep_reserve(state, i, trace)
         return None if record is None else self.timed(record, cpu0)
 
@@ -77,7 +79,7 @@ class TimedSupervisor(Supervisor):
 # ---------------------------------------------------------------------------------------- §7.2
 
 
-def competence_job(job: Job) -> dict[str, Any]:
+def competence_job(job: Job) -> RunRow:
     """Supervise the case's plan in the noisy simulator under the job's configuration (§7.2)."""
     from flexrr.supervise.environment import SimulatedEnvironment
     from flexrr.supervise.log import EventLog
@@ -91,7 +93,7 @@ def competence_job(job: Job) -> dict[str, Any]:
     impasses: list[tuple[Repair, ...]] = []
     proactive: list[Repair] = []
 
-    def listen(event: dict[str, Any]) -> None:
+    def listen(event: Mapping[str, object]) -> None:
         if event.get("event") != "step":
             return
         step = StepRecord.from_json(event)
@@ -117,48 +119,46 @@ def competence_job(job: Job) -> dict[str, Any]:
     success = summary.outcome is Outcome.SUCCESS
     recon_cpu = sum(r.cpu_fine_s or 0.0 for rs in impasses for r in rs if r.kind is RepairKind.RECONFIGURE)
     total_cpu = sum(repair_cpu)
-    return {
-        **job.base_row(),
-        "outcome": summary.outcome.value,
-        "reason": None if success else summary.reason,
-        "cpu_s": total_cpu,
-        "repairs": len(impasses),
-        "reconfigurations": summary.reconfigurations,
-        "replans": summary.replans + summary.kernel_replans,
-        "repair_cpu": repair_cpu,
-        "stability": summary.stability if success else None,
-        "final_length": summary.steps,
-        "stats": {
-            "calls": calls,
-            "recon_cpu_s": recon_cpu,
-            "replan_cpu_s": total_cpu - recon_cpu,
-            "supervisor_cpu_s": summary.repair_cpu_s,
-            "repair_wall_s": summary.repair_wall_s,
-            "via_replan": summary.replans + summary.kernel_replans > 0,
-            # reconfigurations before a step of a valid plan short of its reserve (not impasses)
-            "proactive": {
-                "attempts": len(proactive),
-                "reconfigured": sum(r.answer is RepairAnswer.RECONFIGURED for r in proactive),
-                "cpu_s": sum(r.cpu_fine_s or 0.0 for r in proactive),
-            },
-            "first_partial": params.get("first_partial"),
-            "end": summary.reason,
-            "recon_budget_s": params["recon_budget_s"],
-            "replan_budget_s": params["replan_budget_s"],
-        },
-        "seed_info": {
+    stats = CompetenceStats(
+        calls=calls,
+        recon_cpu_s=recon_cpu,
+        replan_cpu_s=total_cpu - recon_cpu,
+        supervisor_cpu_s=summary.repair_cpu_s,
+        repair_wall_s=summary.repair_wall_s,
+        via_replan=summary.replans + summary.kernel_replans > 0,
+        proactive=Proactive(
+            len(proactive),
+            sum(r.answer is RepairAnswer.RECONFIGURED for r in proactive),
+            sum(r.cpu_fine_s or 0.0 for r in proactive),
+        ),
+        first_partial=params.get("first_partial"),
+        end=summary.reason,
+        recon_budget_s=params["recon_budget_s"],
+        replan_budget_s=params["replan_budget_s"],
+    )
+    return replace(
+        job.row(RowOutcome(summary.outcome.value), None if success else summary.reason),
+        cpu_s=total_cpu,
+        repairs=len(impasses),
+        reconfigurations=summary.reconfigurations,
+        replans=summary.replans + summary.kernel_replans,
+        repair_cpu=tuple(repair_cpu),
+        stability=summary.stability if success else None,
+        final_length=summary.steps,
+        stats=stats,
+        seed_info={
             "generator_seed": job.seed,
             "noise_seed": job.noise_seed,
             "noise": params["noise"],
             "pythonhashseed": os.environ.get("PYTHONHASHSEED"),
         },
-    }
+    )
 
 
 # ---------------------------------------------------------------------------------------- §7.3 / §7.4
 
 
-def scaling_job(job: Job) -> dict[str, Any]:
+def scaling_job(job: Job) -> RunRow:
     """One ReCon call from step 0 (§7.3), minimising the job's objective when it has one (§7.4)."""
     from flexrr.lang.model import FluentTerm
     from flexrr.recon.dmap import Dmap
@@ -173,7 +173,7 @@ def scaling_job(job: Job) -> dict[str, Any]:
         name = str(params["objective"])
         objective = ("minimize", compile_expression(task, FluentTerm(name, ())), f"({name})")
     dmap = Dmap(task, plan)  # the plan's model, built once per plan (Alg. 3); the call solves its DMAP
-    cpu0 = _cpu()
+    cpu0 = fine_cpu()
     result = reconfigure(
         task,
         plan,
@@ -184,49 +184,46 @@ def scaling_job(job: Job) -> dict[str, Any]:
         objective=objective,
         dmap=dmap,
     )
-    cpu = _cpu() - cpu0
+    cpu = fine_cpu() - cpu0
     stats = dict(result.stats)
     outcomes = {
-        Answer.RECONFIGURED: "reconfigured",
-        Answer.INFEASIBLE: "infeasible",
-        Answer.ALREADY_VALID: "already-valid",
-        Answer.TIMEOUT: "timeout",
+        Answer.RECONFIGURED: RowOutcome.RECONFIGURED,
+        Answer.INFEASIBLE: RowOutcome.INFEASIBLE,
+        Answer.ALREADY_VALID: RowOutcome.ALREADY_VALID,
+        Answer.TIMEOUT: RowOutcome.TIMEOUT,
     }
-    outcome = outcomes.get(result.status, "error")
+    outcome = outcomes.get(result.status, RowOutcome.ERROR)
     reason = None
-    if outcome == "error":
+    if outcome is RowOutcome.ERROR:
         reason = f"ReCon answered {result.status.value}: {result.detail}"
-    elif outcome == "timeout":
+    elif outcome is RowOutcome.TIMEOUT:
         reason = f"no answer within {params['budget_s']:g} s"
-    elif objective is not None and outcome == "reconfigured" and not result.optimal:
+    elif objective is not None and outcome is RowOutcome.RECONFIGURED and not result.optimal:
         reason = "best found within the budget, optimality not proven"
-    return {
-        **job.base_row(),
-        "outcome": outcome,
-        "reason": reason,
-        "cpu_s": cpu,
-        "optimal": None if objective is None else bool(result.optimal),
-        "objective": result.objective_value if objective is not None else None,
-        "variables": int(stats.get("modality_variables", 0)) + int(stats.get("numeric_variables", 0)),
-        "constraints": int(stats.get("constraints", 0)),
-        "stats": {
-            **stats,
-            "backend_used": result.backend,
-            "changed": result.changed,
-            "conflict": list(result.conflict),
-            "detail": result.detail,
-            "budget_s": params["budget_s"],
-        },
-        "seed_info": {"generator_seed": job.seed, "pythonhashseed": os.environ.get("PYTHONHASHSEED")},
-    }
+    return replace(
+        job.row(outcome, reason),
+        cpu_s=cpu,
+        optimal=None if objective is None else bool(result.optimal),
+        objective=result.objective_value if objective is not None else None,
+        variables=int(stats.get("modality_variables", 0)) + int(stats.get("numeric_variables", 0)),
+        constraints=int(stats.get("constraints", 0)),
+        stats=ScalingStats(
+            solver=stats,
+            backend_used=result.backend,
+            changed=result.changed,
+            conflict=tuple(result.conflict),
+            detail=result.detail,
+            budget_s=params["budget_s"],
+        ),
+        seed_info={"generator_seed": job.seed, "pythonhashseed": os.environ.get("PYTHONHASHSEED")},
+    )
 
 
 # ---------------------------------------------------------------------------------------- §8.5
 
 
-def benchmarks_dir(params: dict[str, Any] | None = None) -> Path:
+def benchmarks_dir(given: str | None = None) -> Path:
     """The IPC benchmarks: the job's ``benchmarks`` folder when it names one, else those shipped with flexrr."""
-    given = (params or {}).get("benchmarks")
     return Path(given) if given else shipped_benchmarks.root()
 
 
@@ -325,7 +322,7 @@ def execute_with_fuel_noise(task: Any, plan: Any, kernels: Any, level: float, se
     return None
 
 
-def kernel_job(job: Job) -> dict[str, Any]:
+def kernel_job(job: Job) -> RunRow:
     """Kernel replanning (``kernel``) or replanning from scratch (``scratch``) at the first failure (§8.5)."""
     import hashlib
 
@@ -336,29 +333,27 @@ def kernel_job(job: Job) -> dict[str, Any]:
     params = dict(job.params)
     problem = int(params["problem"])
     level = float(job.noise_level or 0.0)
-    task, text = kernel_task(job.variant, problem, benchmarks_dir(params))
+    task, text = kernel_task(job.variant, problem, benchmarks_dir(params.get("benchmarks")))
     key = f"zeno-{job.variant}-p{problem:02d}-" + hashlib.sha256(text.encode()).hexdigest()[:12]
     plan, plan_s, cached = original_plan(task, key, float(params["plan_budget_s"]))
     kernels = compute_kernels(task, plan)
     noise_seed = f"{job.variant}-{problem}-{level}"
     found = execute_with_fuel_noise(task, plan, kernels, level, noise_seed)
-    row: dict[str, Any] = {**job.base_row(), "plan_length": len(plan)}
+    row = replace(job.row(RowOutcome.SOLVED), plan_length=len(plan))
     seed_info = {
         "noise_seed": noise_seed,
         "noise": f"flights burn level × U(0.5, 1.5) more fuel, level {level:g}",
         "pythonhashseed": os.environ.get("PYTHONHASHSEED"),
     }
-    base_stats = {"plan_s": plan_s, "plan_cached": cached, "problem": problem}
     if found is None:
-        return {
-            **row,
-            "outcome": "solved",
-            "reason": "nothing to repair: the plan stayed valid under the noise",
-            "cpu_s": 0.0,
-            "final_length": len(plan),
-            "stats": {**base_stats, "failed_at": None, "repair_length": len(plan), "status": "already-valid"},
-            "seed_info": seed_info,
-        }
+        return replace(
+            row,
+            reason="nothing to repair: the plan stayed valid under the noise",
+            cpu_s=0.0,
+            final_length=len(plan),
+            stats=KernelStats(plan_s, cached, problem, None, "already-valid", len(plan)),
+            seed_info=seed_info,
+        )
     step, state = found
     if job.config == "kernel":
         result = kernel_replan(
@@ -376,34 +371,39 @@ def kernel_job(job: Job) -> dict[str, Any]:
     solved = result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED, RepairStatus.ALREADY_VALID)
     if solved and predict(task, result.plan, state).status is not Status.VALID:
         raise RuntimeError(f"{job.config}: the repaired plan fails the predictor's check")
-    return {
-        **row,
-        "outcome": "solved" if solved else "unsolved",
-        "reason": None if solved else result.detail,
-        "cpu_s": result.cpu_s,
-        "final_length": step + len(result.plan) if solved else None,
-        "stats": {
-            **base_stats,
-            "failed_at": step,
-            "status": result.status.value,
-            "repair_length": len(result.plan) if solved else None,
-            "patch_length": len(result.patch),
-            "kernel": result.kernel,
-            "repair_wall_s": result.wall_s,
-            "attempts": [[a.kernel, a.status, a.cpu_s] for a in result.attempts],
-            "detail": result.detail,
-        },
-        "seed_info": seed_info,
-    }
+    repair = KernelRepair(
+        len(result.patch),
+        result.kernel,
+        result.wall_s,
+        tuple(KernelAttempt(a.kernel, a.status, a.cpu_s) for a in result.attempts),
+        result.detail,
+    )
+    return replace(
+        row,
+        outcome=RowOutcome.SOLVED if solved else RowOutcome.UNSOLVED,
+        reason=None if solved else result.detail,
+        cpu_s=result.cpu_s,
+        final_length=step + len(result.plan) if solved else None,
+        stats=KernelStats(
+            plan_s,
+            cached,
+            problem,
+            step,
+            result.status.value,
+            len(result.plan) if solved else None,
+            repair,
+        ),
+        seed_info=seed_info,
+    )
 
 
 # ---------------------------------------------------------------------------------------- tests
 
 
-def sleep_job(job: Job) -> dict[str, Any]:
+def sleep_job(job: Job) -> RunRow:
     """For tests of the runner: sleep ``params['seconds']`` (a stuck solver), then succeed."""
     time.sleep(float(job.params.get("seconds", 0.0)))
-    return {**job.base_row(), "outcome": "success", "stats": {"pid": os.getpid()}}
+    return replace(job.row(RowOutcome.SUCCESS), stats=OtherStats({"pid": os.getpid()}))
 
 
 #: Campaign → job function (``sleep`` is for tests of the runner).
@@ -420,25 +420,25 @@ JOB_FUNCTIONS: dict[str, JobFunction] = {
 }
 
 
-def _scaling_bench_job(job: Job) -> dict[str, Any]:
+def _scaling_bench_job(job: Job) -> RunRow:
     from flexrr.experiment.scaling_bench import scaling_bench_job
 
     return scaling_bench_job(job)
 
 
-def _planner_job(job: Job) -> dict[str, Any]:
+def _planner_job(job: Job) -> RunRow:
     from flexrr.experiment.planner_bench import planner_job
 
     return planner_job(job)
 
 
-def _acts_job(job: Job) -> dict[str, Any]:
+def _acts_job(job: Job) -> RunRow:
     from flexrr.experiment.acts import acts_job
 
     return acts_job(job)
 
 
-def run_job(job: Job) -> dict[str, Any]:
+def run_job(job: Job) -> RunRow:
     """The row of ``job`` (without ``wall_s``); exceptions propagate to the worker."""
     if job.config == "sleep" or job.params.get("test_sleep"):
         return sleep_job(job)

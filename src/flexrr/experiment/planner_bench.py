@@ -39,12 +39,13 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from flexrr.experiment.campaign import Runner, run_campaign
 from flexrr.experiment.cases import Job, Selection
+from flexrr.experiment.row import ErrorStats, PlannerStats, RowOutcome, RunRow
 from flexrr.experiment.store import Store
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.lang.planfile import parse_plan_text
@@ -280,10 +281,9 @@ def build_planner(name: str) -> Any:
     return make_planner(name)
 
 
-def planner_job(job: Job) -> dict[str, Any]:
+def planner_job(job: Job) -> RunRow:
     """Parse, ground, solve with the job's planner, replay the plan: the job's row (times in ``stats``)."""
     p = job.params
-    row = job.base_row()
     try:
         domain = domain_from_text(p["domain_text"], f"{job.domain}/domain.pddl")
         task = ground(domain, problem_from_text(p["problem_text"], domain, f"{job.domain}/{p['problem']}"))
@@ -294,37 +294,38 @@ def planner_job(job: Job) -> dict[str, Any]:
     except Exception as exc:
         lines = traceback.format_exception_only(type(exc), exc)
         detail = lines[-1].strip()[:500]
-        stats = {"status": "error", "detail": detail, "traceback": traceback.format_exc()[-3000:]}
-        return {**row, "outcome": "error", "reason": detail, "stats": stats}
-    out: dict[str, Any] = {
-        "status": result.status.value,
-        "time_s": wall,
-        "planner_time_s": result.time_s,
-        "expanded": result.expanded,
-        "detail": result.detail,
-        "length": len(result.plan),
-        "valid": None,
-        "failure": "",
-        "plan": "",
-    }
+        error = ErrorStats(traceback.format_exc()[-3000:], "error", detail)
+        return replace(job.row(RowOutcome.ERROR, detail), stats=error)
+    out = PlannerStats(
+        status=result.status.value,
+        time_s=wall,
+        planner_time_s=result.time_s,
+        expanded=result.expanded,
+        detail=result.detail,
+        length=len(result.plan),
+        valid=None,
+        failure="",
+        plan="",
+    )
     if result.status is PlanStatus.SOLVED:
         prediction = predict(task, result.plan, task.init)
-        out["valid"] = prediction.status is Status.VALID
-        out["prediction"] = prediction.status.value
-        if prediction.failure is not None:
-            out["failure"] = prediction.failure.describe()
-        out["plan"] = plan_text(result.plan)
+        out = replace(
+            out,
+            valid=prediction.status is Status.VALID,
+            prediction=prediction.status.value,
+            failure="" if prediction.failure is None else prediction.failure.describe(),
+            plan=plan_text(result.plan),
+        )
     outcome = _outcome(out, float(p["budget"]))
-    return {**row, "outcome": outcome, "cpu_s": wall, "final_length": len(result.plan), "stats": out}
+    return replace(job.row(outcome), cpu_s=wall, final_length=len(result.plan), stats=out)
 
 
-def _outcome(raw: dict[str, Any], budget: float) -> str:
-    status = str(raw["status"])
-    if status == "solved":
-        if not raw["valid"]:
-            return "invalid"
-        return "solved" if raw["time_s"] <= budget else "over-budget"
-    return status  # unsolvable | timeout
+def _outcome(raw: PlannerStats, budget: float) -> RowOutcome:
+    if raw.status == "solved":
+        if not raw.valid:
+            return RowOutcome.INVALID
+        return RowOutcome.SOLVED if raw.time_s <= budget else RowOutcome.OVER_BUDGET
+    return RowOutcome(raw.status)  # unsolvable | timeout
 
 
 def case_id(case: Case) -> str:
@@ -369,26 +370,65 @@ class Run:
     time_s: float | None
     length: int | None
     budget: float
-    raw: dict[str, Any] = field(default_factory=dict)
+    #: What the planner job recorded; ``None`` when the job was killed or its worker lost (see ``reason``).
+    stats: PlannerStats | ErrorStats | None = None
+    reason: str = ""
 
     @property
     def solved(self) -> bool:
         return self.outcome == "solved"
 
+    @property
+    def status(self) -> str:
+        """The planner's answer (a ``PlanStatus`` value), ``error``, or the outcome of a job that gave none."""
+        if self.stats is None:
+            return self.outcome
+        return self.stats.status or ""
 
-def run_from_row(case: Case, row: dict[str, Any]) -> Run:
+    @property
+    def detail(self) -> str:
+        if self.stats is None:
+            return self.reason
+        return self.stats.detail or ""
+
+    @property
+    def failure(self) -> str:
+        """Why the predictor refutes the plan ("" when it does not, or there is none)."""
+        return self.stats.failure if isinstance(self.stats, PlannerStats) else ""
+
+    @property
+    def prediction(self) -> str | None:
+        return self.stats.prediction if isinstance(self.stats, PlannerStats) else None
+
+    @property
+    def plan(self) -> str:
+        return self.stats.plan if isinstance(self.stats, PlannerStats) else ""
+
+    @property
+    def valid(self) -> bool | None:
+        return self.stats.valid if isinstance(self.stats, PlannerStats) else None
+
+    def raw_json(self) -> dict[str, object]:
+        """What the job recorded, as the ``--json`` document's run has it (``status`` and ``detail`` at least)."""
+        if self.stats is None:
+            return {"status": self.outcome, "detail": self.reason}
+        return self.stats.as_json()
+
+
+def run_from_row(case: Case, row: RunRow) -> Run:
     """The :class:`Run` of a stored row; a row without stats was killed at its hard limit or lost its worker."""
-    raw: dict[str, Any] = dict(row["stats"] or {})
-    outcome = str(row["outcome"])
-    if not raw:
-        outcome = "killed" if outcome == "timeout" else outcome
-        raw = {"status": outcome, "detail": row.get("reason") or ""}
-    length = raw.get("length") if raw.get("status") == "solved" else None
-    time_s = raw.get("time_s", row.get("wall_s"))
-    return Run(case.domain, case.problem, str(row["config"]), outcome, time_s, length, case.budget, raw)
+    stats = row.stats if isinstance(row.stats, PlannerStats | ErrorStats) else None
+    outcome = row.outcome.value
+    if stats is None:
+        outcome = "killed" if row.outcome is RowOutcome.TIMEOUT else outcome
+    length = stats.length if isinstance(stats, PlannerStats) and stats.status == "solved" else None
+    time_s = stats.time_s if isinstance(stats, PlannerStats) else row.wall_s
+    return Run(
+        case.domain, case.problem, row.config, outcome, time_s, length, case.budget, stats, row.reason or ""
+    )
 
 
-Progress = Callable[[dict[str, Any], int, int], None]
+Progress = Callable[[RunRow, int, int], None]
 
 
 def run_planners(
@@ -404,7 +444,7 @@ def run_planners(
     jobs = planner_jobs(cases, planners, grace, smoke)
     selection = Selection(smoke=smoke)
     run_campaign(CAMPAIGN, selection, store, runner, " ".join(sys.argv), progress, jobs=jobs)
-    rows = {(r["case_id"], r["config"]): r for r in store.runs(CAMPAIGN, smoke)}
+    rows = {r.key: r for r in store.runs(CAMPAIGN, smoke)}
     return [
         run_from_row(c, rows[(case_id(c), p)]) for c in cases for p in planners if (case_id(c), p) in rows
     ]
@@ -414,11 +454,11 @@ def progress_line(cases: Sequence[Case]) -> Progress:
     """A progress callback printing one line per finished run on stderr."""
     by_id = {case_id(c): c for c in cases}
 
-    def show(row: dict[str, Any], done: int, total: int) -> None:
-        run = run_from_row(by_id[row["case_id"]], row)
+    def show(row: RunRow, done: int, total: int) -> None:
+        run = run_from_row(by_id[row.case_id], row)
         shown = f"{run.time_s:7.2f}s" if run.time_s is not None else "      -"
         extra = f" len {run.length}" if run.length is not None else ""
-        detail = run.raw.get("failure") or run.raw.get("detail")
+        detail = run.failure or run.detail
         note = f"  [{detail}]" if run.outcome not in ("solved", "timeout") else ""
         print(
             f"[{done:4d}/{total}] {run.domain:24s} {run.problem:24s} {run.planner:9s} "
@@ -490,7 +530,11 @@ def result_doc(
             for c in cases
         ],
         "runs": [
-            {**{k: v for k, v in asdict(r).items() if k != "raw"}, **r.raw, "outcome": r.outcome}
+            {
+                **{k: v for k, v in asdict(r).items() if k not in ("stats", "reason")},
+                **r.raw_json(),
+                "outcome": r.outcome,
+            }
             for r in runs
         ],
     }
@@ -589,10 +633,10 @@ def _exceptions(
             "domain": r.domain,
             "problem": r.problem,
             "planner": r.planner,
-            "failure": r.raw.get("failure"),
-            "prediction": r.raw.get("prediction"),
+            "failure": r.failure,
+            "prediction": r.prediction,
             "length": r.length,
-            "plan": r.raw.get("plan"),
+            "plan": r.plan,
         }
         for r in runs
         if r.outcome == "invalid"
@@ -606,7 +650,7 @@ def _exceptions(
                     "domain": c.domain,
                     "problem": c.problem,
                     "planner": r.planner,
-                    "detail": r.raw.get("detail"),
+                    "detail": r.detail,
                 }
                 for r in tried
                 if r.outcome == "unsolvable"
@@ -622,7 +666,7 @@ def _brief(run: Run) -> str:
     if run.solved:
         return f"solved {run.time_s:.2f}s len {run.length}"
     t = f" {run.time_s:.1f}s" if run.time_s is not None else ""
-    detail = run.raw.get("failure") or run.raw.get("detail") or ""
+    detail = run.failure or run.detail
     return f"{run.outcome}{t}" + (f" ({detail})" if detail else "")
 
 

@@ -12,10 +12,10 @@ from __future__ import annotations
 import statistics
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
-from typing import Any
+from dataclasses import dataclass, replace
 
 from flexrr.experiment.cases import Job, Selection, jobs_for
+from flexrr.experiment.row import CompetenceStats, RowOutcome, RunRow
 
 CAMPAIGN = "reserve"
 
@@ -30,41 +30,70 @@ def reserve_jobs(selection: Selection, reserves: Sequence[float]) -> list[Job]:
     ]
 
 
-def _case(job: Job, row: Mapping[str, Any]) -> dict[str, Any]:
-    stats = row["stats"] or {}
-    return {
-        "group": job.domain + (f" {job.variant}" if job.variant else ""),
-        "reserve": job.params["reserve"],
-        "case": job.case_id.split("@", 1)[0],
-        "success": row["outcome"] == "success",
-        "stability": row["stability"],
-        "reconfigurations": row["reconfigurations"] or 0,
-        "replans": row["replans"] or 0,
-        "proactive_cpu_s": float(stats.get("proactive", {}).get("cpu_s", 0.0)),
-    }
+@dataclass(frozen=True, slots=True)
+class ReserveCase:
+    """One FLEX-RR run at one reserve: solved or not, its stability, repairs and proactive CPU."""
+
+    group: str
+    reserve: float
+    case: str
+    success: bool
+    stability: float | None
+    reconfigurations: int
+    replans: int
+    proactive_cpu_s: float
 
 
-def summarise(jobs: Sequence[Job], rows: Mapping[tuple[str, str], Mapping[str, Any]]) -> list[dict[str, Any]]:
+@dataclass(frozen=True, slots=True)
+class ReserveLine:
+    """One (domain, reserve) of ``bench/reserve.py``'s table."""
+
+    group: str
+    reserve: float
+    solved: int
+    cases: int
+    stability: float | None
+    reconfigurations: int
+    replans: int
+    proactive_cpu_median_s: float
+    failed: tuple[str, ...]
+
+
+def _case(job: Job, row: RunRow) -> ReserveCase:
+    stats = row.stats if isinstance(row.stats, CompetenceStats) else None
+    return ReserveCase(
+        group=job.domain + (f" {job.variant}" if job.variant else ""),
+        reserve=float(job.params["reserve"]),
+        case=job.case_id.split("@", 1)[0],
+        success=row.outcome is RowOutcome.SUCCESS,
+        stability=row.stability,
+        reconfigurations=row.reconfigurations or 0,
+        replans=row.replans or 0,
+        proactive_cpu_s=0.0 if stats is None else stats.proactive.cpu_s,
+    )
+
+
+def summarise(jobs: Sequence[Job], rows: Mapping[tuple[str, str], RunRow]) -> list[ReserveLine]:
     """One entry per (domain, reserve), in job order, from the stored rows by (case id, config)."""
-    table: dict[tuple[str, float], list[dict[str, Any]]] = defaultdict(list)
+    table: dict[tuple[str, float], list[ReserveCase]] = defaultdict(list)
     for job in jobs:
         if job.key in rows:
             case = _case(job, rows[job.key])
-            table[(case["group"], case["reserve"])].append(case)
+            table[(case.group, case.reserve)].append(case)
     summary = []
     for (group, reserve), rs in table.items():
-        ok = [r for r in rs if r["success"]]
+        ok = [r for r in rs if r.success]
         summary.append(
-            {
-                "group": group,
-                "reserve": reserve,
-                "solved": len(ok),
-                "cases": len(rs),
-                "stability": statistics.fmean(r["stability"] for r in ok) if ok else None,
-                "reconfigurations": sum(r["reconfigurations"] for r in rs),
-                "replans": sum(r["replans"] for r in rs),
-                "proactive_cpu_median_s": statistics.median(r["proactive_cpu_s"] for r in rs),
-                "failed": sorted(r["case"] for r in rs if not r["success"]),
-            }
+            ReserveLine(
+                group=group,
+                reserve=reserve,
+                solved=len(ok),
+                cases=len(rs),
+                stability=statistics.fmean(r.stability or 0.0 for r in ok) if ok else None,
+                reconfigurations=sum(r.reconfigurations for r in rs),
+                replans=sum(r.replans for r in rs),
+                proactive_cpu_median_s=statistics.median(r.proactive_cpu_s for r in rs),
+                failed=tuple(sorted(r.case for r in rs if not r.success)),
+            )
         )
     return summary

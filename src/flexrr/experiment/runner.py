@@ -21,6 +21,7 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from flexrr.experiment.cases import Job
+from flexrr.experiment.row import RowOutcome, RunRow
 from flexrr.experiment.worker import WorkerProcess, failed_row
 
 _DONE = object()
@@ -66,7 +67,7 @@ class LocalRunner:
             worker.close()
             results.put(_DONE)
 
-    def _run(self, worker: WorkerProcess, job: Job) -> dict[str, Any] | None:
+    def _run(self, worker: WorkerProcess, job: Job) -> RunRow | None:
         why = ""
         for _attempt in range(2):
             row, why = worker.run(job, self.stopping)
@@ -74,9 +75,9 @@ class LocalRunner:
                 return row
             if self.stopping.is_set():
                 return None
-        return failed_row(job, "error", f"{why} (twice)")
+        return failed_row(job, RowOutcome.ERROR, f"{why} (twice)")
 
-    def run(self, jobs: Sequence[Job]) -> Iterator[dict[str, Any]]:
+    def run(self, jobs: Sequence[Job]) -> Iterator[RunRow]:
         """Yield the row of every job as it ends (in completion order); stop early with :meth:`stop`."""
         if not jobs:
             return

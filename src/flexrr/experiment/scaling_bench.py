@@ -16,11 +16,12 @@ from __future__ import annotations
 import statistics
 import time
 from collections import Counter
-from dataclasses import dataclass
-from typing import IO, Any
+from dataclasses import dataclass, replace
+from typing import IO
 
 from flexrr.experiment.campaign import ANSWERED, BUCKETS, LENGTH_CLASSES
 from flexrr.experiment.cases import Job, load_generated, scaling_generated
+from flexrr.experiment.row import ReconScalingStats, RowOutcome, RunRow
 from flexrr.generate import Generated, extended_suite, scaling_suite
 
 CAMPAIGN = "recon-scaling"
@@ -134,7 +135,7 @@ def run_case(gen: Generated, backend: str, timeout: float, optimise: bool) -> Ro
 _WARM: set[tuple[str, bool]] = set()
 
 
-def scaling_bench_job(job: Job) -> dict[str, Any]:
+def scaling_bench_job(job: Job) -> RunRow:
     """The row of one (case, backend) job; the backend is warmed up first in a fresh worker."""
     p = job.params
     optimise = bool(p["optimise"])
@@ -142,38 +143,35 @@ def scaling_bench_job(job: Job) -> dict[str, Any]:
         run_case(scaling_suite("rover", smoke=True)[5], job.config, 10.0, optimise)
         _WARM.add((job.config, optimise))
     r = run_case(scaling_generated(job), job.config, float(p["timeout"]), optimise)
-    stats = {"name": r.name, "answer": r.answer, "seconds": r.seconds, "changed": r.changed}
-    return {
-        **job.base_row(),
-        "outcome": r.answer,
-        "reason": r.detail,
-        "cpu_s": r.cpu_seconds,
-        "optimal": r.optimal,
-        "variables": r.variables,
-        "constraints": r.constraints,
-        "stats": {**stats, "nodes": r.nodes},
-    }
+    return replace(
+        job.row(RowOutcome(r.answer), r.detail),
+        cpu_s=r.cpu_seconds,
+        optimal=r.optimal,
+        variables=r.variables,
+        constraints=r.constraints,
+        stats=ReconScalingStats(r.name, r.answer, r.seconds, r.changed, r.nodes),
+    )
 
 
-def row_of(row: dict[str, Any]) -> Row:
+def row_of(row: RunRow) -> Row:
     """The :class:`Row` of a stored row (an ``error`` or ``timeout`` row of a killed job: not answered)."""
-    s = row["stats"] or {}
-    seconds = float(s.get("seconds", row.get("wall_s") or 0.0))
-    cpu = float(row["cpu_s"] if row["cpu_s"] is not None else seconds)
+    s = row.stats if isinstance(row.stats, ReconScalingStats) else None
+    seconds = s.seconds if s is not None else (row.wall_s or 0.0)
+    cpu = row.cpu_s if row.cpu_s is not None else seconds
     return Row(
-        row["domain"],
-        str(s.get("name", row["case_id"])),
-        int(row["plan_length"] or 0),
-        str(row["config"]),
-        str(s.get("answer", row["outcome"])),
+        row.domain,
+        row.case_id if s is None else s.name,
+        row.plan_length or 0,
+        row.config,
+        row.outcome.value if s is None else s.answer,
         seconds,
         cpu,
-        None if row["optimal"] is None else bool(row["optimal"]),
-        s.get("changed"),
-        int(row["variables"] or 0),
-        int(row["constraints"] or 0),
-        int(s.get("nodes", 0)),
-        str(row["reason"] or ""),
+        row.optimal,
+        None if s is None else s.changed,
+        row.variables or 0,
+        row.constraints or 0,
+        0 if s is None else s.nodes,
+        row.reason or "",
     )
 
 
@@ -225,9 +223,28 @@ def classes_of(domain: str, extended: bool) -> tuple[tuple[int, int], ...]:
     return EXTENDED_CLASSES if extended else LENGTH_CLASSES.get(domain, ((1, 10**9),))
 
 
-def report(rows: list[Row], optimise: bool, extended: bool, out: IO[str]) -> tuple[dict[str, Any], list[str]]:
-    """Print the tables; return the summary and the PASS/FAIL lines."""
-    summary: dict[str, Any] = {}
+@dataclass(frozen=True, slots=True)
+class BackendFigures:
+    """One (domain, backend) of :func:`report`: answers, share within 100 ms, wall and CPU times, model size."""
+
+    cases: int
+    answered: int
+    kinds: dict[str, int]
+    within_100ms: float
+    over_1s: int
+    median_s: float
+    max_s: float
+    median_cpu_s: float
+    max_cpu_s: float
+    mean_variables: float
+    mean_constraints: float
+
+
+def report(
+    rows: list[Row], optimise: bool, extended: bool, out: IO[str]
+) -> tuple[dict[str, BackendFigures], list[str]]:
+    """Print the tables; return the figures by ``domain/backend`` and the PASS/FAIL lines."""
+    summary: dict[str, BackendFigures] = {}
     verdicts: list[str] = []
     for domain, backend in sorted({(r.domain, r.backend) for r in rows}):
         mine = [r for r in rows if r.domain == domain and r.backend == backend]
@@ -272,19 +289,19 @@ def report(rows: list[Row], optimise: bool, extended: bool, out: IO[str]) -> tup
             file=out,
         )
         verdicts.extend(_verdicts(domain, backend, mine, answered, optimise, extended))
-        summary[f"{domain}/{backend}"] = {
-            "cases": len(mine),
-            "answered": len(answered),
-            "kinds": dict(kinds),
-            "within_100ms": within_100ms,
-            "over_1s": over_1s,
-            "median_s": statistics.median(times),
-            "max_s": max(times),
-            "median_cpu_s": statistics.median(cpus),
-            "max_cpu_s": max(cpus),
-            "mean_variables": mean_vars,
-            "mean_constraints": mean_cons,
-        }
+        summary[f"{domain}/{backend}"] = BackendFigures(
+            cases=len(mine),
+            answered=len(answered),
+            kinds=dict(kinds),
+            within_100ms=within_100ms,
+            over_1s=over_1s,
+            median_s=statistics.median(times),
+            max_s=max(times),
+            median_cpu_s=statistics.median(cpus),
+            max_cpu_s=max(cpus),
+            mean_variables=mean_vars,
+            mean_constraints=mean_cons,
+        )
     return summary, verdicts
 
 

@@ -28,9 +28,9 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
 
 from flexrr.errors import UsageError
+from flexrr.experiment.row import RunRow
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS campaigns (
@@ -208,15 +208,12 @@ def now() -> str:
     return datetime.now(UTC).replace(microsecond=0).isoformat()
 
 
-def encode_row(row: Mapping[str, Any]) -> dict[str, Any]:
-    """A row ready for ``INSERT``: JSON columns as text, booleans as 0/1, unknown keys rejected."""
-    unknown = set(row) - set(RUN_COLUMNS)
-    if unknown:
-        raise ValueError(f"not columns of runs: {', '.join(sorted(unknown))}")
-    out: dict[str, Any] = {c: row.get(c) for c in RUN_COLUMNS}
+def encode_row(row: RunRow) -> dict[str, object]:
+    """A row ready for ``INSERT`` (a JSON edge): JSON columns as text, booleans as 0/1, ``finished_at`` set."""
+    out = row.as_json()
     for column in JSON_COLUMNS:
         value = out[column]
-        if value is not None and not isinstance(value, str):
+        if value is not None:
             out[column] = json.dumps(value, sort_keys=True)
     for column, value in out.items():
         if isinstance(value, bool):
@@ -224,6 +221,68 @@ def encode_row(row: Mapping[str, Any]) -> dict[str, Any]:
     if out["finished_at"] is None:
         out["finished_at"] = now()
     return out
+
+
+def decode_row(cells: Mapping[str, object]) -> RunRow:
+    """The :class:`RunRow` of a ``runs`` row read from SQLite (a JSON edge: its JSON columns are text).
+
+    A JSON cell that is not JSON, or stats of another shape than the campaign's, do not fail: the cell reads
+    as ``None``, the stats as :class:`~flexrr.experiment.row.OtherStats`. ``ValueError`` when the outcome is
+    not one of :class:`~flexrr.experiment.row.RowOutcome`.
+    """
+    return RunRow.from_json(cells)
+
+
+#: The columns of ``campaigns``, in table order.
+CAMPAIGN_COLUMNS = (
+    "campaign",
+    "command",
+    "smoke",
+    "budget_scale",
+    "versions",
+    "started_at",
+    "finished_at",
+    "wall_s",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class CampaignInfo:
+    """One row of the ``campaigns`` table: how the campaign was last run."""
+
+    campaign: str
+    smoke: bool
+    command: str
+    budget_scale: float
+    versions: Mapping[str, str]
+    started_at: str
+    finished_at: str | None
+    wall_s: float | None
+
+    @property
+    def complete(self) -> bool:
+        """True when the last run finished (``finished_at`` is set)."""
+        return self.finished_at is not None
+
+
+def decode_campaign(cells: Mapping[str, object]) -> CampaignInfo:
+    """The :class:`CampaignInfo` of a ``campaigns`` row read from SQLite (``versions`` is JSON text)."""
+    try:
+        versions = json.loads(str(cells["versions"]))
+    except (TypeError, ValueError):
+        versions = None
+    wall = cells["wall_s"]
+    budget_scale = cells["budget_scale"]
+    return CampaignInfo(
+        campaign=str(cells["campaign"]),
+        smoke=bool(cells["smoke"]),
+        command=str(cells["command"]),
+        budget_scale=float(budget_scale) if isinstance(budget_scale, int | float) else 1.0,
+        versions={str(k): str(v) for k, v in versions.items()} if isinstance(versions, dict) else {},
+        started_at=str(cells["started_at"]),
+        finished_at=None if cells["finished_at"] is None else str(cells["finished_at"]),
+        wall_s=float(wall) if isinstance(wall, int | float) else None,
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -334,17 +393,14 @@ class Store:
         """Drop every claim of ``owner`` (the jobs it ran have rows; the others are free again)."""
         self.db.execute("DELETE FROM claims WHERE claimed_by = ?", (owner,))
 
-    def campaign_row(self, campaign: str, smoke: bool) -> dict[str, Any] | None:
+    def campaign_row(self, campaign: str, smoke: bool) -> CampaignInfo | None:
+        """How ``campaign`` was last run, or ``None`` when it never was."""
         cursor = self.db.execute(
-            "SELECT campaign, command, smoke, budget_scale, versions, started_at, finished_at, wall_s"
-            " FROM campaigns WHERE campaign = ? AND smoke = ?",
+            f"SELECT {', '.join(CAMPAIGN_COLUMNS)} FROM campaigns WHERE campaign = ? AND smoke = ?",
             (campaign, int(smoke)),
         )
         found = cursor.fetchone()
-        if found is None:
-            return None
-        names = [d[0] for d in cursor.description]
-        return dict(zip(names, found, strict=True))
+        return None if found is None else decode_campaign(dict(zip(CAMPAIGN_COLUMNS, found, strict=True)))
 
     # ---------------------------------------------------------------- runs
     def done(self, campaign: str, smoke: bool) -> set[Key]:
@@ -354,7 +410,7 @@ class Store:
         )
         return {(str(c), str(k)) for c, k in cursor.fetchall()}
 
-    def write_run(self, row: Mapping[str, Any]) -> bool:
+    def write_run(self, row: RunRow) -> bool:
         """Insert one row in one transaction; ``False`` (and nothing written) when its key is already there."""
         encoded = encode_row(row)
         placeholders = ", ".join("?" for _ in RUN_COLUMNS)
@@ -364,10 +420,10 @@ class Store:
         )
         return cursor.rowcount == 1
 
-    def runs(self, campaign: str | None = None, smoke: bool | None = None) -> list[dict[str, Any]]:
-        """Rows as dicts, JSON columns decoded; optionally of one campaign and smoke flag."""
+    def runs(self, campaign: str | None = None, smoke: bool | None = None) -> list[RunRow]:
+        """The rows, optionally of one campaign and smoke flag."""
         where: list[str] = []
-        args: list[Any] = []
+        args: list[object] = []
         if campaign is not None:
             where.append("campaign = ?")
             args.append(campaign)
@@ -378,14 +434,9 @@ class Store:
         if where:
             sql += " WHERE " + " AND ".join(where)
         sql += " ORDER BY campaign, smoke, domain, variant, case_id, config"
-        out = []
-        for values in self.db.execute(sql, args).fetchall():
-            row = dict(zip(RUN_COLUMNS, values, strict=True))
-            for column in JSON_COLUMNS:
-                if row[column] is not None:
-                    row[column] = json.loads(row[column])
-            out.append(row)
-        return out
+        return [
+            decode_row(dict(zip(RUN_COLUMNS, v, strict=True))) for v in self.db.execute(sql, args).fetchall()
+        ]
 
     def status(self) -> list[CampaignStatus]:
         """Per (campaign, smoke): how many rows, their outcomes, and the last run's command and times."""

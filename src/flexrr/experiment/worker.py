@@ -30,16 +30,18 @@ import tempfile
 import threading
 import time
 import traceback
-from typing import IO, Any
+from dataclasses import replace
+from typing import IO
 
 from flexrr.experiment.cases import Job
+from flexrr.experiment.row import ErrorStats, RowOutcome, RunRow
 
 #: How long a worker may take to start and import flexrr before it says it is ready.
 STARTUP_S = 60.0
 READY = '{"ready": true}'
 
 
-def execute(job: Job) -> dict[str, Any]:
+def execute(job: Job) -> RunRow:
     """Run ``job`` here; always returns a row (an exception becomes an ``error`` row)."""
     from flexrr.experiment.jobs import run_job
 
@@ -48,19 +50,13 @@ def execute(job: Job) -> dict[str, Any]:
         row = run_job(job)
     except Exception as exc:
         trace = traceback.format_exc(limit=8)
-        row = {
-            **job.base_row(),
-            "outcome": "error",
-            "reason": f"{type(exc).__name__}: {exc}",
-            "stats": {"traceback": trace},
-        }
-    row["wall_s"] = time.perf_counter() - t0
-    return row
+        row = replace(job.row(RowOutcome.ERROR, f"{type(exc).__name__}: {exc}"), stats=ErrorStats(trace))
+    return replace(row, wall_s=time.perf_counter() - t0)
 
 
-def failed_row(job: Job, outcome: str, reason: str, wall_s: float | None = None) -> dict[str, Any]:
+def failed_row(job: Job, outcome: RowOutcome, reason: str, wall_s: float | None = None) -> RunRow:
     """The row of a job that returned nothing: killed at its limit (``timeout``) or a dead worker (``error``)."""
-    return {**job.base_row(), "outcome": outcome, "reason": reason, "wall_s": wall_s}
+    return replace(job.row(outcome, reason), wall_s=wall_s)
 
 
 def _watch_parent(parent: int) -> None:
@@ -79,7 +75,7 @@ def serve(lines: IO[str], out: IO[str]) -> None:
         if not line.strip():
             continue
         job = Job.from_json(json.loads(line))
-        out.write(json.dumps(execute(job), sort_keys=True) + "\n")
+        out.write(json.dumps(execute(job).as_json(), sort_keys=True) + "\n")
         out.flush()
 
 
@@ -239,7 +235,7 @@ class WorkerProcess:
         line, self.buffer = self.buffer.split(b"\n", 1)
         return line
 
-    def run(self, job: Job, stop: threading.Event | None = None) -> tuple[dict[str, Any] | None, str]:
+    def run(self, job: Job, stop: threading.Event | None = None) -> tuple[RunRow | None, str]:
         """Run ``job`` under its hard limit: (row, "") or (None, why the worker died).
 
         A job still running ``job.limit_s`` after it was sent (to a worker
@@ -273,14 +269,16 @@ class WorkerProcess:
                 return None, self._death()
             if line is not None:
                 try:
-                    return json.loads(line), ""
+                    return RunRow.from_json(json.loads(line)), ""
                 except ValueError:
                     self.kill()
                     return None, f"worker answered something that is not a row: {line[:200]!r}"
             if time.monotonic() >= deadline:
                 self.kill()
                 return (
-                    failed_row(job, "timeout", f"killed at the hard limit of {job.limit_s:.0f} s", limit),
+                    failed_row(
+                        job, RowOutcome.TIMEOUT, f"killed at the hard limit of {job.limit_s:.0f} s", limit
+                    ),
                     "",
                 )
 
@@ -311,14 +309,13 @@ class WorkerProcess:
         self.kill()
 
 
-def run_isolated(job_doc: dict[str, Any]) -> dict[str, Any]:
-    """Run one job (as JSON) in a fresh worker process under its hard limit; always returns a row.
+def run_isolated(job: Job) -> RunRow:
+    """Run one job in a fresh worker process under its hard limit; always returns a row.
 
     This is the function a Dask worker runs: the job itself runs in a
     child process of the Dask worker, so that it can be killed at its limit.
     A worker that dies is retried once, as in the local runner.
     """
-    job = Job.from_json(job_doc)
     for attempt in range(2):
         worker = WorkerProcess()
         try:
@@ -328,7 +325,7 @@ def run_isolated(job_doc: dict[str, Any]) -> dict[str, Any]:
         if row is not None:
             return row
         if attempt == 1:
-            return failed_row(job, "error", why)
+            return failed_row(job, RowOutcome.ERROR, why)
     raise AssertionError("unreachable")
 
 

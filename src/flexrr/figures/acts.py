@@ -14,10 +14,8 @@
 
 from __future__ import annotations
 
-import json
 import sqlite3
 from pathlib import Path
-from typing import Any
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -31,6 +29,8 @@ from flexrr.experiment.acts import (
     claim_checks,
     example_drive,
 )
+from flexrr.experiment.row import RunRow
+from flexrr.experiment.store import decode_row
 
 DPI = 110
 FIG_9_7_PNG = "fig9-7.png"
@@ -81,7 +81,7 @@ def fig_9_7(path: Path) -> Path:
     return path
 
 
-def campaign_rows(db: str | Path, smoke: bool) -> tuple[list[dict[str, Any]], bool] | None:
+def campaign_rows(db: str | Path, smoke: bool) -> tuple[list[RunRow], bool] | None:
     """The ``acts`` rows of the database (the full run unless only a smoke run exists, or ``smoke``)."""
     conn = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
     try:
@@ -94,7 +94,7 @@ def campaign_rows(db: str | Path, smoke: bool) -> tuple[list[dict[str, Any]], bo
             return None
         use = (smoke and True in found) or False not in found  # the smoke run, or the full one
         rows = conn.execute(
-            "SELECT noise_level, variant, config, stats FROM runs WHERE campaign = 'acts' AND smoke = ?",
+            "SELECT * FROM runs WHERE campaign = 'acts' AND smoke = ?",
             (int(use),),
         ).fetchall()
     except sqlite3.Error:
@@ -102,11 +102,14 @@ def campaign_rows(db: str | Path, smoke: bool) -> tuple[list[dict[str, Any]], bo
     finally:
         conn.close()
 
-    out = [{**dict(r), "stats": json.loads(r["stats"]) if r["stats"] else {}} for r in rows]
+    try:
+        out = [decode_row({k: r[k] for k in r.keys()}) for r in rows]  # noqa: SIM118 - sqlite3.Row
+    except ValueError:
+        return None
     return out, use
 
 
-def fig_9_8(path: Path, rows: list[dict[str, Any]], smoke: bool) -> Path:
+def fig_9_8(path: Path, rows: list[RunRow], smoke: bool) -> Path:
     """Fig. 9.8 a-c: success, progress and slowed % against the noise, per class and ActS off / on."""
     table = aggregate(rows)
     fig = _figure(13, 6.2)
@@ -121,7 +124,9 @@ def fig_9_8(path: Path, rows: list[dict[str, Any]], smoke: bool) -> Path:
         for kind, style in (("easy", "--"), ("difficult", "-")):
             for config, marker, colour in (("acts-off", "s", "#2c7bb6"), ("acts-on", "^", "#c0392b")):
                 points = sorted(
-                    (key[0] * 100, v[metric]) for key, v in table.items() if key[1:] == (kind, config)
+                    (key[0] * 100, getattr(v, metric))
+                    for key, v in table.items()
+                    if key[1:] == (kind, config)
                 )
                 if metric == "slowed" and config == "acts-off":
                     continue
@@ -136,18 +141,18 @@ def fig_9_8(path: Path, rows: list[dict[str, Any]], smoke: bool) -> Path:
             ax.legend(fontsize=8)
     text = fig.add_subplot(grid[1, :])
     text.axis("off")
-    checks = {c["class"]: c for c in claim_checks(table)}
+    checks = {c.kind: c for c in claim_checks(table)}
     lines = []
     for claim in CLAIMS:
         lines.append(f"thesis: {claim}")
     for kind, c in checks.items():
         lines.append(
-            f"ours, {kind}: success gain by degree (pp) {c['success_gain_pp']}; gain at every degree: "
-            f"{'yes' if c['success_gain_every_degree'] else 'no'} (progress: "
-            f"{'yes' if c['progress_gain_every_degree'] else 'no'}); slowed % {c['slowed_pct']}"
+            f"ours, {kind}: success gain by degree (pp) {c.success_gain_pp}; gain at every degree: "
+            f"{'yes' if c.success_gain_every_degree else 'no'} (progress: "
+            f"{'yes' if c.progress_gain_every_degree else 'no'}); slowed % {c.slowed_pct}"
         )
     text.text(0, 1, "\n".join(lines), va="top", fontsize=8, family="monospace")
-    drives = sum(v["drives"] for v in table.values())
+    drives = sum(v.drives for v in table.values())
     fig.suptitle(
         f"Fig. 9.8 — ActS results (§9.6), flexrr {'smoke' if smoke else 'full'} run: {drives} drives"
     )

@@ -9,15 +9,14 @@ the caller asks for the smoke one.
 
 from __future__ import annotations
 
-import json
 import sqlite3
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from flexrr.errors import UsageError
-from flexrr.experiment.store import RUN_COLUMNS
+from flexrr.experiment.row import RunRow
+from flexrr.experiment.store import RUN_COLUMNS, CampaignInfo, decode_campaign, decode_row
 
 #: The campaigns of the thesis' experiments, in its order.
 CAMPAIGNS: tuple[str, ...] = ("competence", "scaling", "optimise", "kernel-replanning")
@@ -35,60 +34,8 @@ class ResultsError(UsageError):
     """The database file is missing, unreadable, or not a flexrr results database."""
 
 
-@dataclass(frozen=True, slots=True)
-class CampaignInfo:
-    """One row of the ``campaigns`` table: how the campaign was last run."""
-
-    campaign: str
-    smoke: bool
-    command: str
-    budget_scale: float
-    versions: Mapping[str, Any]
-    started_at: str
-    finished_at: str | None
-    wall_s: float | None
-
-    @property
-    def complete(self) -> bool:
-        """True when the last run finished (``finished_at`` is set)."""
-        return self.finished_at is not None
-
-
-@dataclass(frozen=True, slots=True)
-class Run:
-    """One row of the ``runs`` table: one case under one configuration."""
-
-    campaign: str
-    smoke: bool
-    case_id: str
-    config: str
-    domain: str
-    variant: str
-    size: int | None
-    seed: int | None
-    noise_seed: int | None
-    noise_level: float | None
-    plan_length: int | None
-    outcome: str
-    reason: str | None
-    cpu_s: float | None
-    wall_s: float | None
-    repairs: int | None
-    reconfigurations: int | None
-    replans: int | None
-    repair_cpu: tuple[float, ...] | None
-    stability: float | None
-    final_length: int | None
-    optimal: bool | None
-    objective: float | None
-    variables: int | None
-    constraints: int | None
-    stats: Mapping[str, Any] = field(default_factory=dict)
-
-    @property
-    def seconds(self) -> float | None:
-        """The CPU time of the job's solving part, or its wall time when no CPU time was recorded."""
-        return self.cpu_s if self.cpu_s is not None else self.wall_s
+#: One row of the ``runs`` table as a figure reads it: the campaigns' own row type.
+Run = RunRow
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,70 +82,17 @@ def connect(path: str | Path) -> sqlite3.Connection:
     return conn
 
 
-def _json(text: str | None) -> Any:
-    """A JSON column's value, or ``None`` when it is empty or not JSON (a figure never fails on one bad cell)."""
-    if text is None or text == "":
-        return None
+def _run(path: str | Path, row: sqlite3.Row) -> Run:
     try:
-        return json.loads(text)
-    except (TypeError, ValueError):
-        return None
-
-
-def _floats(value: Any) -> tuple[float, ...] | None:
-    if not isinstance(value, list):
-        return None
-    try:
-        return tuple(float(x) for x in value)
-    except (TypeError, ValueError):
-        return None
-
-
-def _run(row: sqlite3.Row) -> Run:
-    stats = _json(row["stats"])
-    optimal = row["optimal"]
-    return Run(
-        campaign=row["campaign"],
-        smoke=bool(row["smoke"]),
-        case_id=row["case_id"],
-        config=row["config"],
-        domain=row["domain"],
-        variant=row["variant"] or "",
-        size=row["size"],
-        seed=row["seed"],
-        noise_seed=row["noise_seed"],
-        noise_level=row["noise_level"],
-        plan_length=row["plan_length"],
-        outcome=row["outcome"],
-        reason=row["reason"],
-        cpu_s=row["cpu_s"],
-        wall_s=row["wall_s"],
-        repairs=row["repairs"],
-        reconfigurations=row["reconfigurations"],
-        replans=row["replans"],
-        repair_cpu=_floats(_json(row["repair_cpu"])),
-        stability=row["stability"],
-        final_length=row["final_length"],
-        optimal=None if optimal is None else bool(optimal),
-        objective=row["objective"],
-        variables=row["variables"],
-        constraints=row["constraints"],
-        stats=stats if isinstance(stats, dict) else {},
-    )
+        return decode_row({k: row[k] for k in row.keys()})  # noqa: SIM118 - sqlite3.Row is not a mapping
+    except ValueError as exc:
+        raise ResultsError(
+            f"{path}: row {row['campaign']}/{row['case_id']}/{row['config']} is not a flexrr row ({exc})"
+        ) from None
 
 
 def _info(row: sqlite3.Row) -> CampaignInfo:
-    versions = _json(row["versions"])
-    return CampaignInfo(
-        campaign=row["campaign"],
-        smoke=bool(row["smoke"]),
-        command=row["command"],
-        budget_scale=float(row["budget_scale"]),
-        versions=versions if isinstance(versions, dict) else {},
-        started_at=row["started_at"],
-        finished_at=row["finished_at"],
-        wall_s=row["wall_s"],
-    )
+    return decode_campaign({k: row[k] for k in row.keys()})  # noqa: SIM118 - sqlite3.Row is not a mapping
 
 
 def _choose_smoke(conn: sqlite3.Connection, campaign: str, force_smoke: bool) -> bool | None:
@@ -251,7 +145,7 @@ def load(path: str | Path, *, smoke: bool = False) -> dict[str, CampaignData]:
                 (campaign, int(chosen)),
             ).fetchall()
             out[campaign] = CampaignData(
-                campaign, chosen, _info(info_row) if info_row else None, tuple(_run(r) for r in rows)
+                campaign, chosen, _info(info_row) if info_row else None, tuple(_run(path, r) for r in rows)
             )
         return out
     except sqlite3.DatabaseError as exc:

@@ -19,6 +19,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from flexrr.experiment.store import CampaignInfo
 from flexrr.figures import summary
 from flexrr.figures.compare import (
     MIN_CASES,
@@ -29,7 +30,7 @@ from flexrr.figures.compare import (
     describe,
     unit_of,
 )
-from flexrr.figures.query import CAMPAIGNS, CampaignData, CampaignInfo
+from flexrr.figures.query import CAMPAIGNS, CampaignData
 from flexrr.figures.thesis import (
     EXPERIMENT_BY_CAMPAIGN,
     FIGURES,
