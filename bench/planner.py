@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from flexrr.experiment import planner_bench as pb
+from flexrr.experiment import planner_report as report
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
 
@@ -83,15 +84,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     wall = time.perf_counter() - t0
     notes += [why] if why else []
-    meta = pb.meta(planners, cases, notes, args.workers, (budget, gen_budget, args.grace), wall)
-    result = pb.result_doc(runs, cases, planners, meta)
+    meta = report.meta(planners, cases, notes, args.workers, (budget, gen_budget, args.grace), wall)
+    result = report.result_doc(runs, cases, planners, meta)
     if args.out:
         args.out.write_text(json.dumps(result, indent=1))
     if args.json:
         json.dump(result, sys.stdout, indent=1)
         print()
     else:
-        pb.print_report(runs, cases, planners, result["summary"], meta)
+        report.print_report(runs, cases, planners, report.summarise(runs, cases, planners), meta)
     return 0
 
 

@@ -17,7 +17,7 @@ from flexrr.experiment import scaling_bench as sb
 from flexrr.experiment.campaign import run_campaign
 from flexrr.experiment.cases import Selection
 from flexrr.experiment.jobs import run_job
-from flexrr.experiment.row import RowOutcome, RunRow
+from flexrr.experiment.row import PlannerStats, RowOutcome, RunRow
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
 from flexrr.experiment.worker import kill_tree
@@ -109,3 +109,53 @@ def test_kill_tree_reaches_a_process_in_another_session() -> None:
         time.sleep(0.1)
     else:
         pytest.fail("the process in its own session survived")
+
+
+def test_the_planner_summary_is_typed_and_its_document_keeps_its_keys() -> None:
+    from flexrr.experiment import planner_report as report
+
+    cases = [pb.Case("ipc2002", "zenotravel-numeric", f"p0{i}", "", "", 5.0) for i in (1, 2)]
+
+    def run(case: pb.Case, planner: str, outcome: str, time_s: float, length: int) -> pb.Run:
+        stats = PlannerStats(
+            outcome if outcome != "invalid" else "solved", time_s, time_s, 3, "", length, True, "", ""
+        )
+        return pb.Run(case.domain, case.problem, planner, outcome, time_s, length, case.budget, stats)
+
+    runs = [
+        run(cases[0], "builtin", "solved", 0.5, 10),
+        run(cases[0], "enhsp", "solved", 2.0, 12),
+        run(cases[1], "builtin", "solved", 1.0, 7),
+        run(cases[1], "enhsp", "unsolvable", 0.1, 0),
+    ]
+    summary = report.summarise(runs, cases, ["builtin", "enhsp"])
+    (line,) = summary.per_domain
+    assert line.coverage == {"builtin": 2, "enhsp": 1} and line.decided == {"builtin": 2, "enhsp": 1}
+    assert line.versus["enhsp"].time_ratio_geomean == pytest.approx(4.0)
+    assert [(r.problem, r.planner) for r in summary.refuted_unsolvable] == [("p02", "enhsp")]
+    assert [d.briefs["enhsp"] for d in summary.differences] == ["unsolvable 0.1s"]
+    meta = report.meta(["builtin", "enhsp"], cases, [], 1, (5.0, 5.0, 1.0), 3.0)
+    doc = report.result_doc(runs, cases, ["builtin", "enhsp"], meta)
+    versus = doc["summary"]["per_domain"][0]["versus"]["enhsp"]  # type: ignore[index]
+    assert {"median_time_enhsp", "total_length_enhsp", "both_solved"} <= set(versus)
+    assert doc["targets"] == [
+        "IPC zenotravel-numeric: builtin 2/2 vs enhsp 1/2 -> target (builtin >= enhsp) met"
+    ]
+
+
+def test_reserve_summary_counts_solved_cases_per_reserve() -> None:
+    jobs = reserve_bench.reserve_jobs(Selection(domains=("zenotravel",), limit=2), [0.0, 3.0])
+    rows = {
+        j.key: replace(
+            j.row(RowOutcome.SUCCESS if i != 1 else RowOutcome.FAILURE),
+            stability=0.9 if i != 1 else None,
+            reconfigurations=1,
+        )
+        for i, j in enumerate(jobs)
+    }
+    lines = reserve_bench.summarise(jobs, rows)
+    assert [(s.reserve, s.solved, s.cases, s.reconfigurations) for s in lines] == [
+        (0.0, 1, 2, 2),
+        (3.0, 2, 2, 2),
+    ]
+    assert lines[0].failed == (jobs[1].case_id.split("@")[0],) and lines[1].stability == pytest.approx(0.9)

@@ -30,16 +30,12 @@ both planners.
 
 from __future__ import annotations
 
-import math
-import os
-import platform
 import re
-import statistics
 import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -91,7 +87,35 @@ class Case:
     domain_text: str
     problem_text: str
     budget: float
-    meta: dict[str, Any] = field(default_factory=dict)
+    meta: CaseMeta = field(default_factory=lambda: CaseMeta())
+
+
+@dataclass(frozen=True, slots=True)
+class CaseMeta:
+    """What is known of a problem beyond its texts: the ``either`` types rewritten (IPC), or its generator's
+    size, seed and plan and whether it is known solvable (:func:`_reference`; generated)."""
+
+    either_rewritten_to: tuple[str, ...] = ()
+    size: int | None = None
+    seed: int | None = None
+    hard: bool | None = None
+    generator_plan_length: int | None = None
+    reference: str | None = None
+
+    def as_json(self) -> dict[str, object]:
+        """The keys the problem has (none for an IPC problem without ``either``)."""
+        doc: dict[str, object] = (
+            {"either_rewritten_to": list(self.either_rewritten_to)} if self.either_rewritten_to else {}
+        )
+        if self.size is not None:
+            doc.update(
+                size=self.size,
+                seed=self.seed,
+                hard=self.hard,
+                generator_plan_length=self.generator_plan_length,
+                reference=self.reference,
+            )
+        return doc
 
 
 _EITHER = re.compile(r"\(\s*either\s+([^()]*?)\s*\)", re.IGNORECASE)
@@ -200,7 +224,7 @@ def ipc_cases(
         for n in numbers:
             path = folder / f"p{n:02d}.pddl"
             if path.is_file():
-                meta = {"either_rewritten_to": rewritten} if rewritten else {}
+                meta = CaseMeta(either_rewritten_to=tuple(rewritten))
                 cases.append(Case("ipc2002", name, path.stem, domain_text, path.read_text(), budget, meta))
     return cases
 
@@ -233,13 +257,13 @@ def generated_cases(
                     g = generate(domain, size, seed, hard=hard)
                     if g.domain not in texts:
                         texts[g.domain] = Path(resolve_domain(g.domain)).read_text()
-                    meta = {
-                        "size": size,
-                        "seed": seed,
-                        "hard": hard,
-                        "generator_plan_length": g.plan_length,
-                        "reference": _reference(texts[g.domain], g.problem_text, g.plan_text, g.witness_text),
-                    }
+                    meta = CaseMeta(
+                        size=size,
+                        seed=seed,
+                        hard=hard,
+                        generator_plan_length=g.plan_length,
+                        reference=_reference(texts[g.domain], g.problem_text, g.plan_text, g.witness_text),
+                    )
                     cases.append(
                         Case("generated", name, g.name, texts[g.domain], g.problem_text, budget, meta)
                     )
@@ -344,8 +368,8 @@ def planner_jobs(cases: Sequence[Case], planners: Sequence[str], grace: float, s
             c.domain,
             c.group,
             c.budget + grace + LOAD_MARGIN_S,
-            size=c.meta.get("size"),
-            seed=c.meta.get("seed"),
+            size=c.meta.size,
+            seed=c.meta.seed,
             params={
                 "problem": c.problem,
                 "budget": c.budget,
@@ -486,334 +510,3 @@ def available(planners: Sequence[str]) -> tuple[list[str], list[str]]:
         f"{name} = ENHSP through UP with '{params}'" for name, params in ENHSP_PARAMS.items() if name in kept
     ]
     return kept, notes
-
-
-def meta(
-    planners: Sequence[str],
-    cases: Sequence[Case],
-    notes: Sequence[str],
-    workers: int,
-    budgets: tuple[float, float, float],
-    wall: float,
-) -> dict[str, Any]:
-    """What a run was: planners, workers, ``budgets`` (IPC, generated, grace), machine, wall time, notes."""
-    rewritten = sorted({c.domain for c in cases if c.meta.get("either_rewritten_to")})
-    either = [f"(either ...) types rewritten to named supertypes in {', '.join(rewritten)} (both planners)"]
-    return {
-        "planners": list(planners),
-        "workers": workers,
-        "cpus": os.cpu_count(),
-        "budget": budgets[0],
-        "gen_budget": budgets[1],
-        "grace": budgets[2],
-        "wall_s": wall,
-        "python": platform.python_version(),
-        "machine": platform.platform(),
-        "enhsp_params": {"enhsp": "-h hadd -s gbfs (UP default)", **ENHSP_PARAMS},
-        "started": time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(time.time() - wall)),
-        "pythonhashseed": os.environ.get("FLEXRR_WORKER_HASHSEED", "0"),  # the workers'
-        "notes": (either if rewritten else []) + list(notes),
-    }
-
-
-def result_doc(
-    runs: Sequence[Run], cases: Sequence[Case], planners: Sequence[str], meta: dict[str, Any]
-) -> dict[str, Any]:
-    """The JSON document of a run: meta, summary, targets, cases and runs."""
-    summary = summarise(runs, cases, planners)
-    return {
-        "meta": meta,
-        "summary": summary,
-        "targets": targets(summary, planners),
-        "cases": [
-            {"group": c.group, "domain": c.domain, "problem": c.problem, "budget": c.budget, **c.meta}
-            for c in cases
-        ],
-        "runs": [
-            {
-                **{k: v for k, v in asdict(r).items() if k not in ("stats", "reason")},
-                **r.raw_json(),
-                "outcome": r.outcome,
-            }
-            for r in runs
-        ],
-    }
-
-
-# --------------------------------------------------------------------------- summary
-
-
-def _geomean(values: Sequence[float]) -> float | None:
-    return math.exp(sum(math.log(v) for v in values) / len(values)) if values else None
-
-
-RunsBy = dict[tuple[str, str, str], Run]
-
-
-def summarise(runs: Sequence[Run], cases: Sequence[Case], planners: Sequence[str]) -> dict[str, Any]:
-    """Coverage, times and lengths per problem set; disagreements, invalid plans, refuted 'unsolvable's."""
-    by: RunsBy = {(r.domain, r.problem, r.planner): r for r in runs}
-    domains = list(dict.fromkeys(c.domain for c in cases))
-    per_domain = [
-        _domain_row(domain, [c for c in cases if c.domain == domain], planners, by) for domain in domains
-    ]
-    return {"per_domain": per_domain, **_exceptions(runs, cases, planners, by)}
-
-
-def _domain_row(domain: str, problems: list[Case], planners: Sequence[str], by: RunsBy) -> dict[str, Any]:
-    row: dict[str, Any] = {"domain": domain, "problems": len(problems), "coverage": {}, "versus": {}}
-    for p in planners:
-        row["coverage"][p] = sum(1 for c in problems if by[(domain, c.problem, p)].solved)
-    # decided: solved, or declared unsolvable with no other planner finding a valid plan
-    refuted = {c.problem for c in problems if any(by[(domain, c.problem, p)].solved for p in planners)}
-    row["decided"] = {
-        p: sum(
-            1
-            for c in problems
-            if by[(domain, c.problem, p)].solved
-            or (by[(domain, c.problem, p)].outcome == "unsolvable" and c.problem not in refuted)
-        )
-        for p in planners
-    }
-    row["median_time"] = {}
-    for p in planners:
-        times = [
-            t
-            for c in problems
-            if by[(domain, c.problem, p)].solved and (t := by[(domain, c.problem, p)].time_s) is not None
-        ]
-        row["median_time"][p] = statistics.median(times) if times else None
-    known = [c for c in problems if c.meta.get("reference") in ("plan-valid", "witness-valid", "recon-valid")]
-    if known:
-        row["known_solvable"] = len(known)
-        row["coverage_known_solvable"] = {
-            p: sum(1 for c in known if by[(domain, c.problem, p)].solved) for p in planners
-        }
-    if "builtin" in planners:
-        for other in planners:
-            if other == "builtin":
-                continue
-            both = [
-                (by[(domain, c.problem, "builtin")], by[(domain, c.problem, other)])
-                for c in problems
-                if by[(domain, c.problem, "builtin")].solved and by[(domain, c.problem, other)].solved
-            ]
-            tb = [max(b.time_s or 0.0, TIME_FLOOR_S) for b, _ in both]
-            to = [max(o.time_s or 0.0, TIME_FLOOR_S) for _, o in both]
-            lengths = [(b.length, o.length) for b, o in both if b.length and o.length]
-            row["versus"][other] = {
-                "both_solved": len(both),
-                "median_time_builtin": statistics.median(tb) if tb else None,
-                f"median_time_{other}": statistics.median(to) if to else None,
-                "time_ratio_geomean": _geomean([o / b for b, o in zip(tb, to, strict=True)]),
-                "length_ratio_geomean": _geomean([o / b for b, o in lengths]),
-                "total_length_builtin": sum(b for b, _ in lengths),
-                f"total_length_{other}": sum(o for _, o in lengths),
-            }
-    return row
-
-
-def _exceptions(
-    runs: Sequence[Run], cases: Sequence[Case], planners: Sequence[str], by: RunsBy
-) -> dict[str, Any]:
-    # problems where exactly one planner of a pair succeeded, invalid plans, unsolvable claims refuted
-    differences: list[dict[str, Any]] = []
-    for c in cases:
-        outcomes = {p: by[(c.domain, c.problem, p)] for p in planners}
-        if len({r.solved for r in outcomes.values()}) > 1:
-            differences.append(
-                {
-                    "domain": c.domain,
-                    "problem": c.problem,
-                    **{p: _brief(r) for p, r in outcomes.items()},
-                }
-            )
-    invalid = [
-        {
-            "domain": r.domain,
-            "problem": r.problem,
-            "planner": r.planner,
-            "failure": r.failure,
-            "prediction": r.prediction,
-            "length": r.length,
-            "plan": r.plan,
-        }
-        for r in runs
-        if r.outcome == "invalid"
-    ]
-    refuted: list[dict[str, Any]] = []
-    for c in cases:
-        tried = [by[(c.domain, c.problem, p)] for p in planners]
-        if any(r.solved for r in tried):
-            refuted += [
-                {
-                    "domain": c.domain,
-                    "problem": c.problem,
-                    "planner": r.planner,
-                    "detail": r.detail,
-                }
-                for r in tried
-                if r.outcome == "unsolvable"
-            ]
-    return {
-        "differences": differences,
-        "invalid_plans": invalid,
-        "refuted_unsolvable": refuted,
-    }
-
-
-def _brief(run: Run) -> str:
-    if run.solved:
-        return f"solved {run.time_s:.2f}s len {run.length}"
-    t = f" {run.time_s:.1f}s" if run.time_s is not None else ""
-    detail = run.failure or run.detail
-    return f"{run.outcome}{t}" + (f" ({detail})" if detail else "")
-
-
-def targets(summary: dict[str, Any], planners: Sequence[str]) -> list[str]:
-    """The issue's targets, checked against this run."""
-    lines: list[str] = []
-    rows = {r["domain"]: r for r in summary["per_domain"]}
-    if "builtin" not in planners:
-        return lines
-    for other in (p for p in planners if p != "builtin"):
-        for domain in TARGET_IPC:
-            if domain in rows:
-                cov = rows[domain]["coverage"]
-                verdict = "met" if cov["builtin"] >= cov[other] else "NOT met"
-                lines.append(
-                    f"IPC {domain}: builtin {cov['builtin']}/{rows[domain]['problems']} vs {other} "
-                    f"{cov[other]}/{rows[domain]['problems']} -> target (builtin >= {other}) {verdict}"
-                )
-    gen = [r for r in summary["per_domain"] if r["domain"].startswith("gen-")]
-    if gen:
-        solved = sum(r["coverage"]["builtin"] for r in gen)
-        total = sum(r["problems"] for r in gen)
-        verdict = "met" if solved == total else "NOT met"
-        lines.append(f"generated: builtin {solved}/{total} -> target (100 %) {verdict}")
-        decided = sum(r["decided"]["builtin"] for r in gen)
-        lines.append(f"generated, solved or declared unsolvable (not refuted): builtin {decided}/{total}")
-        known = sum(r.get("known_solvable", 0) for r in gen)
-        if known:
-            ksolved = sum(r.get("coverage_known_solvable", {}).get("builtin", 0) for r in gen)
-            lines.append(
-                f"generated, known solvable (generator plan or witness valid, or ReCon reconfigures the plan): "
-                f"builtin {ksolved}/{known}"
-            )
-    return lines
-
-
-# --------------------------------------------------------------------------- printing
-
-
-def _fmt_time(t: float | None) -> str:
-    return "-" if t is None else (f"{t:.3f}" if t < 10 else f"{t:.1f}")
-
-
-def print_report(
-    runs: Sequence[Run],
-    cases: Sequence[Case],
-    planners: Sequence[str],
-    summary: dict[str, Any],
-    meta: dict[str, Any],
-) -> None:
-    by = {(r.domain, r.problem, r.planner): r for r in runs}
-    head = f"{'domain':24s} {'problem':24s}" + "".join(
-        f" | {p + ' status':>16s} {'time s':>7s} {'len':>4s}" for p in planners
-    )
-    print(head)
-    print("-" * len(head))
-    for c in cases:
-        line = f"{c.domain:24s} {c.problem:24s}"
-        for p in planners:
-            r = by[(c.domain, c.problem, p)]
-            length = "" if r.length is None else str(r.length)
-            line += f" | {r.outcome:>16s} {_fmt_time(r.time_s):>7s} {length:>4s}"
-        print(line)
-    print()
-    print(
-        "Per domain (times: wall seconds around solve(); 'median s': over the problems that planner solved;"
-    )
-    print("in the second table, medians and ratios over problems both solved;")
-    print(
-        "ratio = other / builtin, geometric mean; > 1 means the built-in planner is faster / its plans shorter)"
-    )
-    cov_head = f"{'domain':24s} {'n':>3s}" + "".join(f" {p + ' cov':>13s} {'median s':>8s}" for p in planners)
-    print(cov_head)
-    for row in summary["per_domain"]:
-        line = f"{row['domain']:24s} {row['problems']:3d}"
-        line += "".join(
-            f" {row['coverage'][p]:>13d} {_fmt_time(row['median_time'][p]):>8s}" for p in planners
-        )
-        dec = row["decided"]
-        if any(dec[p] != row["coverage"][p] for p in planners):
-            line += "   (solved or unsolvable: " + ", ".join(f"{p} {dec[p]}" for p in planners) + ")"
-        if "known_solvable" in row:
-            ks = row["coverage_known_solvable"]
-            line += (
-                f"   (known solvable {row['known_solvable']}: "
-                + ", ".join(f"{p} {ks[p]}" for p in planners)
-                + ")"
-            )
-        print(line)
-    print()
-    vs_head = f"{'domain':24s} {'other':9s} {'both':>4s} {'med builtin':>11s} {'med other':>10s} {'time ratio':>10s} {'len ratio':>9s}"
-    print(vs_head)
-    for row in summary["per_domain"]:
-        for other, v in row["versus"].items():
-            ratio = "-" if v["time_ratio_geomean"] is None else f"{v['time_ratio_geomean']:.2f}"
-            lratio = "-" if v["length_ratio_geomean"] is None else f"{v['length_ratio_geomean']:.2f}"
-            print(
-                f"{row['domain']:24s} {other:9s} {v['both_solved']:4d} {_fmt_time(v['median_time_builtin']):>11s} "
-                f"{_fmt_time(v[f'median_time_{other}']):>10s} {ratio:>10s} {lratio:>9s}"
-            )
-    print()
-    _print_exceptions(summary, planners)
-    lines = targets(summary, planners)
-    if lines:
-        print("Targets:")
-        for line in lines:
-            print("  " + line)
-        print()
-    print(
-        f"workers {meta['workers']} on {meta['cpus']} CPU(s) (parallel runs share the cores), "
-        f"budget {meta['budget']} s (generated {meta['gen_budget']} s), grace {meta['grace']} s, "
-        f"wall time {meta['wall_s']:.0f} s"
-    )
-    for note in meta["notes"]:
-        print("note: " + note)
-
-
-def _print_exceptions(summary: dict[str, Any], planners: Sequence[str]) -> None:
-    def where(d: dict[str, Any]) -> str:
-        return f"  {d['domain']}/{d['problem']}"
-
-    listings: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
-        (
-            "differences",
-            "Problems where the planners disagree on success:",
-            lambda d: "; ".join(f"{p}: {d[p]}" for p in planners),
-        ),
-        (
-            "invalid_plans",
-            "INVALID plans (counted as failures):",
-            lambda d: f"{d['planner']}: {d['prediction']}, {d['failure']}",
-        ),
-        (
-            "refuted_unsolvable",
-            "'Unsolvable' answers refuted by another planner's valid plan:",
-            lambda d: f"{d['planner']}: {d['detail']}",
-        ),
-    )
-    for key, title, line in listings:
-        if summary[key]:
-            print(title)
-            for d in summary[key]:
-                print(where(d) + (": " if key == "differences" else " ") + line(d))
-            print()
-        elif key == "invalid_plans":
-            print("Every plan found was replayed with flexrr's predictor from the initial state: all valid.")
-            print()
-
-
-# --------------------------------------------------------------------------- main
