@@ -1,8 +1,9 @@
 """What one job does: run its case under its configuration and return its ``runs`` row.
 
 One function per campaign, chosen by :data:`JOB_FUNCTIONS`; each takes a
-:class:`~flexrr.experiment.cases.Job` and returns the row's columns (the
-worker adds ``wall_s`` and turns exceptions into ``error`` rows). Jobs run
+:class:`~flexrr.experiment.cases.Job` and returns its row, a
+:class:`~flexrr.experiment.row.RunRow` (the worker adds ``wall_s`` and turns
+exceptions into ``error`` rows). Jobs run
 in worker processes, never in the campaign's own process, so that a hard
 limit can stop them.
 

@@ -4,8 +4,8 @@ Jobs (:mod:`flexrr.experiment.jobs` and the campaigns' own modules) return a
 :class:`RunRow`; the campaign engine, the summaries, the bench scripts and
 :mod:`flexrr.figures` read its attributes. JSON is made only where a row
 leaves a process or goes into SQLite: :meth:`RunRow.as_json` /
-:meth:`RunRow.from_json` at the worker's pipe and a Dask future,
-:mod:`flexrr.experiment.store` for the database. The JSON is the table's
+:meth:`RunRow.from_json` at the worker's pipe (a Dask future carries the
+record itself, pickled), :mod:`flexrr.experiment.store` for the database. The JSON is the table's
 format of old: a key a row never had is never written, one it had is written
 as before (the ``stats`` column's keys included).
 
