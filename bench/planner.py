@@ -7,6 +7,16 @@ a SQLite store (``--db``; a run on the same file resumes). Usage::
     .venv/bin/python bench/planner.py --domains ipc --out /tmp/ipc.json --db /tmp/planner.sqlite
     .venv/bin/python bench/planner.py --domains rovers-numeric --problems p01-p10 --budget 30
     .venv/bin/python bench/planner.py --planners builtin,enhsp,enhsp-ha --json
+    .venv/bin/python bench/planner.py --domains ipc2023 --dataset ../ipc2023-dataset \
+        --planners builtin,enhsp,enhsp-sat-hadd,enhsp-sat-hmrph --workers 1 --markdown /tmp/ipc2023.md
+
+The IPC-2023 numeric dataset is not shipped: ``git clone https://github.com/ipc2023-numeric/ipc2023-dataset``
+and pass the checkout as ``--dataset``. ``--domains ipc2023`` runs its PDDL 2.1 level-2 domains (no durative
+actions, processes or events) and the three copies in ../shared/benchmarks ({counters,farmland,sailing}-ipc2023,
+reported with the dataset's runs when the files are the same); ``ipc2023:NAME`` one dataset domain.
+With two or more ENHSP configurations the report has their per-problem best (``enhsp-best``). The script exits
+1 when a target of the run is missed (IPC-2002 coverage, generated problems, IPC-2023 per domain and in total,
+invalid plans), 0 otherwise.
 """
 
 from __future__ import annotations
@@ -24,9 +34,17 @@ from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
 
 DEFAULT_BENCHMARKS = Path(__file__).resolve().parents[2] / "shared" / "benchmarks"
-SETS = ", ".join([*pb.IPC_DOMAINS, *pb.GEN_SETS])
+SETS = ", ".join([*pb.IPC_DOMAINS, *pb.IPC2023_SHARED, *pb.GEN_SETS])
 OPTIONS: tuple[tuple[str, dict[str, object]], ...] = (
-    ("--domains", {"nargs": "+", "metavar": "NAME", "help": f"problem sets: {SETS}, or 'ipc' / 'generated'"}),
+    (
+        "--domains",
+        {
+            "nargs": "+",
+            "metavar": "NAME",
+            "help": f"problem sets: {SETS}, or 'ipc' / 'generated' / 'ipc2023' (needs --dataset) / 'ipc2023:NAME'",
+        },
+    ),
+    ("--dataset", {"type": Path, "help": f"IPC-2023 numeric dataset checkout ({pb.IPC2023_HOWTO})"}),
     ("--problems", {"default": "p01-p20", "help": "IPC problem numbers, e.g. p01-p10 or 1,5,20"}),
     ("--budget", {"type": float, "help": "seconds per IPC problem and planner (default 60; smoke 5)"}),
     ("--gen-budget", {"type": float, "help": "seconds per generated problem (default 10; smoke 5)"}),
@@ -42,6 +60,10 @@ OPTIONS: tuple[tuple[str, dict[str, object]], ...] = (
     ("--benchmarks", {"type": Path, "default": DEFAULT_BENCHMARKS, "help": "benchmark root"}),
     ("--json", {"action": "store_true", "help": "print the results as JSON on stdout instead of tables"}),
     ("--out", {"type": Path, "help": "also write the results as JSON to this file"}),
+    (
+        "--markdown",
+        {"type": Path, "help": "also write the per-domain coverage table as markdown to this file"},
+    ),
     ("--db", {"type": Path, "help": "SQLite store of the runs (default: a temporary file); resumes"}),
     ("--quiet", {"action": "store_true", "help": "no progress lines on stderr"}),
 )
@@ -56,9 +78,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     gen_budget = args.gen_budget if args.gen_budget is not None else (5.0 if args.smoke else 10.0)
     try:
         planners, notes = pb.available([p.strip() for p in args.planners.split(",") if p.strip()])
-        ipc, gen = pb.problem_sets(args.domains or ["ipc", "generated"])
+        names, dataset = pb.dataset_selection(args.domains or ["ipc", "generated"])
+        ipc, gen = pb.problem_sets(names)
         numbers = [1, 2] if args.smoke else pb.parse_problems(args.problems)
-        cases = pb.ipc_cases(args.benchmarks, ipc, numbers, budget, args.keep_either)
+        cases = _dataset_cases(args.dataset, dataset, numbers, budget, notes)
+        cases = pb.mark_duplicates(
+            cases + pb.ipc_cases(args.benchmarks, ipc, numbers, budget, args.keep_either)
+        )
     except ValueError as exc:
         parser.error(str(exc))
     if not planners:
@@ -78,9 +104,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp, Store(args.db or Path(tmp) / "planner.sqlite") as store:
         progress = None if args.quiet else pb.progress_line(cases)
+        fresh = [c for c in cases if not c.meta.get("same_as")]
         runs = pb.run_planners(
-            cases, planners, args.grace, store, LocalRunner(max(1, args.workers)), args.smoke, progress
+            fresh, planners, args.grace, store, LocalRunner(max(1, args.workers)), args.smoke, progress
         )
+    runs = pb.with_duplicates(runs, cases)
     wall = time.perf_counter() - t0
     notes += [why] if why else []
     meta = pb.meta(planners, cases, notes, args.workers, (budget, gen_budget, args.grace), wall)
@@ -92,7 +120,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         print()
     else:
         pb.print_report(runs, cases, planners, result["summary"], meta)
-    return 0
+    if args.markdown:
+        args.markdown.write_text(pb.markdown_table(result["summary"], planners))
+    return 1 if result["targets_missed"] else 0
+
+
+def _dataset_cases(
+    root: Path | None, names: tuple[str, ...] | None, numbers: list[int], budget: float, notes: list[str]
+) -> list[pb.Case]:
+    """The IPC-2023 dataset's cases (none when it is not selected); its left-out domains go to ``notes``."""
+    if names is None:
+        return []
+    if root is None:
+        raise ValueError(f"--domains ipc2023 needs --dataset DIR ({pb.IPC2023_HOWTO})")
+    domains = pb.dataset_domains(root)
+    notes += [f"IPC-2023 {d.name} left out: {d.excluded}" for d in domains if d.excluded]
+    kept = [d.name for d in domains if not d.excluded]
+    notes.append(f"IPC-2023 dataset {root}: {len(kept)} level-2 domain(s): {', '.join(kept)}")
+    return pb.dataset_cases(domains, names, numbers, budget)
 
 
 if __name__ == "__main__":

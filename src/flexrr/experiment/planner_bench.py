@@ -40,6 +40,7 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +49,7 @@ from flexrr.experiment.cases import Job, Selection
 from flexrr.experiment.store import Store
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.lang.planfile import parse_plan_text
-from flexrr.plan.external import EnhspPlanner, enhsp_available
+from flexrr.plan.external import ENHSP_PRESETS, EnhspPlanner, enhsp_available
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
 from flexrr.simulate.predict import Status, predict
@@ -59,6 +60,15 @@ CAMPAIGN = "planner"
 IPC_DOMAINS = ("zenotravel-numeric", "driverlog-numeric", "driverlog-hard-numeric", "rovers-numeric")
 #: The domains the issue's target names (built-in coverage at least ENHSP's within 60 s).
 TARGET_IPC = ("zenotravel-numeric", "driverlog-numeric", "rovers-numeric")
+#: The IPC-2023 numeric domains shipped in ../shared/benchmarks (p01-p20, same layout as the IPC-2002 ones).
+IPC2023_SHARED = ("counters-ipc2023", "farmland-ipc2023", "sailing-ipc2023")
+#: The public IPC-2023 numeric dataset: ``<domain>/domain.pddl`` and ``<domain>/instances/pfileN.pddl``.
+IPC2023_SUITE = "ipc2023"
+IPC2023_URL = "https://github.com/ipc2023-numeric/ipc2023-dataset"
+IPC2023_HOWTO = f"get it with: git clone {IPC2023_URL}"
+#: What puts a domain outside PDDL 2.1 level 2 (durative actions are level 3, processes and events PDDL+).
+_NOT_LEVEL2 = re.compile(r"\(\s*:(durative-action|process|event)\b", re.IGNORECASE)
+_PFILE = re.compile(r"pfile(\d+)\.pddl")
 
 #: Generated sets: name -> (generator domain, sizes, hard). Sizes as §7.2 describes them.
 GEN_SETS: dict[str, tuple[str, tuple[int, ...], bool]] = {
@@ -71,8 +81,15 @@ SMOKE_GEN_SIZE = {"gen-zenotravel": 4, "gen-driverlog": 5, "gen-rover": 5, "gen-
 
 ENHSP_HA_PARAMS = "-h hadd -s gbfs -ha true -dap"
 ENHSP_DAP_PARAMS = "-h hadd -s gbfs -dap"
-ENHSP_PARAMS = {"enhsp-ha": ENHSP_HA_PARAMS, "enhsp-dap": ENHSP_DAP_PARAMS}
-PLANNERS = ("builtin", "enhsp", "enhsp-ha", "enhsp-dap")
+ENHSP_PARAMS = {
+    "enhsp-ha": ENHSP_HA_PARAMS,
+    "enhsp-dap": ENHSP_DAP_PARAMS,
+    **{f"enhsp-{preset}": f"-planner {preset}" for preset in ENHSP_PRESETS},
+}
+PLANNERS = ("builtin", "enhsp", "enhsp-ha", "enhsp-dap", *(f"enhsp-{p}" for p in ENHSP_PRESETS))
+#: The virtual portfolio: per problem, the best of the ENHSP configurations run (solved if one solved it,
+#: its time and plan those of the fastest that did).
+PORTFOLIO = "enhsp-best"
 LOAD_MARGIN_S = 60.0  # parsing + grounding in the worker: a job is killed at budget + grace + this
 TIME_FLOOR_S = 1e-3  # times below this count as this in ratios
 
@@ -158,12 +175,12 @@ def problem_sets(names: Sequence[str]) -> tuple[list[str], list[str]]:
     ipc: list[str] = []
     gen: list[str] = []
     for name in names:
-        if name == "ipc" or name in IPC_DOMAINS:
+        if name == "ipc" or name in IPC_DOMAINS or name in IPC2023_SHARED:
             ipc.extend(IPC_DOMAINS if name == "ipc" else (name,))
         elif name == "generated" or name in GEN_SETS:
             gen.extend(GEN_SETS if name == "generated" else (name,))
         else:
-            known = ", ".join([*IPC_DOMAINS, *GEN_SETS])
+            known = ", ".join([*IPC_DOMAINS, *IPC2023_SHARED, *GEN_SETS])
             raise ValueError(f"unknown problem set '{name}' (known: {known}, ipc, generated)")
     return list(dict.fromkeys(ipc)), list(dict.fromkeys(gen))
 
@@ -186,8 +203,10 @@ def parse_problems(spec: str) -> list[int]:
 def ipc_cases(
     root: Path, domains: Sequence[str], numbers: Sequence[int], budget: float, keep_either: bool
 ) -> list[Case]:
+    """The IPC-2002 (and shipped IPC-2023) problems ``root/<domain>/pNN.pddl`` of ``numbers``."""
     cases: list[Case] = []
     for name in domains:
+        group = IPC2023_SUITE if name in IPC2023_SHARED else "ipc2002"
         folder = root / name
         if not folder.is_dir():
             print(f"bench/planner.py: no folder {folder}, skipped", file=sys.stderr)
@@ -200,8 +219,141 @@ def ipc_cases(
             path = folder / f"p{n:02d}.pddl"
             if path.is_file():
                 meta = {"either_rewritten_to": rewritten} if rewritten else {}
-                cases.append(Case("ipc2002", name, path.stem, domain_text, path.read_text(), budget, meta))
+                cases.append(Case(group, name, path.stem, domain_text, path.read_text(), budget, meta))
     return cases
+
+
+def dataset_selection(names: Sequence[str]) -> tuple[list[str], tuple[str, ...] | None]:
+    """Split the IPC-2023 dataset's names out of ``names``.
+
+    ``ipc2023`` selects every level-2 domain of the dataset and the shipped
+    :data:`IPC2023_SHARED`; ``ipc2023:NAME`` one domain of the dataset. Returns the
+    other names (the shipped domains added) and the dataset's domains (empty: all;
+    None: the dataset is not wanted).
+    """
+    rest: list[str] = []
+    chosen: list[str] = []
+    wanted = False
+    for name in names:
+        if name == IPC2023_SUITE:
+            wanted = True
+            rest.extend(IPC2023_SHARED)
+        elif name.startswith(IPC2023_SUITE + ":"):
+            wanted = True
+            chosen.append(name.split(":", 1)[1])
+        else:
+            rest.append(name)
+    all_of_it = IPC2023_SUITE in names
+    return list(dict.fromkeys(rest)), (() if all_of_it else tuple(chosen)) if wanted else None
+
+
+@dataclass(frozen=True)
+class DatasetDomain:
+    """One domain folder of the IPC-2023 dataset: its problems in number order; why it is left out, if it is."""
+
+    name: str
+    domain: Path
+    problems: tuple[tuple[int, Path], ...]
+    excluded: str = ""  # "" when the domain is PDDL 2.1 level 2
+
+
+def _level2_violations(text: str) -> list[str]:
+    bare = re.sub(r";[^\n]*", "", text)
+    return sorted({f":{m.group(1).lower()}" for m in _NOT_LEVEL2.finditer(bare)})
+
+
+def dataset_domains(root: Path) -> list[DatasetDomain]:
+    """The domains of an IPC-2023 dataset checkout at ``root``, each marked level 2 or not (and why).
+
+    Raises ValueError (saying how to get the dataset) when ``root`` holds none.
+    """
+    if not root.is_dir():
+        raise ValueError(f"{root}: no such directory ({IPC2023_HOWTO})")
+    found: list[DatasetDomain] = []
+    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
+        domain = folder / "domain.pddl"
+        instances = folder / "instances"
+        if not domain.is_file() or not instances.is_dir():
+            continue
+        numbered = [(int(m.group(1)), f) for f in instances.iterdir() if (m := _PFILE.fullmatch(f.name))]
+        bad = _level2_violations(domain.read_text(errors="replace"))
+        why = f"not PDDL 2.1 level 2: {', '.join(bad)}" if bad else ""
+        found.append(DatasetDomain(folder.name, domain, tuple(sorted(numbered)), why))
+    if not found:
+        raise ValueError(
+            f"{root}: no <domain>/domain.pddl with <domain>/instances/pfileN.pddl ({IPC2023_HOWTO})"
+        )
+    return found
+
+
+def dataset_cases(
+    domains: Sequence[DatasetDomain], names: Sequence[str], numbers: Sequence[int], budget: float
+) -> list[Case]:
+    """The problems ``numbers`` of the level-2 ``domains`` (those named in ``names``; all when it is empty).
+
+    Raises ValueError for a name the dataset does not have or that is not level 2.
+    """
+    by_name = {d.name: d for d in domains}
+    for name in names:
+        if name not in by_name:
+            raise ValueError(f"the IPC-2023 dataset has no domain '{name}' (it has: {', '.join(by_name)})")
+        if by_name[name].excluded:
+            raise ValueError(f"IPC-2023 domain '{name}' is {by_name[name].excluded}")
+    cases: list[Case] = []
+    for d in domains:
+        if d.excluded or (names and d.name not in names):
+            continue
+        text = d.domain.read_text()
+        files = dict(d.problems)
+        for n in numbers:
+            if n in files:
+                meta = {"file": f"{d.name}/instances/{files[n].name}"}
+                cases.append(
+                    Case(IPC2023_SUITE, d.name, f"p{n:02d}", text, files[n].read_text(), budget, meta)
+                )
+    return cases
+
+
+def mark_duplicates(cases: Sequence[Case]) -> list[Case]:
+    """``cases``, a case with the same domain and problem text as an earlier one marked ``same_as`` it.
+
+    The shipped IPC-2023 domains are copies of the dataset's: their rows are the
+    dataset's runs (:func:`with_duplicates`), not new ones.
+    """
+    first: dict[tuple[str, str, float], Case] = {}
+    out: list[Case] = []
+    for c in cases:
+        key = (c.domain_text, c.problem_text, c.budget)
+        if key in first and first[key].domain != c.domain:
+            c = Case(**{**asdict(c), "meta": {**c.meta, "same_as": case_id(first[key])}})
+        else:
+            first.setdefault(key, c)
+        out.append(c)
+    return out
+
+
+def with_duplicates(runs: Sequence[Run], cases: Sequence[Case]) -> list[Run]:
+    """``runs``, and for each case marked ``same_as`` the runs of the case it copies, under its own name."""
+    by_case: dict[str, list[Run]] = {}
+    for r in runs:
+        by_case.setdefault(f"{r.domain}/{r.problem}@{r.budget:g}s", []).append(r)
+    out = list(runs)
+    for c in cases:
+        if same := c.meta.get("same_as"):
+            out += [
+                Run(
+                    c.domain,
+                    c.problem,
+                    r.planner,
+                    r.outcome,
+                    r.time_s,
+                    r.length,
+                    r.budget,
+                    {**r.raw, "same_as": same},
+                )
+                for r in by_case.get(same, [])
+            ]
+    return out
 
 
 def generated_cases(
@@ -470,6 +622,7 @@ def meta(
         "python": platform.python_version(),
         "machine": platform.platform(),
         "enhsp_params": {"enhsp": "-h hadd -s gbfs (UP default)", **ENHSP_PARAMS},
+        "enhsp_presets": dict(ENHSP_PRESETS),
         "started": time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(time.time() - wall)),
         "pythonhashseed": os.environ.get("FLEXRR_WORKER_HASHSEED", "0"),  # the workers'
         "notes": (either if rewritten else []) + list(notes),
@@ -485,6 +638,7 @@ def result_doc(
         "meta": meta,
         "summary": summary,
         "targets": targets(summary, planners),
+        "targets_missed": [t.text for t in missed(summary, planners)],
         "cases": [
             {"group": c.group, "domain": c.domain, "problem": c.problem, "budget": c.budget, **c.meta}
             for c in cases
@@ -506,28 +660,90 @@ def _geomean(values: Sequence[float]) -> float | None:
 RunsBy = dict[tuple[str, str, str], Run]
 
 
+def enhsp_configs(planners: Sequence[str]) -> list[str]:
+    """The ENHSP configurations among ``planners``."""
+    return [p for p in planners if p.startswith("enhsp") and p != PORTFOLIO]
+
+
+def columns(planners: Sequence[str]) -> list[str]:
+    """The summary's columns: ``planners``, and :data:`PORTFOLIO` when two or more ENHSP configurations ran."""
+    return [*planners, PORTFOLIO] if len(enhsp_configs(planners)) >= 2 else list(planners)
+
+
+def portfolio_run(tried: Sequence[Run]) -> Run:
+    """The virtual portfolio's run of one problem over the ENHSP configurations' runs ``tried``.
+
+    Solved when one of them solved it, with the time and plan of the fastest that did; otherwise
+    ``unsolvable`` when one proved it (and none solved it), else the first's outcome.
+    """
+    solved = [r for r in tried if r.solved]
+    base = tried[0]
+    if solved:
+        best = min(solved, key=lambda r: (r.time_s if r.time_s is not None else math.inf, r.length or 0))
+        return Run(
+            base.domain,
+            base.problem,
+            PORTFOLIO,
+            "solved",
+            best.time_s,
+            best.length,
+            base.budget,
+            {"by": best.planner},
+        )
+    proved = [r for r in tried if r.outcome == "unsolvable"]
+    outcome = proved[0].outcome if proved else base.outcome
+    return Run(base.domain, base.problem, PORTFOLIO, outcome, base.time_s, None, base.budget, {})
+
+
 def summarise(runs: Sequence[Run], cases: Sequence[Case], planners: Sequence[str]) -> dict[str, Any]:
-    """Coverage, times and lengths per problem set; disagreements, invalid plans, refuted 'unsolvable's."""
+    """Coverage, times and lengths per problem set and per suite (``totals``, the IPC-2023 dataset's, or the
+    shipped IPC-2023 domains when the dataset was not run); disagreements, invalid plans, refuted 'unsolvable's.
+
+    With two or more ENHSP configurations the per-problem best of them, :data:`PORTFOLIO`, is a column.
+    """
     by: RunsBy = {(r.domain, r.problem, r.planner): r for r in runs}
+    cols = columns(planners)
+    if PORTFOLIO in cols:
+        configs = enhsp_configs(planners)
+        for c in cases:
+            by[(c.domain, c.problem, PORTFOLIO)] = portfolio_run(
+                [by[(c.domain, c.problem, p)] for p in configs]
+            )
     domains = list(dict.fromkeys(c.domain for c in cases))
     per_domain = [
-        _domain_row(domain, [c for c in cases if c.domain == domain], planners, by) for domain in domains
+        _domain_row(domain, [c for c in cases if c.domain == domain], cols, by) for domain in domains
     ]
-    return {"per_domain": per_domain, **_exceptions(runs, cases, planners, by)}
+    suite = [c for c in cases if c.group == IPC2023_SUITE and not c.meta.get("same_as")]
+    totals = [_domain_row(f"total {IPC2023_SUITE}", suite, cols, by)] if suite else []
+    return {
+        "columns": cols,
+        "per_domain": per_domain,
+        "totals": totals,
+        **_exceptions(runs, cases, planners, by),
+    }
 
 
 def _domain_row(domain: str, problems: list[Case], planners: Sequence[str], by: RunsBy) -> dict[str, Any]:
     row: dict[str, Any] = {"domain": domain, "problems": len(problems), "coverage": {}, "versus": {}}
+    group = {c.group for c in problems}
+    row["group"] = group.pop() if len(group) == 1 else "mixed"
+    row["errors"] = {
+        p: sum(1 for c in problems if by[(c.domain, c.problem, p)].outcome == "error") for p in planners
+    }
+    if same := {str(c.meta["same_as"]).split("/")[0] for c in problems if c.meta.get("same_as")}:
+        row["same_as"] = sorted(same)
     for p in planners:
-        row["coverage"][p] = sum(1 for c in problems if by[(domain, c.problem, p)].solved)
+        row["coverage"][p] = sum(1 for c in problems if by[(c.domain, c.problem, p)].solved)
     # decided: solved, or declared unsolvable with no other planner finding a valid plan
-    refuted = {c.problem for c in problems if any(by[(domain, c.problem, p)].solved for p in planners)}
+    refuted = {
+        (c.domain, c.problem) for c in problems if any(by[(c.domain, c.problem, p)].solved for p in planners)
+    }
     row["decided"] = {
         p: sum(
             1
             for c in problems
-            if by[(domain, c.problem, p)].solved
-            or (by[(domain, c.problem, p)].outcome == "unsolvable" and c.problem not in refuted)
+            if by[(c.domain, c.problem, p)].solved
+            or (by[(c.domain, c.problem, p)].outcome == "unsolvable" and (c.domain, c.problem) not in refuted)
         )
         for p in planners
     }
@@ -536,23 +752,23 @@ def _domain_row(domain: str, problems: list[Case], planners: Sequence[str], by: 
         times = [
             t
             for c in problems
-            if by[(domain, c.problem, p)].solved and (t := by[(domain, c.problem, p)].time_s) is not None
+            if by[(c.domain, c.problem, p)].solved and (t := by[(c.domain, c.problem, p)].time_s) is not None
         ]
         row["median_time"][p] = statistics.median(times) if times else None
     known = [c for c in problems if c.meta.get("reference") in ("plan-valid", "witness-valid", "recon-valid")]
     if known:
         row["known_solvable"] = len(known)
         row["coverage_known_solvable"] = {
-            p: sum(1 for c in known if by[(domain, c.problem, p)].solved) for p in planners
+            p: sum(1 for c in known if by[(c.domain, c.problem, p)].solved) for p in planners
         }
     if "builtin" in planners:
         for other in planners:
             if other == "builtin":
                 continue
             both = [
-                (by[(domain, c.problem, "builtin")], by[(domain, c.problem, other)])
+                (by[(c.domain, c.problem, "builtin")], by[(c.domain, c.problem, other)])
                 for c in problems
-                if by[(domain, c.problem, "builtin")].solved and by[(domain, c.problem, other)].solved
+                if by[(c.domain, c.problem, "builtin")].solved and by[(c.domain, c.problem, other)].solved
             ]
             tb = [max(b.time_s or 0.0, TIME_FLOOR_S) for b, _ in both]
             to = [max(o.time_s or 0.0, TIME_FLOOR_S) for _, o in both]
@@ -626,37 +842,140 @@ def _brief(run: Run) -> str:
     return f"{run.outcome}{t}" + (f" ({detail})" if detail else "")
 
 
+class Verdict(Enum):
+    MET = "met"
+    MISSED = "NOT met"
+    INFO = "info"  # a figure, not a target
+
+
+@dataclass(frozen=True)
+class Target:
+    """One of the issue's targets checked against a run (or a figure stated next to them)."""
+
+    text: str
+    verdict: Verdict
+
+    @property
+    def line(self) -> str:
+        return self.text if self.verdict is Verdict.INFO else f"{self.text} -> {self.verdict.value}"
+
+
+def _met(ok: bool) -> Verdict:
+    return Verdict.MET if ok else Verdict.MISSED
+
+
 def targets(summary: dict[str, Any], planners: Sequence[str]) -> list[str]:
-    """The issue's targets, checked against this run."""
-    lines: list[str] = []
-    rows = {r["domain"]: r for r in summary["per_domain"]}
+    """The issue's targets, checked against this run, as lines."""
+    return [t.line for t in checks(summary, planners)]
+
+
+def missed(summary: dict[str, Any], planners: Sequence[str]) -> list[Target]:
+    """The targets this run misses (``bench/planner.py`` exits 1 when there is one)."""
+    return [t for t in checks(summary, planners) if t.verdict is Verdict.MISSED]
+
+
+def checks(summary: dict[str, Any], planners: Sequence[str]) -> list[Target]:
+    """The issue's targets: IPC-2002, the generated problems, the IPC-2023 suite (:func:`ipc2023_checks`)."""
     if "builtin" not in planners:
-        return lines
+        return []
+    out: list[Target] = []
+    rows = {r["domain"]: r for r in summary["per_domain"]}
     for other in (p for p in planners if p != "builtin"):
         for domain in TARGET_IPC:
             if domain in rows:
-                cov = rows[domain]["coverage"]
-                verdict = "met" if cov["builtin"] >= cov[other] else "NOT met"
-                lines.append(
-                    f"IPC {domain}: builtin {cov['builtin']}/{rows[domain]['problems']} vs {other} "
-                    f"{cov[other]}/{rows[domain]['problems']} -> target (builtin >= {other}) {verdict}"
+                cov, n = rows[domain]["coverage"], rows[domain]["problems"]
+                out.append(
+                    Target(
+                        f"IPC {domain}: builtin {cov['builtin']}/{n} vs {other} {cov[other]}/{n}: "
+                        f"target (builtin >= {other})",
+                        _met(cov["builtin"] >= cov[other]),
+                    )
                 )
-    gen = [r for r in summary["per_domain"] if r["domain"].startswith("gen-")]
-    if gen:
-        solved = sum(r["coverage"]["builtin"] for r in gen)
-        total = sum(r["problems"] for r in gen)
-        verdict = "met" if solved == total else "NOT met"
-        lines.append(f"generated: builtin {solved}/{total} -> target (100 %) {verdict}")
-        decided = sum(r["decided"]["builtin"] for r in gen)
-        lines.append(f"generated, solved or declared unsolvable (not refuted): builtin {decided}/{total}")
-        known = sum(r.get("known_solvable", 0) for r in gen)
-        if known:
-            ksolved = sum(r.get("coverage_known_solvable", {}).get("builtin", 0) for r in gen)
-            lines.append(
-                f"generated, known solvable (generator plan or witness valid, or ReCon reconfigures the plan): "
-                f"builtin {ksolved}/{known}"
+    return out + _generated_checks(summary["per_domain"]) + ipc2023_checks(summary, planners)
+
+
+def _generated_checks(per_domain: Sequence[dict[str, Any]]) -> list[Target]:
+    gen = [r for r in per_domain if r["domain"].startswith("gen-")]
+    if not gen:
+        return []
+    solved = sum(r["coverage"]["builtin"] for r in gen)
+    total = sum(r["problems"] for r in gen)
+    decided = sum(r["decided"]["builtin"] for r in gen)
+    out = [
+        Target(f"generated: builtin {solved}/{total}: target (100 %)", _met(solved == total)),
+        Target(
+            f"generated, solved or declared unsolvable (not refuted): builtin {decided}/{total}", Verdict.INFO
+        ),
+    ]
+    known = sum(r.get("known_solvable", 0) for r in gen)
+    if known:
+        ksolved = sum(r.get("coverage_known_solvable", {}).get("builtin", 0) for r in gen)
+        out.append(
+            Target(
+                "generated, known solvable (generator plan or witness valid, or ReCon reconfigures the plan): "
+                f"builtin {ksolved}/{known}",
+                Verdict.INFO,
             )
-    return lines
+        )
+    return out
+
+
+def ipc2023_checks(summary: dict[str, Any], planners: Sequence[str]) -> list[Target]:
+    """Issue 18's IPC-2023 targets: per domain, builtin >= the best ENHSP configuration; in total,
+    builtin >= the per-problem best of ENHSP's configurations; every plan valid.
+
+    A domain where every built-in run is an error (flexrr cannot parse or ground it) misses its target.
+    """
+    configs = enhsp_configs(planners)
+    rows = [r for r in summary["per_domain"] if r["group"] == IPC2023_SUITE]
+    if "builtin" not in planners or not configs or not rows:
+        return []
+    out: list[Target] = []
+    for r in rows:
+        cov, n = r["coverage"], r["problems"]
+        best = max(configs, key=lambda p: cov[p])
+        broken = r["errors"]["builtin"] == n
+        note = " (flexrr cannot load it: every run an error)" if broken else ""
+        out.append(
+            Target(
+                f"IPC-2023 {r['domain']}: builtin {cov['builtin']}/{n} vs best ENHSP configuration "
+                f"{best} {cov[best]}/{n}{note}: target (builtin >= it)",
+                _met(cov["builtin"] >= cov[best] and not broken),
+            )
+        )
+    for t in summary["totals"]:
+        cov, n = t["coverage"], t["problems"]
+        bar = cov[PORTFOLIO] if PORTFOLIO in cov else max(cov[p] for p in configs)
+        out.append(
+            Target(
+                f"IPC-2023 total: builtin {cov['builtin']}/{n} vs per-problem best of "
+                f"{', '.join(configs)} {bar}/{n}: target (builtin >= it)",
+                _met(cov["builtin"] >= bar),
+            )
+        )
+        versus = t["versus"].get(PORTFOLIO) or t["versus"].get(configs[0], {})
+        if versus:
+            out.append(
+                Target(
+                    _ratios_text(versus, PORTFOLIO if PORTFOLIO in t["versus"] else configs[0]), Verdict.INFO
+                )
+            )
+    invalid = [d for d in summary["invalid_plans"] if d["domain"] in {r["domain"] for r in rows}]
+    out.append(
+        Target(f"IPC-2023: {len(invalid)} invalid plan(s): target (every plan valid)", _met(not invalid))
+    )
+    return out
+
+
+def _ratios_text(versus: dict[str, Any], other: str) -> str:
+    def fmt(v: float | None) -> str:
+        return "-" if v is None else f"{v:.2f}"
+
+    return (
+        f"IPC-2023 total, on the {versus['both_solved']} problems both solved: geometric-mean time ratio "
+        f"({other} / builtin) {fmt(versus['time_ratio_geomean'])}, plan-length ratio "
+        f"{fmt(versus['length_ratio_geomean'])}"
+    )
 
 
 # --------------------------------------------------------------------------- printing
@@ -694,33 +1013,16 @@ def print_report(
     print(
         "ratio = other / builtin, geometric mean; > 1 means the built-in planner is faster / its plans shorter)"
     )
-    cov_head = f"{'domain':24s} {'n':>3s}" + "".join(f" {p + ' cov':>13s} {'median s':>8s}" for p in planners)
-    print(cov_head)
-    for row in summary["per_domain"]:
-        line = f"{row['domain']:24s} {row['problems']:3d}"
-        line += "".join(
-            f" {row['coverage'][p]:>13d} {_fmt_time(row['median_time'][p]):>8s}" for p in planners
-        )
-        dec = row["decided"]
-        if any(dec[p] != row["coverage"][p] for p in planners):
-            line += "   (solved or unsolvable: " + ", ".join(f"{p} {dec[p]}" for p in planners) + ")"
-        if "known_solvable" in row:
-            ks = row["coverage_known_solvable"]
-            line += (
-                f"   (known solvable {row['known_solvable']}: "
-                + ", ".join(f"{p} {ks[p]}" for p in planners)
-                + ")"
-            )
-        print(line)
-    print()
-    vs_head = f"{'domain':24s} {'other':9s} {'both':>4s} {'med builtin':>11s} {'med other':>10s} {'time ratio':>10s} {'len ratio':>9s}"
+    _print_coverage(summary, planners)
+    rows = [*summary["per_domain"], *summary.get("totals", [])]
+    vs_head = f"{'domain':24s} {'other':15s} {'both':>4s} {'med builtin':>11s} {'med other':>10s} {'time ratio':>10s} {'len ratio':>9s}"
     print(vs_head)
-    for row in summary["per_domain"]:
+    for row in rows:
         for other, v in row["versus"].items():
             ratio = "-" if v["time_ratio_geomean"] is None else f"{v['time_ratio_geomean']:.2f}"
             lratio = "-" if v["length_ratio_geomean"] is None else f"{v['length_ratio_geomean']:.2f}"
             print(
-                f"{row['domain']:24s} {other:9s} {v['both_solved']:4d} {_fmt_time(v['median_time_builtin']):>11s} "
+                f"{row['domain']:24s} {other:15s} {v['both_solved']:4d} {_fmt_time(v['median_time_builtin']):>11s} "
                 f"{_fmt_time(v[f'median_time_{other}']):>10s} {ratio:>10s} {lratio:>9s}"
             )
     print()
@@ -738,6 +1040,63 @@ def print_report(
     )
     for note in meta["notes"]:
         print("note: " + note)
+
+
+def _print_coverage(summary: dict[str, Any], planners: Sequence[str]) -> None:
+    cols = summary.get("columns", list(planners))
+    rows = [*summary["per_domain"], *summary.get("totals", [])]
+    cov_head = f"{'domain':24s} {'n':>3s}" + "".join(f" {p + ' cov':>13s} {'median s':>8s}" for p in cols)
+    print(cov_head)
+    for row in rows:
+        line = f"{row['domain']:24s} {row['problems']:3d}"
+        line += "".join(f" {row['coverage'][p]:>13d} {_fmt_time(row['median_time'][p]):>8s}" for p in cols)
+        dec = row["decided"]
+        if any(dec[p] != row["coverage"][p] for p in cols):
+            line += "   (solved or unsolvable: " + ", ".join(f"{p} {dec[p]}" for p in cols) + ")"
+        if "known_solvable" in row:
+            ks = row["coverage_known_solvable"]
+            line += (
+                f"   (known solvable {row['known_solvable']}: "
+                + ", ".join(f"{p} {ks[p]}" for p in cols)
+                + ")"
+            )
+        if row.get("errors", {}).get("builtin") == row["problems"]:
+            line += "   (every run an error: flexrr cannot load the domain)"
+        if row.get("same_as"):
+            line += f"   (same files as {', '.join(row['same_as'])}: its runs)"
+        print(line)
+    print()
+
+
+def markdown_table(summary: dict[str, Any], planners: Sequence[str]) -> str:
+    """The per-domain coverage table as markdown (for the README): one column per planner, the virtual
+    portfolio's, and the time and plan-length ratios (geometric means, other / builtin, over the problems
+    both solved) against the portfolio (or the only ENHSP configuration)."""
+    cols = summary.get("columns", list(planners))
+    configs = enhsp_configs(planners)
+    against = PORTFOLIO if PORTFOLIO in cols else (configs[0] if configs else None)
+    head = ["domain", "n", *(f"`{c}`" for c in cols)]
+    if against and "builtin" in planners:
+        head += [f"time ratio vs `{against}`", f"length ratio vs `{against}`"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
+    for row in [*summary["per_domain"], *summary.get("totals", [])]:
+        cells = [row["domain"], str(row["problems"]), *(str(row["coverage"][c]) for c in cols)]
+        if row.get("errors", {}).get("builtin") == row["problems"]:
+            cells[0] += " (not loaded)"
+        if row.get("same_as"):
+            cells[0] += f" (= {', '.join(row['same_as'])})"
+        if against and "builtin" in planners:
+            v = row["versus"].get(against, {})
+            cells += [_ratio_cell(v, "time_ratio_geomean"), _ratio_cell(v, "length_ratio_geomean")]
+        if row["domain"].startswith("total"):
+            cells = [f"**{c}**" for c in cells]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _ratio_cell(versus: dict[str, Any], key: str) -> str:
+    value = versus.get(key)
+    return "-" if value is None else f"{value:.2f} ({versus['both_solved']})"
 
 
 def _print_exceptions(summary: dict[str, Any], planners: Sequence[str]) -> None:

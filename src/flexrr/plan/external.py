@@ -122,6 +122,15 @@ class CommandPlanner:
             return PlanResult(PlanStatus.SOLVED, steps, self.name, time_s=elapsed)
 
 
+#: ENHSP's ``-planner`` presets for satisficing planning, and what the build up-enhsp 0.1.1 ships sets for
+#: each (read from its ``planners/ENHSP.class``); ``-planner`` overrides every other search option.
+#: Pass ``params=f"-planner {name}"`` to :class:`EnhspPlanner`.
+ENHSP_PRESETS: dict[str, str] = {
+    "sat-hadd": "-h hadd -s gbfs -ties smaller_g",
+    "sat-hmrph": "-h hmrp -ha true -s gbfs -ties arbitrary (helpful actions prune the search)",
+}
+
+
 def enhsp_available() -> str | None:
     """None when ENHSP can run (up-enhsp installed, java on PATH); otherwise why not."""
     try:
