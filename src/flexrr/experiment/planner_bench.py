@@ -9,7 +9,8 @@ default budget 10 s.
 
 Planners: ``builtin`` (lazy GBFS, h_FF, helpful actions); ``enhsp``
 (flexrr's adapter, ENHSP through Unified Planning with UP's default
-``-h hadd -s gbfs``); ``enhsp-dap`` (``-dap``: AIBR preprocessing off; with
+``-h hadd -s gbfs``); ``enhsp-sat-hadd`` and ``enhsp-sat-hmrph`` (ENHSP's own
+``-planner`` presets, :data:`flexrr.plan.external.ENHSP_PRESETS`); ``enhsp-dap`` (``-dap``: AIBR preprocessing off; with
 it on, this ENHSP build declares every IPC-2002 driverlog-hard problem
 unsolvable although valid plans exist); ``enhsp-ha`` (``-ha true -dap``:
 ENHSP *prunes* to helpful actions, an incomplete search).
@@ -20,7 +21,15 @@ tree (ENHSP's JVM included) at budget + grace + :data:`LOAD_MARGIN_S`; its
 row is stored as it ends, so a run on the same ``--db`` resumes. A run is
 solved when the planner says so within the budget *and* its plan, replayed
 with flexrr's predictor from the initial state, is valid. Times are wall
-time around ``planner.solve()`` after parsing and grounding.
+time around ``planner.solve()`` after parsing and grounding (and, for ENHSP,
+after Unified Planning's imports: :func:`flexrr.plan.external.enhsp_warm_up`).
+
+The IPC-2023 numeric track (``--domains ipc2023``): the level-2 domains of
+a checkout of the public dataset (:func:`dataset_domains`), and the three
+copies shipped in ../shared/benchmarks, whose rows are the dataset's runs
+when the files are the same (:func:`mark_duplicates`). With two or more
+ENHSP configurations the summary has their per-problem best,
+:data:`PORTFOLIO`, and :func:`ipc2023_checks` the issue's targets.
 
 IPC-2002 zenotravel declares ``(either person aircraft)``, which neither
 UP's PDDL reader nor ENHSP's parser accepts; unless ``keep_either``, every
@@ -49,7 +58,7 @@ from flexrr.experiment.cases import Job, Selection
 from flexrr.experiment.store import Store
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.lang.planfile import parse_plan_text
-from flexrr.plan.external import ENHSP_PRESETS, EnhspPlanner, enhsp_available
+from flexrr.plan.external import ENHSP_PRESETS, EnhspPlanner, enhsp_available, enhsp_warm_up
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
 from flexrr.simulate.predict import Status, predict
@@ -440,6 +449,8 @@ def planner_job(job: Job) -> dict[str, Any]:
         domain = domain_from_text(p["domain_text"], f"{job.domain}/domain.pddl")
         task = ground(domain, problem_from_text(p["problem_text"], domain, f"{job.domain}/{p['problem']}"))
         planner = build_planner(job.config)
+        if isinstance(planner, EnhspPlanner):
+            enhsp_warm_up()  # UP's imports are not ENHSP's planning time (a fresh worker would pay them)
         t0 = time.perf_counter()
         result = planner.solve(task, task.init, task.goal, float(p["budget"]))
         wall = time.perf_counter() - t0
