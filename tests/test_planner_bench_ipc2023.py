@@ -170,3 +170,16 @@ def test_the_markdown_table_has_a_row_per_domain_and_the_total() -> None:
         "| b | 3 | 3 | 1 | 1 | 1 |"
     )
     assert table[4].startswith("| **total ipc2023** | **6** | **5** | **3** | **3** | **4** |")
+
+
+def test_the_progress_line_shows_a_job_killed_at_its_hard_limit(capsys: pytest.CaptureFixture[str]) -> None:
+    case = _case("pathwaysmetric", "p02")
+    row = {
+        "case_id": pb.case_id(case),
+        "config": "enhsp",
+        "outcome": "timeout",
+        "reason": "killed",
+        "wall_s": 85.0,
+    }
+    pb.progress_line([case])(row, 1, 4)  # a failed row from the worker has no "stats"
+    assert "killed" in capsys.readouterr().err

@@ -541,7 +541,7 @@ class Run:
 
 def run_from_row(case: Case, row: dict[str, Any]) -> Run:
     """The :class:`Run` of a stored row; a row without stats was killed at its hard limit or lost its worker."""
-    raw: dict[str, Any] = dict(row["stats"] or {})
+    raw: dict[str, Any] = dict(row.get("stats") or {})
     outcome = str(row["outcome"])
     if not raw:
         outcome = "killed" if outcome == "timeout" else outcome
