@@ -109,7 +109,8 @@ def _synthetic(times: dict[tuple[str, str], tuple[float | None, ...]]) -> tuple[
 
 
 def _verdicts(summary: dict[str, object]) -> dict[str, pb.Verdict]:
-    return {t.text.split(":")[0]: t.verdict for t in pb.ipc2023_checks(summary, PLANNERS)}  # type: ignore[arg-type]
+    checks = pb.ipc2023_checks(summary, PLANNERS)  # type: ignore[arg-type]
+    return {t.text.split(":")[0]: t.verdict for t in checks if t.verdict is not pb.Verdict.INFO}
 
 
 def test_the_virtual_portfolio_is_the_per_problem_best() -> None:
@@ -154,7 +155,10 @@ def test_a_domain_flexrr_cannot_load_misses_its_target_and_an_invalid_plan_misse
     runs[0] = pb.Run("c", "p01", "builtin", "invalid", 0.5, 3, 20.0, {"status": "solved"})
     summary = pb.summarise(runs, cases, PLANNERS)
     verdicts = _verdicts(summary)
-    assert verdicts["IPC-2023"] is pb.Verdict.MISSED  # "IPC-2023: 1 invalid plan(s)"
+    assert verdicts["IPC-2023"] is pb.Verdict.MISSED  # "IPC-2023: 1 invalid built-in plan(s)"
+    runs[0] = pb.Run("c", "p01", "enhsp", "invalid", 0.5, 3, 20.0, {"status": "solved"})
+    runs[1] = pb.Run("c", "p01", "builtin", "timeout", 20.0, None, 20.0)
+    assert _verdicts(pb.summarise(runs, cases, PLANNERS))["IPC-2023"] is pb.Verdict.MET  # ENHSP's: a figure
     cases, runs = _synthetic({("c", "p01"): (None, None, None)})
     runs = [pb.Run(r.domain, r.problem, r.planner, "error", 0.01, None, 20.0) for r in runs]
     summary = pb.summarise(runs, cases, PLANNERS)

@@ -971,10 +971,16 @@ def ipc2023_checks(summary: dict[str, Any], planners: Sequence[str]) -> list[Tar
                     _ratios_text(versus, PORTFOLIO if PORTFOLIO in t["versus"] else configs[0]), Verdict.INFO
                 )
             )
-    invalid = [d for d in summary["invalid_plans"] if d["domain"] in {r["domain"] for r in rows}]
+    names = {r["domain"] for r in rows}
+    invalid = [d for d in summary["invalid_plans"] if d["domain"] in names]
+    own = [d for d in invalid if d["planner"] == "builtin"]
     out.append(
-        Target(f"IPC-2023: {len(invalid)} invalid plan(s): target (every plan valid)", _met(not invalid))
+        Target(f"IPC-2023: {len(own)} invalid built-in plan(s): target (every plan valid)", _met(not own))
     )
+    if others := len(invalid) - len(own):
+        out.append(
+            Target(f"IPC-2023: {others} ENHSP plan(s) flexrr's predictor rejects (not solved)", Verdict.INFO)
+        )
     return out
 
 
