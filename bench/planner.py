@@ -30,6 +30,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from flexrr.experiment import planner_bench as pb
+from flexrr.experiment import planner_report as report
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
 
@@ -104,24 +105,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp, Store(args.db or Path(tmp) / "planner.sqlite") as store:
         progress = None if args.quiet else pb.progress_line(cases)
-        fresh = [c for c in cases if not c.meta.get("same_as")]
+        fresh = [c for c in cases if not c.meta.same_as]
         runs = pb.run_planners(
             fresh, planners, args.grace, store, LocalRunner(max(1, args.workers)), args.smoke, progress
         )
     runs = pb.with_duplicates(runs, cases)
     wall = time.perf_counter() - t0
     notes += [why] if why else []
-    meta = pb.meta(planners, cases, notes, args.workers, (budget, gen_budget, args.grace), wall)
-    result = pb.result_doc(runs, cases, planners, meta)
+    meta = report.meta(planners, cases, notes, args.workers, (budget, gen_budget, args.grace), wall)
+    result = report.result_doc(runs, cases, planners, meta)
     if args.out:
         args.out.write_text(json.dumps(result, indent=1))
     if args.json:
         json.dump(result, sys.stdout, indent=1)
         print()
-    else:
-        pb.print_report(runs, cases, planners, result["summary"], meta)
+    summary = report.summarise(runs, cases, planners)
+    if not args.json:
+        report.print_report(runs, cases, planners, summary, meta)
     if args.markdown:
-        args.markdown.write_text(pb.markdown_table(result["summary"], planners))
+        args.markdown.write_text(report.markdown_table(summary, planners))
     return 1 if result["targets_missed"] else 0
 
 

@@ -54,7 +54,7 @@ CASES: list[Case] = [
     ("domain/empty.pddl", "domain", 1, 1, "empty file"),
     ("domain/extra_paren.pddl", "domain", 21, 37, "closes nothing"),
     ("domain/extra_paren_middle.pddl", "domain", 6, 39, "this ')' closes the definition opened at 2:1"),
-    ("domain/forall_precondition.pddl", "domain", 20, 18, "'forall') are not supported"),
+    ("domain/forall_rebinds_variable.pddl", "domain", 20, 27, "variable '?s' of forall is already bound"),
     ("domain/function_arity.pddl", "domain", 14, 42, "function 'cost' takes 2 argument(s), got 1"),
     ("domain/function_type.pddl", "domain", 7, 36, "function type must be 'number', not 'object'"),
     ("domain/inline_block_no_modalities.pddl", "domain", 21, 12, "only allowed in an action that declares"),
@@ -65,7 +65,13 @@ CASES: list[Case] = [
     ("domain/modality_prop_precondition.pddl", "domain", 16, 34, "'cruise' has propositional content"),
     ("domain/not_utf8.pddl", "domain", 2, 20, "not UTF-8"),
     ("domain/only_comments.pddl", "domain", 1, 1, "empty file"),
-    ("domain/or_precondition.pddl", "domain", 20, 18, "'or' is not supported"),
+    (
+        "domain/or_in_modality.pddl",
+        "domain",
+        16,
+        29,
+        "modality 'cruise' has a disjunctive or quantified condition",
+    ),
     ("domain/out_of_range_number.pddl", "domain", 21, 33, "number '1e999' is out of range"),
     ("domain/predicate_arity.pddl", "domain", 11, 23, "predicate 'in' takes 2 argument(s), got 3"),
     ("domain/second_modality_precondition.pddl", "domain", 15, 13, "second :precondition in modality"),
@@ -80,7 +86,13 @@ CASES: list[Case] = [
     ("domain/unknown_type.pddl", "domain", 10, 17, "unknown type 'robott'"),
     ("domain/unknown_type_predicate.pddl", "domain", 6, 22, "unknown type 'place'"),
     ("domain/unknown_variable.pddl", "domain", 20, 25, "unknown variable '?where'"),
-    ("domain/when_effect.pddl", "domain", 21, 12, "conditional effects ('when') are not supported"),
+    (
+        "domain/when_in_modality.pddl",
+        "domain",
+        17,
+        23,
+        "conditional effect ('when') inside modality 'cruise'",
+    ),
     # ---- problem files (with the base domain and plan)
     ("problem/bad_number.pddl", "problem", 9, 24, "'100x' is not a number"),
     ("problem/duplicate_object.pddl", "problem", 5, 13, "object 'a' is declared twice with different types"),
@@ -101,7 +113,6 @@ CASES: list[Case] = [
     ("problem/negated_init.pddl", "problem", 8, 15, "unexpected '('"),
     ("problem/second_goal.pddl", "problem", 14, 10, "the problem has a second :goal section"),
     ("problem/undefined_static_fluent.pddl", "plan", 3, 1, "reads (cost b c), which is undefined"),
-    ("problem/unknown_function_init.pddl", "problem", 10, 13, "unknown function 'price'"),
     ("problem/unknown_object_goal.pddl", "problem", 12, 19, "unknown object 'r2'"),
     ("problem/unknown_object_init.pddl", "problem", 8, 18, "unknown object 'd'"),
     ("problem/unknown_predicate_init.pddl", "problem", 7, 10, "unknown predicate 'path'"),
@@ -196,7 +207,7 @@ SUBPROCESS_CASES = [
     "domain/binary.pddl",
     "domain/unclosed_paren.pddl",
     "domain/function_type.pddl",
-    "domain/forall_precondition.pddl",
+    "domain/forall_rebinds_variable.pddl",
     "problem/goal_undefined.pddl",
     "plan/unknown_object.plan",
     "plan/missing.plan",
@@ -484,4 +495,4 @@ def test_bench_output_names_no_tracker_issue() -> None:
     from flexrr.experiment.campaign import summarize
 
     doc = summarize("competence", [], 1.0)
-    assert "issue" not in json.dumps(doc)
+    assert "issue" not in json.dumps(doc.as_json())

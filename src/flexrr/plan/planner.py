@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
 from flexrr.deadline import Deadline, OutOfTime, deadline_of
@@ -48,6 +48,8 @@ from flexrr.plan.search import (
     sound_dominance,
     weighted,
 )
+from flexrr.plan.view import View, needs_view, planning_view
+from flexrr.simulate.apply import apply
 from flexrr.task.plan import Plan, Step
 from flexrr.task.task import Goal, State, Task
 
@@ -82,6 +84,9 @@ PROBE_S = 1.0
 #: ... and plan-then-allocate until this share of the time budget has passed.
 ALLOCATE_SHARE = 0.75
 _RELAXED: dict[int, RelaxedTask] = {}
+#: A clause round that plans on from the last round's final state gets this share of the time left.
+CONTINUE_SHARE = 1 / 3
+_VIEWS: dict[tuple[int, int, tuple[int, ...]], View] = {}
 
 
 def relaxed_task(task: Task, deadline: Deadline | None = None) -> RelaxedTask:
@@ -93,6 +98,71 @@ def relaxed_task(task: Task, deadline: Deadline | None = None) -> RelaxedTask:
             _RELAXED.clear()
         _RELAXED[id(task)] = cached
     return cached
+
+
+def _view(task: Task, goal: Goal, active: tuple[int, ...]) -> View:
+    """The conjunctive view of ``task`` for ``goal`` with its clauses ``active`` only, cached while both live."""
+    key = (id(task), id(goal), active)
+    cached = _VIEWS.get(key)
+    if cached is None or cached.original is not task or cached.goal_of is not goal:
+        sub = replace(goal, clauses=tuple(goal.clauses[i] for i in active))
+        cached = replace(planning_view(task, sub), goal_of=goal)
+        if len(_VIEWS) > 8:
+            _VIEWS.clear()
+        _VIEWS[key] = cached
+    return cached
+
+
+def _plan_clauses(
+    task: Task,
+    state: State | None,
+    goal: Goal,
+    search: str,
+    deadline: Deadline,
+    max_nodes: int | None,
+    progress: Callable[[int, float], None] | None,
+) -> PlanResult:
+    """Plan for a goal with clauses, adding clauses as the plans found violate them.
+
+    The first round plans for the goal's conjunctive part only; the clauses the plan's final state
+    violates join the goal (as goal actions, :mod:`flexrr.plan.view`) and the next round plans on
+    from that final state, the plan so far kept, within :data:`CONTINUE_SHARE` of the time left.
+    When a round from such a state finds no plan in that time, the search starts again from
+    ``state`` with every clause that joined so far (a relaxation of the
+    goal, so ``unsolvable`` there is final). A plan whose final state satisfies every clause is
+    returned.
+    """
+    origin = task.init if state is None else state
+    start: State = origin
+    prefix: Plan = ()
+    active: tuple[int, ...] = ()
+    while True:
+        view = _view(task, goal, active)
+        budget = deadline.share(CONTINUE_SHARE) if prefix else deadline
+        try:
+            found = _plan(view.task, start, view.goal, search, budget, max_nodes, progress)
+        except OutOfTime:
+            if budget is deadline or deadline.expired():
+                raise
+            found = PlanResult(PlanStatus.TIMEOUT, (), f"builtin-{search}")
+        steps = (*prefix, *view.back(found.plan))
+        if found.status is not PlanStatus.SOLVED and prefix:
+            start, prefix = origin, ()  # planning on from a reached state failed: from the start again
+            continue
+        if found.status is not PlanStatus.SOLVED:
+            return replace(found, plan=steps)
+        final = origin
+        for step in steps:
+            final = apply(final, step.action, step.modality, task.tolerance)
+        violated = [
+            i
+            for i, c in enumerate(goal.clauses)
+            if i not in active and not c.holds(final.atoms, final.values, task.tolerance)
+        ]
+        if not violated:
+            return replace(found, plan=steps)
+        active = tuple(sorted((*active, *violated)))
+        start, prefix = final, steps
 
 
 def plan(
@@ -135,6 +205,8 @@ def _plan(
         return PlanResult(
             PlanStatus.UNSOLVABLE, (), "builtin", detail=f"goal cannot hold: {wanted.blocked[0]}"
         )
+    if needs_view(task, wanted):  # disjunctions: plan on conjunctive views, map the plan back
+        return _plan_clauses(task, state, wanted, search, deadline, max_nodes, progress)
     deadline.check()
     relaxed = relaxed_task(task, deadline)
     start = task.init if state is None else state
@@ -145,7 +217,7 @@ def _plan(
         dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target), deadline)
         deadline.check()
         complete = _Complete(relaxed, target, dominance, progress)
-        if spend:
+        if spend and not any(a.conditional for a in task.actions):  # ReCon cannot allocate with them
             return _budgeted(task, complete, start, wanted, spend, deadline, max_nodes)
         return _result(complete.search(start, deadline, max_nodes), search)
     weight, kind = (2.0, "hff") if search == "wastar" else (1.0, "hadd")
