@@ -30,6 +30,9 @@ from flexrr.task.task import Goal, State
 INF = math.inf
 # Cost of an achiever whose contribution cannot be predicted from this state (sound but uninformed).
 UNKNOWN_REPETITIONS = 20
+# Cost of a state-dependent achiever that does not raise the condition from this state (it may from
+# another, so the condition is not a dead end): far dearer than any achiever that does raise it.
+UNHELPFUL_REPETITIONS = 1000
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,6 +129,15 @@ class NumericRelaxation:
             items.sort()
             self.thresholds[key] = ([tv for tv, _ in items], [f for _, f in items])
         self.goal_atoms = frozenset(goal.atoms)
+        # per group of operators, the watched forms its constant increments raise (with the amount per
+        # application) and those its other effects may change: looked up when the group fires
+        self.raises: dict[int, list[tuple[int, float]]] = {}
+        self.changes: dict[int, list[int]] = {}
+        for f in watched:
+            for g, delta in relaxed.achievers(f):
+                self.raises.setdefault(g, []).append((f, delta))
+            for g, _ in relaxed.complex_achievers(f):
+                self.changes.setdefault(g, []).append(f)
 
     def failing(self, values: Sequence[float]) -> dict[int, float]:
         """The watched forms that fail in ``values``, with how much they must still rise."""
@@ -162,7 +174,6 @@ class NumericRelaxation:
         need = self.failing(values)
         form_cost: dict[int, float] = dict.fromkeys(need, INF)
         remaining = self._missing(state, need)
-        group_supports = self._group_supports(need)
         fired: set[int] = set()
         costs = self.costs
         heap = self._ready(remaining)  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
@@ -187,16 +198,10 @@ class NumericRelaxation:
                         heapq.heappush(heap, (cost, seq, 1, a))
                         seq += 1
                 g = group_of[ident]
-                supports = group_supports.get(g)
-                if supports is None or g in fired:
+                if g in fired:
                     continue
                 fired.add(g)  # the group's cheapest operator is the only one that matters
-                after: list[float] | None = None
-                for f, reps in supports:
-                    if reps < 0:
-                        if after is None:
-                            after = x.apply_effects(values, op.modality.effects)
-                        reps = self._complex_repetitions(after, f, values, need[f])
+                for f, reps in self._supports(g, op, values, need):
                     candidate = cost + (reps - 1) * costs[ident]
                     if candidate < form_cost[f]:
                         form_cost[f] = candidate
@@ -255,21 +260,26 @@ class NumericRelaxation:
                 remaining[o] += 1
         return remaining
 
-    def _group_supports(self, need: dict[int, float]) -> dict[int, list[tuple[int, int]]]:
-        """Which failing forms each group of operators can raise, and how many applications it takes.
-
-        -1: an assignment or a state-dependent effect, counted when the group fires.
-        """
-        relaxed = self.relaxed
-        group_supports: dict[int, list[tuple[int, int]]] = {}
-        for f, n in need.items():
-            if n == INF:
-                continue
-            for g, delta in relaxed.achievers(f):
-                group_supports.setdefault(g, []).append((f, max(1, math.ceil(n / delta - 1e-9))))
-            for g, _ in relaxed.complex_achievers(f):
-                group_supports.setdefault(g, []).append((f, -1))
-        return group_supports
+    def _supports(
+        self, group: int, op: Operator, values: Sequence[float], need: dict[int, float]
+    ) -> list[tuple[int, int]]:
+        """The failing forms that ``group`` (fired by ``op``) raises, with how many applications it takes."""
+        out: list[tuple[int, int]] = []
+        for f, delta in self.raises.get(group, ()):
+            n = need.get(f)
+            if n is not None and n != INF:
+                out.append((f, max(1, math.ceil(n / delta - 1e-9))))
+        changes = self.changes.get(group)
+        if changes:
+            after: list[float] | None = None
+            for f in changes:
+                n = need.get(f)
+                if n is None or n == INF:
+                    continue
+                if after is None:
+                    after = x.apply_effects(values, op.modality.effects)
+                out.append((f, self._complex_repetitions(after, f, values, n)))
+        return out
 
     def _complex_repetitions(
         self, after: Sequence[float], form: int, values: Sequence[float], need: float
@@ -278,8 +288,10 @@ class NumericRelaxation:
         ``after`` needed to satisfy ``form``."""
         expr, _ = self.relaxed.forms[form]
         gain = expr.evaluate(after) - expr.evaluate(values)
-        if math.isnan(gain) or gain <= 0:
+        if math.isnan(gain):
             return UNKNOWN_REPETITIONS
+        if gain <= 0:
+            return UNHELPFUL_REPETITIONS
         return max(1, math.ceil(need / gain - 1e-9))
 
     def _relaxed_plan(

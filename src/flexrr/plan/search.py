@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import operator
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -326,6 +327,10 @@ class _OpenLists:
         return heapq.heappop(self.lists[which])
 
 
+#: How many of the states reached with the same atoms and plain fluents a new state is compared with.
+DOMINANCE_WINDOW = 64
+
+
 class _Dominance:
     """States reached, grouped by everything but the ranked fluents (see ``SearchOptions.dominance``)."""
 
@@ -342,8 +347,10 @@ class _Dominance:
         base = (state.atoms, tuple(values[f] for f in self.plain))
         mine = tuple(values[f] * d for f, d in zip(self.ranked, self.signs, strict=True))
         seen = self.reached.setdefault(base, [])
-        for other, cost in seen:
-            if (cost <= g or self.blind) and all(a >= b for a, b in zip(other, mine, strict=True)):
+        blind = self.blind
+        # the newest states only: a bucket may hold thousands, and checking fewer only prunes less
+        for other, cost in seen[-DOMINANCE_WINDOW:]:
+            if (blind or cost <= g) and all(map(operator.ge, other, mine)):
                 return True
         seen.append((mine, g))
         return False
