@@ -303,3 +303,57 @@ def test_skeleton_weights_move_toward_the_overspent_budget() -> None:
     # the factors stay within [1/2, 2] and compose with the weights already in use
     assert _reweighted([1.5, 1.0], [10.0, 0.0]) == pytest.approx([3.0, 0.5])
     assert _reweighted([1.0, 1.0], [0.0, 0.0]) == [1.0, 1.0]
+
+
+# ------------------------------------------------------------------ state-dependent effects, undefined fluents
+
+SAILING = """
+(define (domain boat)
+  (:functions (x) (v))
+  (:predicates (done))
+  (:action east :parameters () :precondition (and) :effect (increase (x) (* (v) 2)))
+  (:action west :parameters () :precondition (and) :effect (decrease (x) (* (v) 2)))
+  (:action faster :parameters () :precondition (<= (v) 2) :effect (increase (v) 1))
+  (:action slower :parameters () :precondition (>= (v) 1) :effect (decrease (v) 1))
+  (:action finish :parameters () :precondition (and (>= (x) 600) (<= (x) 606) (<= (v) 1)) :effect (done)))
+"""
+BUILD = """
+(define (domain build)
+  (:types cart)
+  (:predicates (potential ?c - cart) (built ?c - cart))
+  (:functions (load ?c - cart))
+  (:action build :parameters (?c - cart) :precondition (potential ?c)
+    :effect (and (built ?c) (not (potential ?c)) (assign (load ?c) 0)))
+  (:action fill :parameters (?c - cart) :precondition (and (built ?c) (<= (load ?c) 4))
+    :effect (increase (load ?c) 1)))
+"""
+
+
+def _text_task(domain_text: str, problem_text: str) -> Task:
+    domain = domain_from_text(domain_text, "domain.pddl")
+    return ground(domain, problem_from_text(problem_text, domain, "problem.pddl"))
+
+
+def test_effects_that_depend_on_fluents_are_planned_for() -> None:
+    # the heuristic must not count moving west (it lowers x here) as a way of raising x: it once did,
+    # and the search wandered
+    task = _text_task(
+        SAILING, "(define (problem p) (:domain boat) (:init (= (x) 0) (= (v) 1)) (:goal (done)))"
+    )
+    result = plan(task, timeout_s=10)
+    assert result.status is PlanStatus.SOLVED
+    assert predict(task, result.plan).status is Status.VALID
+    assert len(result.plan) <= 320
+
+
+def test_a_condition_on_a_fluent_undefined_now_is_no_dead_end() -> None:
+    # (load c1) is undefined until build assigns it: the relaxation must not call the goal unreachable
+    task = _text_task(
+        BUILD,
+        "(define (problem p) (:domain build) (:objects c1 - cart) (:init (potential c1))"
+        " (:goal (>= (load c1) 3)))",
+    )
+    result = plan(task, timeout_s=30)
+    assert result.status is PlanStatus.SOLVED
+    assert str(result.plan[0].action.name) == "(build c1)"
+    assert predict(task, result.plan).status is Status.VALID

@@ -129,6 +129,16 @@ class NumericRelaxation:
             items.sort()
             self.thresholds[key] = ([tv for tv, _ in items], [f for _, f in items])
         self.goal_atoms = frozenset(goal.atoms)
+        # forms of an equality (both e ≥ 0 and -e ≥ 0 are forms): positions, which a relaxed plan moves both
+        # ways, rather than resources it consumes
+        self.two_sided = {
+            f
+            for f, (expr, strict) in enumerate(relaxed.forms)
+            if not strict and (x.scale(expr, -1.0), False) in relaxed.form_ids
+        }
+        self.members: dict[int, list[int]] = {}
+        for op in relaxed.operators:
+            self.members.setdefault(relaxed.group_of[op.index], []).append(op.index)
         # per group of operators, the watched forms its constant increments raise (with the amount per
         # application) and those its other effects may change: looked up when the group fires
         self.raises: dict[int, list[tuple[int, float]]] = {}
@@ -274,7 +284,10 @@ class NumericRelaxation:
             after: list[float] | None = None
             for f in changes:
                 n = need.get(f)
-                if n is None or n == INF:
+                if n is None:
+                    continue
+                if n == INF:  # undefined now: an assignment may define it, at an unknown price
+                    out.append((f, UNKNOWN_REPETITIONS))
                     continue
                 if after is None:
                     after = x.apply_effects(values, op.modality.effects)
@@ -334,21 +347,26 @@ class NumericRelaxation:
         costs = self.costs
         preferred = tuple(ops[o] for o in sorted(chosen) if op_cost[o] == costs[o])
         h = h_add if self.kind == "hadd" else float(sum(costs[o] * reps for o, reps in chosen.items()))
-        if self.consumption and self.kind == "hff":
-            h += self._consumption_repairs(chosen, values)
+        if self.consumption:
+            h += self._consumption_repairs(chosen, values, op_cost)
         relaxed_plan = (
             tuple(ops[o] for o in sorted(chosen, key=lambda o: (op_cost[o], o))) if self.kind == "hff" else ()
         )
         return Evaluation(h, preferred, relaxed_plan)
 
-    def _consumption_repairs(self, chosen: dict[int, int], values: Sequence[float]) -> float:
+    def _consumption_repairs(
+        self, chosen: dict[int, int], values: Sequence[float], op_cost: Sequence[float]
+    ) -> float:
         """Applications of producers needed to cover what the relaxed plan consumes.
 
         The interval relaxation lets a condition that holds now hold for ever,
         so a relaxed plan may drive a rover on empty. Summing the constant
         increments of the relaxed plan's operators and re-checking their
         conditions on the resulting values tells how short it falls; each
-        shortfall is covered by the best producer's repetitions.
+        shortfall is covered by the best producer's repetitions, plus, when
+        no operator of the producer's group is in the relaxed plan, what its
+        preconditions cost (h_add; nothing when the propagation stopped
+        before reaching it).
         """
         ops = self.relaxed.operators
         delta: dict[int, float] = {}
@@ -362,7 +380,7 @@ class NumericRelaxation:
         extra: dict[int, int] = {}
         for form in forms:
             expr, strict = self.relaxed.forms[form]
-            if not isinstance(expr, x.Linear):
+            if not isinstance(expr, x.Linear) or form in self.two_sided:
                 continue
             shift = sum(w * delta.get(f, 0.0) for f, w in expr.terms)
             if shift >= 0:
@@ -375,7 +393,16 @@ class NumericRelaxation:
                 continue
             group, gain = max(producers, key=lambda p: p[1])
             extra[group] = max(extra.get(group, 0), math.ceil(shortfall / gain - 1e-9))
-        return float(sum(extra.values()))
+        reach = 0.0
+        in_plan = {self.relaxed.group_of[o] for o in chosen}
+        for group in extra:
+            if group in in_plan:
+                continue
+            members = self.members[group]
+            best = min(op_cost[o] - self.costs[o] for o in members)
+            if best != INF:
+                reach += best
+        return float(sum(extra.values())) + reach
 
 
 class GoalCount:

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
@@ -147,7 +147,7 @@ def _plan(
         complete = _Complete(relaxed, target, dominance, progress)
         if spend:
             return _budgeted(task, complete, start, wanted, spend, deadline, max_nodes)
-        return _result(complete.search(start, deadline, max_nodes), search)
+        return _result(complete.search(start, deadline, max_nodes, PORTFOLIO), search)
     weight, kind = (2.0, "hff") if search == "wastar" else (1.0, "hadd")
     result = best_first(
         relaxed,
@@ -163,6 +163,23 @@ def _plan(
 
 
 @dataclass(frozen=True, slots=True)
+class Config:
+    """One complete search of the portfolio: lazy GBFS with helpful actions on this heuristic.
+
+    ``share``: the part of the time left it may use (the last one uses all of it).
+    """
+
+    heuristic: str
+    consumption: bool
+    share: float
+
+
+#: The default search's portfolio. Measured on IPC-2023 numeric p01-p04 (see the module docstring):
+#: h_FF first (the best alone on IPC-2002 and most IPC-2023 domains); then h_FF with consumption repairs.
+PORTFOLIO: tuple[Config, ...] = (Config("hff", False, 0.5), Config("hff", True, 1.0))
+
+
+@dataclass(frozen=True, slots=True)
 class _Complete:
     """The complete greedy search: lazy GBFS on h_FF with helpful actions, and sound numeric dominance."""
 
@@ -171,16 +188,50 @@ class _Complete:
     dominance: list[tuple[int, float]]
     progress: Callable[[int, float], None] | None
 
-    def search(self, start: State, deadline: Deadline, max_nodes: int | None) -> SearchResult:
-        # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
-        # solves fewer problems within 60 s than plain h_FF, so it is not the default
+    def search(
+        self,
+        start: State,
+        deadline: Deadline,
+        max_nodes: int | None,
+        configs: Sequence[Config] = (PORTFOLIO[0],),
+    ) -> SearchResult:
+        """The ``configs`` in turn, each until its share of the time left; the first answer stands.
+
+        Each is complete, so an exhausted one proves the goal unreachable;
+        the last runs until the deadline.
+        """
+        expanded = generated = evaluated = 0
+        t0 = time.perf_counter()
+        result = SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
+        for k, config in enumerate(configs):
+            if deadline.expired():
+                break
+            last = k == len(configs) - 1
+            part = deadline if last else deadline.share(config.share)
+            result = self._one(start, part, nodes_left(max_nodes, expanded), config)
+            expanded += result.expanded
+            generated += result.generated
+            evaluated += result.evaluated
+            if result.status is not SearchStatus.TIMEOUT:
+                break
+        return SearchResult(
+            result.status,
+            result.operators,
+            expanded,
+            generated,
+            evaluated,
+            time.perf_counter() - t0,
+            result.h_init,
+        )
+
+    def _one(self, start: State, deadline: Deadline, max_nodes: int | None, config: Config) -> SearchResult:
         if deadline.expired():
             return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
         return best_first(
             self.relaxed,
             start,
             self.target,
-            [NumericRelaxation(self.relaxed, self.target, "hff", consumption=False)],
+            [NumericRelaxation(self.relaxed, self.target, config.heuristic, consumption=config.consumption)],
             SearchOptions(
                 key=greedy,
                 lazy=True,

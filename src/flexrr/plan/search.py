@@ -328,7 +328,7 @@ class _OpenLists:
 
 
 #: How many of the states reached with the same atoms and plain fluents a new state is compared with.
-DOMINANCE_WINDOW = 64
+DOMINANCE_WINDOW = 32
 
 
 class _Dominance:
@@ -339,20 +339,22 @@ class _Dominance:
         self.plain = tuple(f for f in relevant if f not in set(self.ranked))
         self.signs = [d for _, d in dominance]
         self.blind = blind  # greedy search does not care how dear a path was: dominance alone decides
-        self.reached: dict[object, list[tuple[tuple[float, ...], float]]] = {}
+        self.reached: dict[object, list[tuple[tuple[float, ...], float, float]]] = {}
 
     def dominated(self, state: State, g: float) -> bool:
         """True when a state reached no dearer is at least as good on every ranked fluent (then recorded)."""
         values = state.values
         base = (state.atoms, tuple(values[f] for f in self.plain))
         mine = tuple(values[f] * d for f, d in zip(self.ranked, self.signs, strict=True))
+        total = sum(mine)
         seen = self.reached.setdefault(base, [])
         blind = self.blind
-        # the newest states only: a bucket may hold thousands, and checking fewer only prunes less
-        for other, cost in seen[-DOMINANCE_WINDOW:]:
-            if (blind or cost <= g) and all(map(operator.ge, other, mine)):
+        # the newest states only: a bucket may hold thousands, and checking fewer only prunes less; a
+        # state at least as good on every fluent is at least as good in their sum
+        for other, other_total, cost in seen[-DOMINANCE_WINDOW:]:
+            if other_total >= total and (blind or cost <= g) and all(map(operator.ge, other, mine)):
                 return True
-        seen.append((mine, g))
+        seen.append((mine, total, g))
         return False
 
 
