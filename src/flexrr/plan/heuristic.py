@@ -46,6 +46,7 @@ class Evaluation:
     h: float
     preferred: tuple[Operator, ...] = ()
     plan: tuple[Operator, ...] = ()
+    repetitions: tuple[int, ...] = ()  # of each operator of ``plan``
 
 
 class Heuristic(Protocol):
@@ -349,10 +350,8 @@ class NumericRelaxation:
         h = h_add if self.kind == "hadd" else float(sum(costs[o] * reps for o, reps in chosen.items()))
         if self.consumption:
             h += self._consumption_repairs(chosen, values, op_cost)
-        relaxed_plan = (
-            tuple(ops[o] for o in sorted(chosen, key=lambda o: (op_cost[o], o))) if self.kind == "hff" else ()
-        )
-        return Evaluation(h, preferred, relaxed_plan)
+        order = sorted(chosen, key=lambda o: (op_cost[o], o)) if self.kind == "hff" else []
+        return Evaluation(h, preferred, tuple(ops[o] for o in order), tuple(chosen[o] for o in order))
 
     def _consumption_repairs(
         self, chosen: dict[int, int], values: Sequence[float], op_cost: Sequence[float]

@@ -13,9 +13,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from flexrr.deadline import Deadline
 from flexrr.plan.heuristic import PlanningGoal
 from flexrr.plan.relaxed import Operator
 from flexrr.plan.search import is_goal, successor
+from flexrr.task.expr import effect_undefined
 from flexrr.task.task import State
 
 
@@ -23,7 +25,9 @@ def _applicable(op: Operator, state: State, tol: float) -> bool:
     action = op.action
     if not action.pre_pos <= state.atoms or action.pre_neg & state.atoms:
         return False
-    return all(c.holds(state.values, tol) for c in op.modality.preconditions)
+    if not all(c.holds(state.values, tol) for c in op.modality.preconditions):
+        return False
+    return not any(effect_undefined(e, state.values) for e in op.modality.effects)
 
 
 def _without(
@@ -39,12 +43,20 @@ def _without(
     return kept if is_goal(goal, state, tol) else None
 
 
-def eliminate(ops: Sequence[Operator], start: State, goal: PlanningGoal, tol: float) -> list[Operator]:
+def eliminate(
+    ops: Sequence[Operator],
+    start: State,
+    goal: PlanningGoal,
+    tol: float,
+    deadline: Deadline | None = None,
+) -> list[Operator]:
     """Action elimination: sweep the plan, dropping each step (and what then fails) that the goal can spare.
 
     Earlier steps are tried first, so of several interchangeable steps (a
     transmission after each picture) the last one stays. Sweeps repeat
     until one removes nothing; each costs O(n²) successor computations.
+    With a ``deadline``, the plan as shortened so far once it has passed
+    (every intermediate plan reaches the goal).
     """
     plan = list(ops)
     changed = True
@@ -53,6 +65,8 @@ def eliminate(ops: Sequence[Operator], start: State, goal: PlanningGoal, tol: fl
         i = 0
         state = start
         while i < len(plan):
+            if deadline is not None and deadline.expired():
+                return plan
             shorter = _without(plan, i, state, goal, tol)
             if shorter is not None:
                 plan = shorter

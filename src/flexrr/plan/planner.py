@@ -29,13 +29,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
 from flexrr.deadline import Deadline, OutOfTime, deadline_of
 from flexrr.plan.allocate import Budgeted, plan_then_allocate
 from flexrr.plan.costs import Budgets, budgets
 from flexrr.plan.heuristic import NumericRelaxation, PlanningGoal, planning_goal
+from flexrr.plan.improve import eliminate
 from flexrr.plan.relaxed import RelaxedTask
 from flexrr.plan.search import (
     SearchOptions,
@@ -81,6 +82,8 @@ PROBE_SHARE = 0.1
 PROBE_S = 1.0
 #: ... and plan-then-allocate until this share of the time budget has passed.
 ALLOCATE_SHARE = 0.75
+#: Action elimination after the portfolio's search may use this share of the time left.
+ELIMINATE_SHARE = 0.25
 _RELAXED: dict[int, RelaxedTask] = {}
 
 
@@ -145,9 +148,10 @@ def _plan(
         dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target), deadline)
         deadline.check()
         complete = _Complete(relaxed, target, dominance, progress)
-        if spend:
+        if spend and any(len(action.modalities) > 1 for action in task.actions):
             return _budgeted(task, complete, start, wanted, spend, deadline, max_nodes)
-        return _result(complete.search(start, deadline, max_nodes, PORTFOLIO), search)
+        found = complete.search(start, deadline, max_nodes, PORTFOLIO)
+        return _result(_shortened(found, start, target, task.tolerance, deadline), search)
     weight, kind = (2.0, "hff") if search == "wastar" else (1.0, "hadd")
     result = best_first(
         relaxed,
@@ -172,11 +176,21 @@ class Config:
     heuristic: str
     consumption: bool
     share: float
+    lookahead: bool = False  # the relaxed plan applied as far as it goes, repetitions included
 
 
-#: The default search's portfolio. Measured on IPC-2023 numeric p01-p04 (see the module docstring):
-#: h_FF first (the best alone on IPC-2002 and most IPC-2023 domains); then h_FF with consumption repairs.
-PORTFOLIO: tuple[Config, ...] = (Config("hff", False, 0.5), Config("hff", True, 1.0))
+#: The default search's portfolio (without budgets, or without modalities to allocate), measured on
+#: IPC-2023 numeric p01-p04 and IPC-2002 p11-p20 (10-20 s a problem, under load): plain h_FF first, for
+#: most of the time (the best alone on IPC-2002: zenotravel p15/p16 and driverlog p12 need 6-8 s of 10);
+#: then h_FF with consumption repairs and the relaxed plan applied with its repetitions (YAHSP's lookahead),
+#: which solves the purely numeric tasks plain h_FF does not (ext-plant-watering, pathwaysmetric p04) in a
+#: few hundred expansions.
+#: The complete search of the budgeted phases (see the module docstring).
+PLAIN = Config("hff", False, 1.0)
+PORTFOLIO: tuple[Config, ...] = (
+    Config("hff", False, 0.55),
+    Config("hff", True, 1.0, lookahead=True),
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -193,7 +207,7 @@ class _Complete:
         start: State,
         deadline: Deadline,
         max_nodes: int | None,
-        configs: Sequence[Config] = (PORTFOLIO[0],),
+        configs: Sequence[Config] = (PLAIN,),
     ) -> SearchResult:
         """The ``configs`` in turn, each until its share of the time left; the first answer stands.
 
@@ -239,6 +253,8 @@ class _Complete:
                 max_nodes=max_nodes,
                 progress=self.progress,
                 dominance=self.dominance,
+                lookahead=config.lookahead,
+                repeat_lookahead=config.lookahead,
             ),
             deadline,
         )
@@ -289,6 +305,16 @@ def _budgeted(
         time.perf_counter() - t0,
         outcome.detail,
     )
+
+
+def _shortened(
+    found: SearchResult, start: State, target: PlanningGoal, tol: float, deadline: Deadline
+) -> SearchResult:
+    """A solved search's plan after action elimination, within :data:`ELIMINATE_SHARE` of the time left."""
+    if found.status is not SearchStatus.SOLVED or not found.operators:
+        return found
+    shorter = eliminate(found.operators, start, target, tol, deadline.share(ELIMINATE_SHARE))
+    return replace(found, operators=tuple(shorter))
 
 
 def _result(result: SearchResult, search: str) -> PlanResult:

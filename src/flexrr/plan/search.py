@@ -192,6 +192,7 @@ def _lookahead(
     plan: Sequence[Operator],
     costs: Sequence[float] | None,
     tol: float,
+    by_state: bool = False,
 ) -> tuple[list[Operator], State]:
     """Apply the relaxed plan as far as it goes (YAHSP's lookahead, Vidal 2004).
 
@@ -199,12 +200,14 @@ def _lookahead(
     (in some modality) is applied and struck off; when none is, an
     applicable operator that adds a missing precondition of the first
     blocked one is applied instead (the cheapest); the walk stops when
-    neither helps, or when it would revisit a set of atoms.
+    neither helps, or when it would revisit a set of atoms (``by_state``: a
+    state, for the numeric tasks whose atoms seldom change; ``plan`` then
+    lists an operator once per repetition the relaxed plan counts).
     """
     todo = list(plan)
     current = state
     steps: list[Operator] = []
-    seen = {state.atoms}
+    seen: set[object] = {state if by_state else state.atoms}
     limit = 2 * len(todo) + 4
     while todo and len(steps) < limit:
         chosen: Operator | None = None
@@ -218,9 +221,10 @@ def _lookahead(
             if chosen is None:
                 break
         nxt = successor(current, chosen)
-        if nxt.atoms in seen:
+        mark = nxt if by_state else nxt.atoms
+        if mark in seen:
             break
-        seen.add(nxt.atoms)
+        seen.add(mark)
         steps.append(chosen)
         current = nxt
     return steps, current
@@ -269,7 +273,10 @@ class SearchOptions:
     that keeps the search complete. With ``lookahead`` every expanded state
     also gets the state its first heuristic's relaxed plan leads to, applied
     as far as it goes (:func:`_lookahead`, YAHSP's idea), as one more
-    successor, evaluated at once and queued in every list.
+    successor, evaluated at once and queued in every list; with
+    ``repeat_lookahead`` each operator as often as the relaxed plan repeats
+    it, and the walk stops on a repeated state rather than a repeated set of
+    atoms.
     ``step_cost(before, after, steps)``, when given, replaces ``costs`` in g
     with what the steps really spent (costs then only order the successors).
     """
@@ -283,6 +290,7 @@ class SearchOptions:
     key_fluents: Sequence[int] | None = None
     dominance: Sequence[tuple[int, float]] = ()
     lookahead: bool = False
+    repeat_lookahead: bool = False
     step_cost: Callable[[State, State, int], float] | None = None
 
 
@@ -464,7 +472,12 @@ class _Search:
         self.expanded += 1
         self.successors(state, g, evaluations)
         if self.options.lookahead and evaluations[0].plan:
-            self.look_ahead(state, g, evaluations[0].plan)
+            plan = evaluations[0].plan
+            if self.options.repeat_lookahead:
+                plan = tuple(
+                    op for op, k in zip(plan, evaluations[0].repetitions, strict=True) for _ in range(k)
+                )
+            self.look_ahead(state, g, plan)
         self.note_progress(evaluations)
         return None
 
@@ -529,7 +542,9 @@ class _Search:
 
     def look_ahead(self, state: State, g: float, plan: Sequence[Operator]) -> None:
         """Queue the state the relaxed plan leads to (in every list), if it is new and alive."""
-        steps, far = _lookahead(self.relaxed, state, plan, self.options.costs, self.tol)
+        steps, far = _lookahead(
+            self.relaxed, state, plan, self.options.costs, self.tol, self.options.repeat_lookahead
+        )
         far_key = self.key_of(far)
         if len(steps) < 2 or far_key in self.closed or far_key in self.parents or self.doomed(far):
             return
