@@ -357,3 +357,63 @@ def test_a_condition_on_a_fluent_undefined_now_is_no_dead_end() -> None:
     assert result.status is PlanStatus.SOLVED
     assert str(result.plan[0].action.name) == "(build c1)"
     assert predict(task, result.plan).status is Status.VALID
+
+
+WATER = """
+(define (domain water)
+  (:functions (x) (carry) (poured) (loaded))
+  (:action right :parameters () :precondition (<= (x) 9) :effect (increase (x) 1))
+  (:action left :parameters () :precondition (>= (x) 1) :effect (decrease (x) 1))
+  (:action load :parameters () :precondition (and (= (x) 0) (<= (carry) 1))
+    :effect (and (increase (carry) 1) (increase (loaded) 1)))
+  (:action pour :parameters () :precondition (and (= (x) 8) (>= (carry) 1))
+    :effect (and (decrease (carry) 1) (increase (poured) 1))))
+"""
+
+
+def test_the_repeating_lookahead_walks_tasks_without_atoms() -> None:
+    from flexrr.plan.heuristic import NumericRelaxation
+    from flexrr.plan.search import SearchOptions, SearchStatus, best_first
+
+    task = _text_task(
+        WATER,
+        "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
+        " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
+    )
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    expanded = {}
+    for name, options in {
+        "none": SearchOptions(),
+        "by atoms": SearchOptions(lookahead=True),
+        "repeating": SearchOptions(lookahead=True, repeat_lookahead=True),
+    }.items():
+        result = best_first(
+            relaxed, task.init, goal, NumericRelaxation(relaxed, goal, consumption=True), options
+        )
+        assert result.status is SearchStatus.SOLVED
+        steps = tuple(planner.Step(op.action, op.modality) for op in result.operators)
+        assert predict(task, steps).status is Status.VALID
+        expanded[name] = result.expanded
+    # the atoms never change, so a walk that stops on repeated atoms stops at once
+    assert expanded["by atoms"] == expanded["none"]
+    assert expanded["repeating"] < expanded["none"]
+
+
+def test_the_portfolio_runs_its_configurations_in_turn() -> None:
+    task = _text_task(
+        WATER,
+        "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
+        " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
+    )
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    complete = planner._Complete(relaxed, goal, [], None)
+    from flexrr.deadline import Deadline
+
+    one = complete.search(task.init, Deadline.none(), 5, (planner.PLAIN,))
+    two = complete.search(task.init, Deadline.none(), 5, (planner.PLAIN, planner.PORTFOLIO[-1]))
+    assert one.status is two.status is planner.SearchStatus.TIMEOUT  # the node budget is shared
+    assert two.expanded <= 5
+    whole = complete.search(task.init, Deadline.none(), None, planner.PORTFOLIO)
+    assert whole.status is planner.SearchStatus.SOLVED
