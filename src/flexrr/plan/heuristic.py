@@ -292,21 +292,45 @@ class NumericRelaxation:
                     continue
                 if after is None:
                     after = x.apply_effects(values, op.modality.effects)
-                out.append((f, self._complex_repetitions(after, f, values, n)))
+                out.append((f, self._complex_repetitions(after, f, values, n, op)))
         return out
 
     def _complex_repetitions(
-        self, after: Sequence[float], form: int, values: Sequence[float], need: float
+        self, after: Sequence[float], form: int, values: Sequence[float], need: float, op: Operator
     ) -> int:
         """Applications of an operator (assignment or state-dependent effect) that leads from ``values`` to
-        ``after`` needed to satisfy ``form``."""
+        ``after`` needed to satisfy ``form``.
+
+        When it does not raise the form from here: unknown if it does once one
+        fluent its effects read moves by one in a direction some operator moves
+        it (more cars hired, the car moves more), else unhelpful (a boat
+        sailing the other way, at any speed).
+        """
         expr, _ = self.relaxed.forms[form]
         gain = expr.evaluate(after) - expr.evaluate(values)
         if math.isnan(gain):
             return UNKNOWN_REPETITIONS
         if gain <= 0:
-            return UNHELPFUL_REPETITIONS
+            return UNKNOWN_REPETITIONS if self._may_help(expr, op, values) else UNHELPFUL_REPETITIONS
         return max(1, math.ceil(need / gain - 1e-9))
+
+    def _may_help(self, expr: x.NumExpr, op: Operator, values: Sequence[float]) -> bool:
+        """Whether ``op`` raises ``expr`` after one of the fluents its effects read moves by one."""
+        relaxed = self.relaxed
+        effects = op.modality.effects
+        read: set[int] = set()
+        for e in effects:
+            read |= e.expr.fluents()
+        for f in sorted(read):
+            for step, possible in ((1.0, relaxed.can_increase[f]), (-1.0, relaxed.can_decrease[f])):
+                if not possible:
+                    continue
+                moved = list(values)
+                moved[f] += step
+                gain = expr.evaluate(x.apply_effects(moved, effects)) - expr.evaluate(moved)
+                if gain > 0:
+                    return True
+        return False
 
     def _relaxed_plan(
         self,
@@ -385,7 +409,7 @@ class NumericRelaxation:
             if shift >= 0:
                 continue
             shortfall = -(expr.evaluate(values) + shift) + (self.tol if strict else 0.0)
-            if shortfall <= 0:
+            if not shortfall > 0:  # nan: undefined now
                 continue
             producers = self.relaxed.achievers(form)
             if not producers:
