@@ -150,7 +150,7 @@ def _plan(
         complete = _Complete(relaxed, target, dominance, progress)
         if spend and any(len(action.modalities) > 1 for action in task.actions):
             return _budgeted(task, complete, start, wanted, spend, deadline, max_nodes)
-        found = complete.search(start, deadline, max_nodes, PORTFOLIO)
+        found = complete.search(start, deadline, max_nodes, portfolio(relaxed))
         return _result(_shortened(found, start, target, task.tolerance, deadline), search)
     weight, kind = (2.0, "hff") if search == "wastar" else (1.0, "hadd")
     result = best_first(
@@ -191,6 +191,23 @@ PORTFOLIO: tuple[Config, ...] = (
     Config("hff", False, 0.55),
     Config("hff", True, 1.0, lookahead=True),
 )
+
+
+#: The same two in the other order, for tasks whose operators delete no atom (counters, farmland,
+#: ext-plant-watering, sailing: the propositional part of the relaxation is exact, the numeric part is the
+#: problem): the lookahead solves farmland and fo-farmland p01 in 1-4 expansions, counters p04 as fast as
+#: plain h_FF, and ext-plant-watering, which plain h_FF does not.
+NUMERIC_PORTFOLIO: tuple[Config, ...] = (
+    Config("hff", True, 0.55, lookahead=True),
+    Config("hff", False, 1.0),
+)
+
+
+def portfolio(relaxed: RelaxedTask) -> tuple[Config, ...]:
+    """The default search's configurations for this task: :data:`NUMERIC_PORTFOLIO` or :data:`PORTFOLIO`."""
+    if all(not op.action.delete for op in relaxed.operators):
+        return NUMERIC_PORTFOLIO
+    return PORTFOLIO
 
 
 @dataclass(frozen=True, slots=True)
