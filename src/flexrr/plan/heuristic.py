@@ -10,6 +10,13 @@ true. Costs propagate as in h_add (Dijkstra over atoms, conditions and
 operators); the relaxed plan extracted from the best supporters gives h_FF
 and the *helpful* operators: those of the relaxed plan applicable now.
 
+An operator whose effect on the condition depends on the state (``increase
+x (* v 1.5)``) or assigns counts with its gain evaluated in the state: ``need
+/ gain`` applications when it raises the condition from here; when it does
+not, 20 if it would once one fluent it reads moved by one (a car hired), else
+1000 (sailing away from the goal at any speed). A condition on a fluent
+undefined now is achieved by an assignment to it, at 20.
+
 ``math.inf`` is returned only when no operator can ever raise a failing
 condition or add a missing atom, so a dead end reported here is a real one.
 """

@@ -5,6 +5,15 @@ with its modalities directly. Configurations: ``gbfs`` (lazy greedy
 best-first with helpful actions, the default), ``wastar`` (weighted A*,
 w = 2, eager), ``astar`` (w = 1 with h_add, not admissible).
 
+Without budgets (or with nothing to allocate: one modality per action)
+``gbfs`` is a portfolio (:data:`PORTFOLIO`, :data:`NUMERIC_PORTFOLIO`) of
+complete lazy searches run in turn within the one time budget, each for its
+share of the time left: plain h_FF, and h_FF with consumption repairs whose
+relaxed plan is applied with its repetitions as a lookahead successor. An
+exhausted one proves the goal unreachable. The plan found is then shortened
+by action elimination (:func:`flexrr.plan.improve.eliminate`) within a
+quarter of the time left.
+
 A goal with *budgets* (bounds no step can help, such as ``(< (time) 50)``
 or ``(> (power r1) 100)``, see :mod:`flexrr.plan.costs`) makes ``gbfs`` run
 in three phases within the one time budget: a short complete search (small
