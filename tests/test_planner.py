@@ -303,3 +303,117 @@ def test_skeleton_weights_move_toward_the_overspent_budget() -> None:
     # the factors stay within [1/2, 2] and compose with the weights already in use
     assert _reweighted([1.5, 1.0], [10.0, 0.0]) == pytest.approx([3.0, 0.5])
     assert _reweighted([1.0, 1.0], [0.0, 0.0]) == [1.0, 1.0]
+
+
+# ------------------------------------------------------------------ state-dependent effects, undefined fluents
+
+SAILING = """
+(define (domain boat)
+  (:functions (x) (v))
+  (:predicates (done))
+  (:action east :parameters () :precondition (and) :effect (increase (x) (* (v) 2)))
+  (:action west :parameters () :precondition (and) :effect (decrease (x) (* (v) 2)))
+  (:action faster :parameters () :precondition (<= (v) 2) :effect (increase (v) 1))
+  (:action slower :parameters () :precondition (>= (v) 1) :effect (decrease (v) 1))
+  (:action finish :parameters () :precondition (and (>= (x) 600) (<= (x) 606) (<= (v) 1)) :effect (done)))
+"""
+BUILD = """
+(define (domain build)
+  (:types cart)
+  (:predicates (potential ?c - cart) (built ?c - cart))
+  (:functions (load ?c - cart))
+  (:action build :parameters (?c - cart) :precondition (potential ?c)
+    :effect (and (built ?c) (not (potential ?c)) (assign (load ?c) 0)))
+  (:action fill :parameters (?c - cart) :precondition (and (built ?c) (<= (load ?c) 4))
+    :effect (increase (load ?c) 1)))
+"""
+
+
+def _text_task(domain_text: str, problem_text: str) -> Task:
+    domain = domain_from_text(domain_text, "domain.pddl")
+    return ground(domain, problem_from_text(problem_text, domain, "problem.pddl"))
+
+
+def test_effects_that_depend_on_fluents_are_planned_for() -> None:
+    # the heuristic must not count moving west (it lowers x here) as a way of raising x: it once did,
+    # and the search wandered
+    task = _text_task(
+        SAILING, "(define (problem p) (:domain boat) (:init (= (x) 0) (= (v) 1)) (:goal (done)))"
+    )
+    result = plan(task, timeout_s=10)
+    assert result.status is PlanStatus.SOLVED
+    assert predict(task, result.plan).status is Status.VALID
+    assert len(result.plan) <= 320
+
+
+def test_a_condition_on_a_fluent_undefined_now_is_no_dead_end() -> None:
+    # (load c1) is undefined until build assigns it: the relaxation must not call the goal unreachable
+    task = _text_task(
+        BUILD,
+        "(define (problem p) (:domain build) (:objects c1 - cart) (:init (potential c1))"
+        " (:goal (>= (load c1) 3)))",
+    )
+    result = plan(task, timeout_s=30)
+    assert result.status is PlanStatus.SOLVED
+    assert str(result.plan[0].action.name) == "(build c1)"
+    assert predict(task, result.plan).status is Status.VALID
+
+
+WATER = """
+(define (domain water)
+  (:functions (x) (carry) (poured) (loaded))
+  (:action right :parameters () :precondition (<= (x) 9) :effect (increase (x) 1))
+  (:action left :parameters () :precondition (>= (x) 1) :effect (decrease (x) 1))
+  (:action load :parameters () :precondition (and (= (x) 0) (<= (carry) 1))
+    :effect (and (increase (carry) 1) (increase (loaded) 1)))
+  (:action pour :parameters () :precondition (and (= (x) 8) (>= (carry) 1))
+    :effect (and (decrease (carry) 1) (increase (poured) 1))))
+"""
+
+
+def test_the_repeating_lookahead_walks_tasks_without_atoms() -> None:
+    from flexrr.plan.heuristic import NumericRelaxation
+    from flexrr.plan.search import SearchOptions, SearchStatus, best_first
+
+    task = _text_task(
+        WATER,
+        "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
+        " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
+    )
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    expanded = {}
+    for name, options in {
+        "none": SearchOptions(),
+        "by atoms": SearchOptions(lookahead=True),
+        "repeating": SearchOptions(lookahead=True, repeat_lookahead=True),
+    }.items():
+        result = best_first(
+            relaxed, task.init, goal, NumericRelaxation(relaxed, goal, consumption=True), options
+        )
+        assert result.status is SearchStatus.SOLVED
+        steps = tuple(planner.Step(op.action, op.modality) for op in result.operators)
+        assert predict(task, steps).status is Status.VALID
+        expanded[name] = result.expanded
+    # the atoms never change, so a walk that stops on repeated atoms stops at once
+    assert expanded["by atoms"] == expanded["none"]
+    assert expanded["repeating"] < expanded["none"]
+
+
+def test_the_portfolio_runs_its_configurations_in_turn() -> None:
+    task = _text_task(
+        WATER,
+        "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
+        " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
+    )
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    complete = planner._Complete(relaxed, goal, [], None)
+    from flexrr.deadline import Deadline
+
+    one = complete.search(task.init, Deadline.none(), 5, (planner.PLAIN,))
+    two = complete.search(task.init, Deadline.none(), 5, (planner.PLAIN, planner.PORTFOLIO[-1]))
+    assert one.status is two.status is planner.SearchStatus.TIMEOUT  # the node budget is shared
+    assert two.expanded <= 5
+    whole = complete.search(task.init, Deadline.none(), None, planner.PORTFOLIO)
+    assert whole.status is planner.SearchStatus.SOLVED
