@@ -10,6 +10,13 @@ true. Costs propagate as in h_add (Dijkstra over atoms, conditions and
 operators); the relaxed plan extracted from the best supporters gives h_FF
 and the *helpful* operators: those of the relaxed plan applicable now.
 
+An operator whose effect on the condition depends on the state (``increase
+x (* v 1.5)``) or assigns counts with its gain evaluated in the state: ``need
+/ gain`` applications when it raises the condition from here; when it does
+not, 20 if it would once one fluent it reads moved by one (a car hired), else
+1000 (sailing away from the goal at any speed). A condition on a fluent
+undefined now is achieved by an assignment to it, at 20.
+
 ``math.inf`` is returned only when no operator can ever raise a failing
 condition or add a missing atom, so a dead end reported here is a real one.
 """
@@ -30,6 +37,9 @@ from flexrr.task.task import Goal, State
 INF = math.inf
 # Cost of an achiever whose contribution cannot be predicted from this state (sound but uninformed).
 UNKNOWN_REPETITIONS = 20
+# Cost of a state-dependent achiever that does not raise the condition from this state (it may from
+# another, so the condition is not a dead end): far dearer than any achiever that does raise it.
+UNHELPFUL_REPETITIONS = 1000
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +53,7 @@ class Evaluation:
     h: float
     preferred: tuple[Operator, ...] = ()
     plan: tuple[Operator, ...] = ()
+    repetitions: tuple[int, ...] = ()  # of each operator of ``plan``
 
 
 class Heuristic(Protocol):
@@ -126,6 +137,25 @@ class NumericRelaxation:
             items.sort()
             self.thresholds[key] = ([tv for tv, _ in items], [f for _, f in items])
         self.goal_atoms = frozenset(goal.atoms)
+        # forms of an equality (both e ≥ 0 and -e ≥ 0 are forms): positions, which a relaxed plan moves both
+        # ways, rather than resources it consumes
+        self.two_sided = {
+            f
+            for f, (expr, strict) in enumerate(relaxed.forms)
+            if not strict and (x.scale(expr, -1.0), False) in relaxed.form_ids
+        }
+        self.members: dict[int, list[int]] = {}
+        for op in relaxed.operators:
+            self.members.setdefault(relaxed.group_of[op.index], []).append(op.index)
+        # per group of operators, the watched forms its constant increments raise (with the amount per
+        # application) and those its other effects may change: looked up when the group fires
+        self.raises: dict[int, list[tuple[int, float]]] = {}
+        self.changes: dict[int, list[int]] = {}
+        for f in watched:
+            for g, delta in relaxed.achievers(f):
+                self.raises.setdefault(g, []).append((f, delta))
+            for g, _ in relaxed.complex_achievers(f):
+                self.changes.setdefault(g, []).append(f)
 
     def failing(self, values: Sequence[float]) -> dict[int, float]:
         """The watched forms that fail in ``values``, with how much they must still rise."""
@@ -162,7 +192,6 @@ class NumericRelaxation:
         need = self.failing(values)
         form_cost: dict[int, float] = dict.fromkeys(need, INF)
         remaining = self._missing(state, need)
-        group_supports = self._group_supports(need)
         fired: set[int] = set()
         costs = self.costs
         heap = self._ready(remaining)  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
@@ -187,16 +216,10 @@ class NumericRelaxation:
                         heapq.heappush(heap, (cost, seq, 1, a))
                         seq += 1
                 g = group_of[ident]
-                supports = group_supports.get(g)
-                if supports is None or g in fired:
+                if g in fired:
                     continue
                 fired.add(g)  # the group's cheapest operator is the only one that matters
-                after: list[float] | None = None
-                for f, reps in supports:
-                    if reps < 0:
-                        if after is None:
-                            after = x.apply_effects(values, op.modality.effects)
-                        reps = self._complex_repetitions(after, f, values, need[f])
+                for f, reps in self._supports(g, op, values, need):
                     candidate = cost + (reps - 1) * costs[ident]
                     if candidate < form_cost[f]:
                         form_cost[f] = candidate
@@ -255,32 +278,66 @@ class NumericRelaxation:
                 remaining[o] += 1
         return remaining
 
-    def _group_supports(self, need: dict[int, float]) -> dict[int, list[tuple[int, int]]]:
-        """Which failing forms each group of operators can raise, and how many applications it takes.
-
-        -1: an assignment or a state-dependent effect, counted when the group fires.
-        """
-        relaxed = self.relaxed
-        group_supports: dict[int, list[tuple[int, int]]] = {}
-        for f, n in need.items():
-            if n == INF:
-                continue
-            for g, delta in relaxed.achievers(f):
-                group_supports.setdefault(g, []).append((f, max(1, math.ceil(n / delta - 1e-9))))
-            for g, _ in relaxed.complex_achievers(f):
-                group_supports.setdefault(g, []).append((f, -1))
-        return group_supports
+    def _supports(
+        self, group: int, op: Operator, values: Sequence[float], need: dict[int, float]
+    ) -> list[tuple[int, int]]:
+        """The failing forms that ``group`` (fired by ``op``) raises, with how many applications it takes."""
+        out: list[tuple[int, int]] = []
+        for f, delta in self.raises.get(group, ()):
+            n = need.get(f)
+            if n is not None and n != INF:
+                out.append((f, max(1, math.ceil(n / delta - 1e-9))))
+        changes = self.changes.get(group)
+        if changes:
+            after: list[float] | None = None
+            for f in changes:
+                n = need.get(f)
+                if n is None:
+                    continue
+                if n == INF:  # undefined now: an assignment may define it, at an unknown price
+                    out.append((f, UNKNOWN_REPETITIONS))
+                    continue
+                if after is None:
+                    after = x.apply_effects(values, op.modality.effects)
+                out.append((f, self._complex_repetitions(after, f, values, n, op)))
+        return out
 
     def _complex_repetitions(
-        self, after: Sequence[float], form: int, values: Sequence[float], need: float
+        self, after: Sequence[float], form: int, values: Sequence[float], need: float, op: Operator
     ) -> int:
         """Applications of an operator (assignment or state-dependent effect) that leads from ``values`` to
-        ``after`` needed to satisfy ``form``."""
+        ``after`` needed to satisfy ``form``.
+
+        When it does not raise the form from here: unknown if it does once one
+        fluent its effects read moves by one in a direction some operator moves
+        it (more cars hired, the car moves more), else unhelpful (a boat
+        sailing the other way, at any speed).
+        """
         expr, _ = self.relaxed.forms[form]
         gain = expr.evaluate(after) - expr.evaluate(values)
-        if math.isnan(gain) or gain <= 0:
+        if math.isnan(gain):
             return UNKNOWN_REPETITIONS
+        if gain <= 0:
+            return UNKNOWN_REPETITIONS if self._may_help(expr, op, values) else UNHELPFUL_REPETITIONS
         return max(1, math.ceil(need / gain - 1e-9))
+
+    def _may_help(self, expr: x.NumExpr, op: Operator, values: Sequence[float]) -> bool:
+        """Whether ``op`` raises ``expr`` after one of the fluents its effects read moves by one."""
+        relaxed = self.relaxed
+        effects = op.modality.effects
+        read: set[int] = set()
+        for e in effects:
+            read |= e.expr.fluents()
+        for f in sorted(read):
+            for step, possible in ((1.0, relaxed.can_increase[f]), (-1.0, relaxed.can_decrease[f])):
+                if not possible:
+                    continue
+                moved = list(values)
+                moved[f] += step
+                gain = expr.evaluate(x.apply_effects(moved, effects)) - expr.evaluate(moved)
+                if gain > 0:
+                    return True
+        return False
 
     def _relaxed_plan(
         self,
@@ -322,21 +379,24 @@ class NumericRelaxation:
         costs = self.costs
         preferred = tuple(ops[o] for o in sorted(chosen) if op_cost[o] == costs[o])
         h = h_add if self.kind == "hadd" else float(sum(costs[o] * reps for o, reps in chosen.items()))
-        if self.consumption and self.kind == "hff":
-            h += self._consumption_repairs(chosen, values)
-        relaxed_plan = (
-            tuple(ops[o] for o in sorted(chosen, key=lambda o: (op_cost[o], o))) if self.kind == "hff" else ()
-        )
-        return Evaluation(h, preferred, relaxed_plan)
+        if self.consumption:
+            h += self._consumption_repairs(chosen, values, op_cost)
+        order = sorted(chosen, key=lambda o: (op_cost[o], o)) if self.kind == "hff" else []
+        return Evaluation(h, preferred, tuple(ops[o] for o in order), tuple(chosen[o] for o in order))
 
-    def _consumption_repairs(self, chosen: dict[int, int], values: Sequence[float]) -> float:
+    def _consumption_repairs(
+        self, chosen: dict[int, int], values: Sequence[float], op_cost: Sequence[float]
+    ) -> float:
         """Applications of producers needed to cover what the relaxed plan consumes.
 
         The interval relaxation lets a condition that holds now hold for ever,
         so a relaxed plan may drive a rover on empty. Summing the constant
         increments of the relaxed plan's operators and re-checking their
         conditions on the resulting values tells how short it falls; each
-        shortfall is covered by the best producer's repetitions.
+        shortfall is covered by the best producer's repetitions, plus, when
+        no operator of the producer's group is in the relaxed plan, what its
+        preconditions cost (h_add; nothing when the propagation stopped
+        before reaching it).
         """
         ops = self.relaxed.operators
         delta: dict[int, float] = {}
@@ -350,20 +410,29 @@ class NumericRelaxation:
         extra: dict[int, int] = {}
         for form in forms:
             expr, strict = self.relaxed.forms[form]
-            if not isinstance(expr, x.Linear):
+            if not isinstance(expr, x.Linear) or form in self.two_sided:
                 continue
             shift = sum(w * delta.get(f, 0.0) for f, w in expr.terms)
             if shift >= 0:
                 continue
             shortfall = -(expr.evaluate(values) + shift) + (self.tol if strict else 0.0)
-            if shortfall <= 0:
+            if not shortfall > 0:  # nan: undefined now
                 continue
             producers = self.relaxed.achievers(form)
             if not producers:
                 continue
             group, gain = max(producers, key=lambda p: p[1])
             extra[group] = max(extra.get(group, 0), math.ceil(shortfall / gain - 1e-9))
-        return float(sum(extra.values()))
+        reach = 0.0
+        in_plan = {self.relaxed.group_of[o] for o in chosen}
+        for group in extra:
+            if group in in_plan:
+                continue
+            members = self.members[group]
+            best = min(op_cost[o] - self.costs[o] for o in members)
+            if best != INF:
+                reach += best
+        return float(sum(extra.values())) + reach
 
 
 class GoalCount:

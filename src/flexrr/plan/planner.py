@@ -5,6 +5,15 @@ with its modalities directly. Configurations: ``gbfs`` (lazy greedy
 best-first with helpful actions, the default), ``wastar`` (weighted A*,
 w = 2, eager), ``astar`` (w = 1 with h_add, not admissible).
 
+Without budgets (or with nothing to allocate: one modality per action)
+``gbfs`` is a portfolio (:data:`PORTFOLIO`, :data:`NUMERIC_PORTFOLIO`) of
+complete lazy searches run in turn within the one time budget, each for its
+share of the time left: plain h_FF, and h_FF with consumption repairs whose
+relaxed plan is applied with its repetitions as a lookahead successor. An
+exhausted one proves the goal unreachable. The plan found is then shortened
+by action elimination (:func:`flexrr.plan.improve.eliminate`) within a
+quarter of the time left.
+
 A goal with *budgets* (bounds no step can help, such as ``(< (time) 50)``
 or ``(> (power r1) 100)``, see :mod:`flexrr.plan.costs`) makes ``gbfs`` run
 in three phases within the one time budget: a short complete search (small
@@ -28,7 +37,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
 
@@ -36,6 +45,7 @@ from flexrr.deadline import Deadline, OutOfTime, deadline_of
 from flexrr.plan.allocate import Budgeted, plan_then_allocate
 from flexrr.plan.costs import Budgets, budgets
 from flexrr.plan.heuristic import NumericRelaxation, PlanningGoal, planning_goal
+from flexrr.plan.improve import eliminate
 from flexrr.plan.relaxed import RelaxedTask
 from flexrr.plan.search import (
     SearchOptions,
@@ -83,6 +93,8 @@ PROBE_SHARE = 0.1
 PROBE_S = 1.0
 #: ... and plan-then-allocate until this share of the time budget has passed.
 ALLOCATE_SHARE = 0.75
+#: Action elimination after the portfolio's search may use this share of the time left.
+ELIMINATE_SHARE = 0.25
 _RELAXED: dict[int, RelaxedTask] = {}
 #: A clause round that plans on from the last round's final state gets this share of the time left.
 CONTINUE_SHARE = 1 / 3
@@ -217,9 +229,12 @@ def _plan(
         dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target), deadline)
         deadline.check()
         complete = _Complete(relaxed, target, dominance, progress)
-        if spend and not any(a.conditional for a in task.actions):  # ReCon cannot allocate with them
+        # nothing to allocate with one modality per action; ReCon cannot allocate with conditional effects
+        multimodal = any(len(a.modalities) > 1 for a in task.actions)
+        if spend and multimodal and not any(a.conditional for a in task.actions):
             return _budgeted(task, complete, start, wanted, spend, deadline, max_nodes)
-        return _result(complete.search(start, deadline, max_nodes), search)
+        found = complete.search(start, deadline, max_nodes, portfolio(relaxed))
+        return _result(_shortened(found, start, target, task.tolerance, deadline), search)
     weight, kind = (2.0, "hff") if search == "wastar" else (1.0, "hadd")
     result = best_first(
         relaxed,
@@ -235,6 +250,50 @@ def _plan(
 
 
 @dataclass(frozen=True, slots=True)
+class Config:
+    """One complete search of the portfolio: lazy GBFS with helpful actions on this heuristic.
+
+    ``share``: the part of the time left it may use (the last one uses all of it).
+    """
+
+    heuristic: str
+    consumption: bool
+    share: float
+    lookahead: bool = False  # the relaxed plan applied as far as it goes, repetitions included
+
+
+#: The default search's portfolio (without budgets, or without modalities to allocate), measured on
+#: IPC-2023 numeric p01-p04 and IPC-2002 p11-p20 (10-20 s a problem, under load): plain h_FF first, for
+#: most of the time (the best alone on IPC-2002: zenotravel p15/p16 and driverlog p12 need 6-8 s of 10);
+#: then h_FF with consumption repairs and the relaxed plan applied with its repetitions (YAHSP's lookahead),
+#: which solves the purely numeric tasks plain h_FF does not (ext-plant-watering, pathwaysmetric p04) in a
+#: few hundred expansions.
+#: The complete search of the budgeted phases (see the module docstring).
+PLAIN = Config("hff", False, 1.0)
+PORTFOLIO: tuple[Config, ...] = (
+    Config("hff", False, 0.55),
+    Config("hff", True, 1.0, lookahead=True),
+)
+
+
+#: The same two in the other order, for tasks whose operators delete no atom (counters, farmland,
+#: ext-plant-watering, sailing: the propositional part of the relaxation is exact, the numeric part is the
+#: problem): the lookahead solves farmland and fo-farmland p01 in 1-4 expansions, counters p04 as fast as
+#: plain h_FF, and ext-plant-watering, which plain h_FF does not.
+NUMERIC_PORTFOLIO: tuple[Config, ...] = (
+    Config("hff", True, 0.55, lookahead=True),
+    Config("hff", False, 1.0),
+)
+
+
+def portfolio(relaxed: RelaxedTask) -> tuple[Config, ...]:
+    """The default search's configurations for this task: :data:`NUMERIC_PORTFOLIO` or :data:`PORTFOLIO`."""
+    if all(not op.action.delete for op in relaxed.operators):
+        return NUMERIC_PORTFOLIO
+    return PORTFOLIO
+
+
+@dataclass(frozen=True, slots=True)
 class _Complete:
     """The complete greedy search: lazy GBFS on h_FF with helpful actions, and sound numeric dominance."""
 
@@ -243,16 +302,50 @@ class _Complete:
     dominance: list[tuple[int, float]]
     progress: Callable[[int, float], None] | None
 
-    def search(self, start: State, deadline: Deadline, max_nodes: int | None) -> SearchResult:
-        # measured on IPC-2002 rovers/zenotravel: the consumption-aware variant alone or in alternation
-        # solves fewer problems within 60 s than plain h_FF, so it is not the default
+    def search(
+        self,
+        start: State,
+        deadline: Deadline,
+        max_nodes: int | None,
+        configs: Sequence[Config] = (PLAIN,),
+    ) -> SearchResult:
+        """The ``configs`` in turn, each until its share of the time left; the first answer stands.
+
+        Each is complete, so an exhausted one proves the goal unreachable;
+        the last runs until the deadline.
+        """
+        expanded = generated = evaluated = 0
+        t0 = time.perf_counter()
+        result = SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
+        for k, config in enumerate(configs):
+            if deadline.expired():
+                break
+            last = k == len(configs) - 1
+            part = deadline if last else deadline.share(config.share)
+            result = self._one(start, part, nodes_left(max_nodes, expanded), config)
+            expanded += result.expanded
+            generated += result.generated
+            evaluated += result.evaluated
+            if result.status is not SearchStatus.TIMEOUT:
+                break
+        return SearchResult(
+            result.status,
+            result.operators,
+            expanded,
+            generated,
+            evaluated,
+            time.perf_counter() - t0,
+            result.h_init,
+        )
+
+    def _one(self, start: State, deadline: Deadline, max_nodes: int | None, config: Config) -> SearchResult:
         if deadline.expired():
             return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
         return best_first(
             self.relaxed,
             start,
             self.target,
-            [NumericRelaxation(self.relaxed, self.target, "hff", consumption=False)],
+            [NumericRelaxation(self.relaxed, self.target, config.heuristic, consumption=config.consumption)],
             SearchOptions(
                 key=greedy,
                 lazy=True,
@@ -260,6 +353,8 @@ class _Complete:
                 max_nodes=max_nodes,
                 progress=self.progress,
                 dominance=self.dominance,
+                lookahead=config.lookahead,
+                repeat_lookahead=config.lookahead,
             ),
             deadline,
         )
@@ -310,6 +405,16 @@ def _budgeted(
         time.perf_counter() - t0,
         outcome.detail,
     )
+
+
+def _shortened(
+    found: SearchResult, start: State, target: PlanningGoal, tol: float, deadline: Deadline
+) -> SearchResult:
+    """A solved search's plan after action elimination, within :data:`ELIMINATE_SHARE` of the time left."""
+    if found.status is not SearchStatus.SOLVED or not found.operators:
+        return found
+    shorter = eliminate(found.operators, start, target, tol, deadline.share(ELIMINATE_SHARE))
+    return replace(found, operators=tuple(shorter))
 
 
 def _result(result: SearchResult, search: str) -> PlanResult:
