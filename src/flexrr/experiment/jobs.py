@@ -416,6 +416,9 @@ JOB_FUNCTIONS: dict[str, JobFunction] = {
     "acts": lambda job: _acts_job(job),
     "planner": lambda job: _planner_job(job),
     "recon-scaling": lambda job: _scaling_bench_job(job),
+    "kernel-bench": lambda job: _kernel_bench_job(
+        job
+    ),  # bench/kernel_replanning.py: kernel, kernel+, scratch
     "reserve": competence_job,  # bench/reserve.py: FLEX-RR at several reserve sizes
 }
 
@@ -424,6 +427,12 @@ def _scaling_bench_job(job: Job) -> dict[str, Any]:
     from flexrr.experiment.scaling_bench import scaling_bench_job
 
     return scaling_bench_job(job)
+
+
+def _kernel_bench_job(job: Job) -> dict[str, Any]:
+    from flexrr.experiment.kernel_bench import kernel_bench_job
+
+    return kernel_bench_job(job)
 
 
 def _planner_job(job: Job) -> dict[str, Any]:

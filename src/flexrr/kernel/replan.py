@@ -30,11 +30,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
+from flexrr.deadline import Deadline
 from flexrr.kernel.kernel import Kernel, KernelSet
 from flexrr.kernel.monitor import classify
+from flexrr.kernel.race import race
+from flexrr.kernel.reach import relaxed_reachable
 from flexrr.kernel.regress import compute_kernels, prepend
 from flexrr.kernel.shortcut import shortcut
 from flexrr.kernel.substitute import variable
@@ -141,7 +144,12 @@ class ReplanOptions:
     ``scratch_timeout_s`` bounds the fallback, replanning from scratch
     (0: no fallback). ``lookahead`` and ``shortcut_window`` (0: off, the
     thesis) are the extensions described in the module's docstring;
-    ``search`` is the built-in planner's search.
+    ``search`` is the built-in planner's search. ``race_share`` > 0 (with a
+    scratch budget) races the kernel attempts against replanning from
+    scratch, the kernels held to that share of scratch's CPU time after a
+    head start of ``head_start_s`` CPU seconds (:mod:`flexrr.kernel.race`);
+    ``timeout_s`` is then in the kernels' own CPU seconds. 0: the kernels
+    first, then scratch (the thesis).
     """
 
     timeout_s: float = 10.0
@@ -149,6 +157,8 @@ class ReplanOptions:
     lookahead: int = 0
     shortcut_window: int = 0
     search: str = "gbfs"
+    race_share: float = 0.0
+    head_start_s: float = 0.5
 
 
 #: The thesis' setting: 10 s for a patch to Kⁱ, 60 s from scratch, no lookahead, no shortcut.
@@ -189,9 +199,14 @@ def kernel_replan(
         )
     attempts: list[Attempt] = []
     repair = _Repair(task, plan, step, state, ks, options, clock)
-    patched = repair.patch(repair.candidates(attempts), attempts)
-    if patched is not None:
-        return patched
+    candidates = repair.candidates(attempts)
+    racing = options.race_share > 0 and options.scratch_timeout_s > 0
+    if candidates and racing:
+        return _raced(repair, candidates, attempts)
+    if candidates:
+        patched = repair.patch(candidates, attempts, Deadline.after(options.timeout_s - clock.wall()))
+        if patched is not None:
+            return patched
     if options.scratch_timeout_s <= 0:
         return ReplanResult(
             RepairStatus.FAILED,
@@ -205,19 +220,49 @@ def kernel_replan(
             "no patch found and no budget for replanning from scratch",
         )
     fallback = replan_from_scratch(task, state, timeout_s=options.scratch_timeout_s, search=options.search)
+    return _after_kernels(repair, attempts, fallback, bool(candidates))
+
+
+def _after_kernels(
+    repair: _Repair, attempts: list[Attempt], fallback: ReplanResult, tried: bool
+) -> ReplanResult:
+    """The result of replanning from scratch after the kernel attempts (``tried``: some kernel was searched)."""
+    why = "no patch found" if tried else "no kernel reachable (relaxed)"
     return ReplanResult(
         fallback.status,
         fallback.plan,
         (),
         None,
         (*attempts, *fallback.attempts),
-        clock.cpu(),
-        clock.wall(),
+        repair.clock.cpu(),
+        repair.clock.wall(),
         fallback.kernels,
-        fallback.detail
-        if fallback.status is RepairStatus.FAILED
-        else "no patch found: replanned from scratch",
+        fallback.detail if fallback.status is RepairStatus.FAILED else f"{why}: replanned from scratch",
     )
+
+
+def _raced(
+    repair: _Repair, candidates: list[tuple[float, int, Goal]], attempts: list[Attempt]
+) -> ReplanResult:
+    """The kernel attempts raced against replanning from scratch (:mod:`flexrr.kernel.race`)."""
+    options = repair.options
+    mine: list[Attempt] = []
+    outcome = race(
+        lambda deadline: repair.patch(candidates, mine, deadline),
+        lambda deadline: replan_from_scratch(
+            repair.task, repair.state, timeout_s=deadline, search=options.search
+        ),
+        (options.timeout_s, options.scratch_timeout_s),
+        options.race_share,
+        options.head_start_s,
+    )
+    if outcome.kernel is not None:
+        return replace(
+            outcome.kernel, attempts=(*attempts, *outcome.kernel.attempts), cpu_s=repair.clock.cpu()
+        )
+    assert outcome.scratch is not None
+    lost = [a if a.status != PlanStatus.TIMEOUT.value else replace(a, status="lost-race") for a in mine]
+    return _after_kernels(repair, [*attempts, *lost], outcome.scratch, True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -235,40 +280,43 @@ class _Repair:
     def candidates(self, attempts: list[Attempt]) -> list[tuple[float, int, Goal]]:
         """Kernels K^step … K^(step+lookahead) with their estimates, most promising first.
 
-        Never the goal itself (that is the fallback). Each is first checked by
-        the relaxation alone: a dead end (h = ∞) is not searched, which costs
-        less than the planner's own set-up, and is what a fallback costs
-        before scratch.
+        Never the goal itself (that is the fallback). All are first checked by
+        one relaxed exploration (:func:`~flexrr.kernel.reach.relaxed_reachable`):
+        a dead end is never searched nor estimated, and when every kernel is
+        one the repair goes to scratch after that exploration alone.
         """
         n = len(self.plan)
         clock = self.clock
         last = min(n - 1, self.step + self.options.lookahead)
-        candidates: list[tuple[float, int, Goal]] = []
+        goals: list[tuple[int, Goal]] = []
         for j in range(self.step, last + 1):
             kernel = self.kernels.kernels[j]
             if kernel.impossible is not None:
                 attempts.append(Attempt(j, math.inf, "impossible", 0, 0.0, 0.0))
                 continue
-            goal = kernel_goal(self.task, kernel, self.state)
-            t_cpu, t_wall = clock.cpu(), clock.wall()
-            h = _estimate(self.task, goal, self.state)
-            if h == math.inf:
-                attempts.append(Attempt(j, h, "dead-end", 0, clock.cpu() - t_cpu, clock.wall() - t_wall))
+            goals.append((j, kernel_goal(self.task, kernel, self.state)))
+        t_cpu, t_wall = clock.cpu(), clock.wall()
+        reachable = relaxed_reachable(self.task, self.state, [g for _, g in goals])
+        cost = (clock.cpu() - t_cpu, clock.wall() - t_wall)  # of the one exploration, on the first dead end
+        candidates: list[tuple[float, int, Goal]] = []
+        for (j, goal), ok in zip(goals, reachable, strict=True):
+            if not ok:
+                attempts.append(Attempt(j, math.inf, "dead-end", 0, *cost))
+                cost = (0.0, 0.0)
                 continue
-            candidates.append((h + (n - j), j, goal))
+            candidates.append((_estimate(self.task, goal, self.state) + (n - j), j, goal))
         candidates.sort(key=lambda c: (c[0], c[1]))
         return candidates
 
     def patch(
-        self, candidates: list[tuple[float, int, Goal]], attempts: list[Attempt]
+        self, candidates: list[tuple[float, int, Goal]], attempts: list[Attempt], deadline: Deadline
     ) -> ReplanResult | None:
-        """The first patch found within the budget that passes the predictor's check (None: none)."""
+        """The first patch found by ``deadline`` that passes the predictor's check (None: none)."""
         task, plan, state, clock = self.task, self.plan, self.state, self.clock
         for k, (estimate, j, goal) in enumerate(candidates):
-            remaining = self.options.timeout_s - clock.wall()
-            if remaining <= 0:
+            if deadline.left() <= 0:
                 break
-            budget = remaining if k == len(candidates) - 1 else remaining / 2
+            budget = deadline if k == len(candidates) - 1 else deadline.share(0.5)
             t_cpu, t_wall = clock.cpu(), clock.wall()
             result = planner.plan(task, state, goal, search=self.options.search, timeout_s=budget)
             if result.status is not PlanStatus.SOLVED:
@@ -330,7 +378,7 @@ def _shortened(
 
 
 def replan_from_scratch(
-    task: Task, state: State, *, timeout_s: float = 60.0, search: str = "gbfs"
+    task: Task, state: State, *, timeout_s: float | Deadline = 60.0, search: str = "gbfs"
 ) -> ReplanResult:
     """Plan from ``state`` to the task's goal, checked by the predictor: the baseline of §8.5."""
     clock = _Clock()

@@ -45,6 +45,23 @@ class Evaluation:
     plan: tuple[Operator, ...] = ()
 
 
+@dataclass(frozen=True, slots=True)
+class Exploration:
+    """What one relaxed exploration reached: costs of atoms, of the forms that failed, of operators."""
+
+    atom_cost: list[float]
+    form_cost: dict[int, float]  # the watched forms failing in the state (those not here hold)
+    atom_by: dict[int, int]
+    form_by: dict[int, tuple[int, int]]
+    op_cost: list[float]
+
+    def reached(self, goal: PlanningGoal) -> bool:
+        """Whether every atom and form of ``goal`` was reached (its negative atoms are relaxed away)."""
+        return all(self.atom_cost[a] < INF for a in goal.atoms) and all(
+            self.form_cost.get(f, 0.0) < INF for f in goal.forms
+        )
+
+
 class Heuristic(Protocol):
     """``(state) -> Evaluation``: every heuristic also names its preferred operators."""
 
@@ -152,6 +169,21 @@ class NumericRelaxation:
         return need
 
     def __call__(self, state: State) -> Evaluation:
+        run = self.explore(state)
+        h_add = self._h_add(run.atom_cost, run.form_cost)
+        if h_add == INF:
+            return Evaluation(INF)
+        return self._relaxed_plan(
+            h_add, run.atom_cost, run.form_cost, run.atom_by, run.form_by, run.op_cost, state.values
+        )
+
+    def explore(self, state: State) -> Exploration:
+        """The relaxed exploration from ``state``, until the goal's atoms and forms are reached or none is left.
+
+        What it reaches does not depend on the goal (only where it stops does): with
+        the union of several goals as ``goal``, :meth:`Exploration.reached` tells for
+        each of them, in one exploration, whether it is relaxed-reachable.
+        """
         relaxed = self.relaxed
         ops = relaxed.operators
         group_of = relaxed.group_of
@@ -224,10 +256,7 @@ class NumericRelaxation:
                     if remaining[o] == 0:
                         heapq.heappush(heap, (costs[o] + cost_sum[o], seq, 0, o))
                         seq += 1
-        h_add = self._h_add(atom_cost, form_cost)
-        if h_add == INF:
-            return Evaluation(INF)
-        return self._relaxed_plan(h_add, atom_cost, form_cost, atom_by, form_by, op_cost, values)
+        return Exploration(atom_cost, form_cost, atom_by, form_by, op_cost)
 
     def _ready(self, remaining: Sequence[int]) -> list[tuple[float, int, int, int]]:
         """The heap of the operators applicable at once, by cost (their index is their sequence number)."""
