@@ -36,7 +36,9 @@ CAMPAIGN = "kernel-bench"
 CONFIGS = ("kernel", "kernel+", "scratch")
 THESIS = ReplanOptions(timeout_s=30.0, scratch_timeout_s=170.0)
 PLUS = replace(THESIS, lookahead=5, shortcut_window=8, race_share=0.1, head_start_s=0.5)
-PLAN_BUDGET_S = 300.0
+PLAN_BUDGET_S = (
+    900.0  # wall seconds for the original plan (not timed; cached); hard p20 needs minutes under load
+)
 OVERHEAD = 0.10  # the price bound: kernel+ CPU <= scratch CPU × (1 + OVERHEAD)
 
 
@@ -162,7 +164,9 @@ def report(cases: list[Case], out: IO[str]) -> list[str]:
         ratios = [c.cpu("kernel+") / c.cpu("scratch") for c in mine if c.cpu("scratch") > 0]
         print(
             f"{variant}: {len(mine)} repairs; kernel+ median CPU {statistics.median(c.cpu('kernel+') for c in mine):.3f} s,"
-            f" scratch {statistics.median(c.cpu('scratch') for c in mine):.3f} s, worst ratio {max(ratios):.3f}",
+            f" scratch {statistics.median(c.cpu('scratch') for c in mine):.3f} s, worst ratio {max(ratios):.3f};"
+            f" patched: kernel {sum(c.status('kernel') == 'patched' for c in mine)},"
+            f" kernel+ {sum(c.status('kernel+') == 'patched' for c in mine)}; mean plan length {_lengths(mine)}",
             file=out,
         )
         for label, bad, total in (
@@ -175,3 +179,12 @@ def report(cases: list[Case], out: IO[str]) -> list[str]:
                 f" ({len(total) - len(bad)}/{len(total)}{'; not: ' + names if bad else ''})"
             )
     return verdicts
+
+
+def _lengths(cases: list[Case]) -> str:
+    """Mean length of the plan run from the observed state, per configuration, over the cases all solved."""
+    solved = [c for c in cases if all(c.rows.get(k, {}).get("final_length") for k in CONFIGS)]
+    if not solved:
+        return "-"
+    means = [statistics.mean(int(c.rows[k]["final_length"]) for c in solved) for k in CONFIGS]
+    return " / ".join(f"{m:.2f}" for m in means) + f" (kernel / kernel+ / scratch, {len(solved)} cases)"

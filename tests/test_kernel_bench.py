@@ -1,0 +1,66 @@
+"""The §8.5 bench campaign (experiment/kernel_bench.py): its jobs, and verdicts that can fail."""
+
+from __future__ import annotations
+
+import io
+from typing import Any
+
+from flexrr.experiment import kernel_bench as kb
+from flexrr.experiment.jobs import JOB_FUNCTIONS
+
+
+def _row(problem: int, config: str, outcome: str, cpu: float, variant: str = "hard") -> dict[str, Any]:
+    return {
+        "variant": variant,
+        "size": problem,
+        "noise_level": 0.1,
+        "config": config,
+        "outcome": outcome,
+        "cpu_s": cpu,
+    }
+
+
+def _verdicts(rows: list[dict[str, Any]]) -> list[str]:
+    out = io.StringIO()
+    verdicts = kb.report(kb.cases_of(rows), out)
+    assert "k+/scratch" in out.getvalue()
+    return verdicts
+
+
+def test_jobs_are_every_case_in_three_configurations_problem_by_problem() -> None:
+    jobs = kb.kernel_bench_jobs(kb.Choice(("hard",), (18, 19), (0.1, 0.5)))
+    assert [j.config for j in jobs[:3]] == list(kb.CONFIGS) and len(jobs) == 2 * 2 * 3
+    assert [j.size for j in jobs] == [18] * 6 + [19] * 6
+    assert len({j.key for j in jobs}) == len(jobs) and "kernel-bench" in JOB_FUNCTIONS
+    assert kb.PLUS.race_share > 0 and kb.PLUS.lookahead > 0 and kb.THESIS.race_share == 0
+
+
+def test_verdicts_pass_when_kernel_plus_is_cheap() -> None:
+    rows = [
+        _row(18, "kernel", "patched", 4.0),
+        _row(18, "kernel+", "patched", 0.2),
+        _row(18, "scratch", "replanned", 5.0),
+    ]
+    rows += [
+        _row(20, "kernel", "replanned", 5.1),
+        _row(20, "kernel+", "replanned", 5.4),
+        _row(20, "scratch", "replanned", 5.0),
+    ]
+    assert [v.split()[0] for v in _verdicts(rows)] == ["PASS", "PASS"]
+
+
+def test_verdicts_fail_over_the_price_or_slower_with_a_reachable_kernel() -> None:
+    dear = [
+        _row(20, "kernel", "replanned", 5.1),
+        _row(20, "kernel+", "replanned", 5.6),
+        _row(20, "scratch", "replanned", 5.0),
+    ]
+    verdicts = _verdicts(dear)
+    assert verdicts[0].startswith("FAIL") and "p20@0.1" in verdicts[0] and verdicts[1].startswith("PASS")
+    slow = [
+        _row(18, "kernel", "patched", 4.0),
+        _row(18, "kernel+", "replanned", 5.2),
+        _row(18, "scratch", "replanned", 5.0),
+    ]
+    verdicts = _verdicts(slow)
+    assert verdicts[0].startswith("PASS") and verdicts[1].startswith("FAIL")
