@@ -20,6 +20,14 @@ the steps of a detour of the old plan, or of a patch, that the state does
 not need are dropped. ``shortcut_window=0`` keeps the patch and the old
 suffix as they are.
 
+A bounded price (beyond the thesis): the kernels tried are first checked by
+one relaxed exploration from Sⁱ (:mod:`flexrr.kernel.reach`), and the dead
+ends among them are never searched; when all are, the repair replans from
+scratch at once. With ``race_share`` the kernel attempts that remain are
+raced against replanning from scratch (:mod:`flexrr.kernel.race`), so that
+a repair costs at most scratch's CPU time plus the kernels' share of it
+(after a short head start in which a near kernel is found alone).
+
 Every plan returned has been re-checked with the predictor from Sⁱ; a patch
 that fails the check (it cannot, up to rounding, but the check is what
 counts) is rejected and the next candidate is tried, and a shortened plan
