@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import math
 import random
-import sys
 from collections.abc import Callable
 from functools import cache
 from pathlib import Path
@@ -898,21 +897,12 @@ def test_perturbations_reach_all_three_statuses() -> None:
 # ---------------------------------------------------------------- the hard ZenoTravel of §8.5 (bench data)
 
 
-def test_hard_zenotravel_refuels_only_at_stations(monkeypatch: pytest.MonkeyPatch) -> None:
-    import importlib.util
-
-    from conftest import ROOT
+def test_hard_zenotravel_refuels_only_at_stations() -> None:
     from flexrr import benchmarks as shipped
+    from flexrr.experiment.jobs import kernel_task
 
-    spec = importlib.util.spec_from_file_location(
-        "kernel_replanning", ROOT / "bench" / "kernel_replanning.py"
-    )
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    monkeypatch.setitem(sys.modules, "kernel_replanning", bench)  # dataclasses look their module up
-    spec.loader.exec_module(bench)
-    normal = bench.load_case(shipped.root(), "normal", 3)
-    hard = bench.load_case(shipped.root(), "hard", 3)
+    normal, _ = kernel_task("normal", 3, shipped.root())
+    hard, _ = kernel_task("hard", 3, shipped.root())
     stations = {a for a in hard.static_atoms if a.startswith("(station ")}
     cities = {o for o, t in hard.problem.objects if t == "city"}
     starts = {a.split()[2].rstrip(")") for a in hard.atom_names(hard.init) if a.startswith("(at plane")}

@@ -12,10 +12,9 @@ limit can stop them.
   is that of every ReCon and Replan call it took.
 * §7.3 ``scaling`` / §7.4 ``optimise`` — one ReCon call from step 0.
 * §8.5 ``kernel-replanning`` — kernel replanning vs replanning from scratch
-  at the first step where fuel noise makes the plan not valid. The case
-  logic duplicates ``bench/kernel_replanning.py`` (same stations, same
-  noise, same seeds) without importing it: bench scripts are not part of
-  the package.
+  at the first step where fuel noise makes the plan not valid; the same
+  cases (stations, noise, seeds) as ``bench/kernel_replanning.py``, whose
+  campaign (:mod:`flexrr.experiment.kernel_bench`) adds ``kernel+``.
 """
 
 from __future__ import annotations
