@@ -5,8 +5,10 @@ from __future__ import annotations
 import io
 from typing import Any
 
+import pytest
+
 from flexrr.experiment import kernel_bench as kb
-from flexrr.experiment.jobs import JOB_FUNCTIONS
+from flexrr.experiment.jobs import JOB_FUNCTIONS, run_job
 
 
 def _row(problem: int, config: str, outcome: str, cpu: float, variant: str = "hard") -> dict[str, Any]:
@@ -64,3 +66,17 @@ def test_verdicts_fail_over_the_price_or_slower_with_a_reachable_kernel() -> Non
     ]
     verdicts = _verdicts(slow)
     assert verdicts[0].startswith("PASS") and verdicts[1].startswith("FAIL")
+
+
+@pytest.mark.slow
+def test_one_case_in_three_configurations() -> None:
+    # normal p14 at noise 1.0 (the problems shipped with flexrr): every configuration repairs the plan
+    jobs = kb.kernel_bench_jobs(kb.Choice(("normal",), (14,), (1.0,)))
+    rows = {j.config: run_job(j) for j in jobs}
+    assert {c: rows[c]["outcome"] for c in kb.CONFIGS} == {
+        "kernel": "patched",
+        "kernel+": "patched",
+        "scratch": "replanned",
+    }
+    assert all(r["final_length"] > 0 and r["stats"]["failed_at"] is not None for r in rows.values())
+    assert [v.split()[0] for v in _verdicts(list(rows.values()))] == ["PASS", "PASS"]
