@@ -27,6 +27,7 @@ from pathlib import Path
 from flexrr.experiment import kernel_bench as kb
 from flexrr.experiment.campaign import run_campaign
 from flexrr.experiment.cases import KERNEL_LEVELS, KERNEL_PROBLEMS, KERNEL_VARIANTS, Selection
+from flexrr.experiment.row import RunRow
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
 
@@ -54,9 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     jobs = kb.kernel_bench_jobs(choice)
     t0 = time.perf_counter()
 
-    def progress(row: dict[str, object], done: int, total: int) -> None:
+    def progress(row: RunRow, done: int, total: int) -> None:
         print(
-            f"  {done}/{total} {row['case_id']} {row['config']}: {row['outcome']} {row['cpu_s'] or 0:.2f} s CPU"
+            f"  {done}/{total} {row.case_id} {row.config}: {row.outcome.value} {row.cpu_s or 0:.2f} s CPU"
             f" ({time.perf_counter() - t0:.0f} s)",
             file=sys.stderr,
             flush=True,
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
         run_campaign(
             kb.CAMPAIGN, Selection(smoke=args.smoke), store, runner, " ".join(sys.argv), progress, jobs=jobs
         )
-        stored = {(r["case_id"], r["config"]): r for r in store.runs(kb.CAMPAIGN, args.smoke)}
+        stored = {r.key: r for r in store.runs(kb.CAMPAIGN, args.smoke)}
     rows = [stored[j.key] for j in jobs if j.key in stored]
     verdicts = kb.report(kb.cases_of(rows), sys.stdout)
     print()
@@ -78,7 +79,9 @@ def main(argv: list[str] | None = None) -> int:
         f"\nwall time {time.perf_counter() - t0:.1f} s, {args.workers} worker(s), load average now {load:.2f}"
     )
     if args.json:
-        args.json.write_text(json.dumps({"verdicts": verdicts, "rows": rows}, indent=1, default=str))
+        args.json.write_text(
+            json.dumps({"verdicts": verdicts, "rows": [r.as_json() for r in rows]}, indent=1)
+        )
     return 0
 
 

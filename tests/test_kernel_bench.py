@@ -3,26 +3,22 @@
 from __future__ import annotations
 
 import io
-from typing import Any
+from dataclasses import replace
 
 import pytest
 
 from flexrr.experiment import kernel_bench as kb
 from flexrr.experiment.jobs import JOB_FUNCTIONS, run_job
+from flexrr.experiment.row import KernelStats, RowOutcome, RunRow
 
 
-def _row(problem: int, config: str, outcome: str, cpu: float, variant: str = "hard") -> dict[str, Any]:
-    return {
-        "variant": variant,
-        "size": problem,
-        "noise_level": 0.1,
-        "config": config,
-        "outcome": outcome,
-        "cpu_s": cpu,
-    }
+def _row(problem: int, config: str, status: str, cpu: float, variant: str = "hard") -> RunRow:
+    job = kb.kernel_bench_jobs(kb.Choice((variant,), (problem,), (0.1,)))[kb.CONFIGS.index(config)]
+    stats = KernelStats(0.0, True, problem, 3, status, 50)
+    return replace(job.row(RowOutcome.SOLVED), cpu_s=cpu, final_length=50, stats=stats)
 
 
-def _verdicts(rows: list[dict[str, Any]]) -> list[str]:
+def _verdicts(rows: list[RunRow]) -> list[str]:
     out = io.StringIO()
     verdicts = kb.report(kb.cases_of(rows), out)
     assert "k+/scratch" in out.getvalue()
@@ -73,10 +69,10 @@ def test_one_case_in_three_configurations() -> None:
     # normal p14 at noise 1.0 (the problems shipped with flexrr): every configuration repairs the plan
     jobs = kb.kernel_bench_jobs(kb.Choice(("normal",), (14,), (1.0,)))
     rows = {j.config: run_job(j) for j in jobs}
-    assert {c: rows[c]["outcome"] for c in kb.CONFIGS} == {
+    assert {c: kb.Case("normal", 14, 1.0, rows).status(c) for c in kb.CONFIGS} == {
         "kernel": "patched",
         "kernel+": "patched",
         "scratch": "replanned",
     }
-    assert all(r["final_length"] > 0 and r["stats"]["failed_at"] is not None for r in rows.values())
+    assert all((r.final_length or 0) > 0 and r.outcome is RowOutcome.SOLVED for r in rows.values())
     assert [v.split()[0] for v in _verdicts(list(rows.values()))] == ["PASS", "PASS"]

@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 from typing import IO, Any
 
 from flexrr.experiment.cases import KERNEL_LEVELS, KERNEL_PROBLEMS, KERNEL_VARIANTS, Job, kernel_case_id
+from flexrr.experiment.row import KernelAttempt, KernelRepair, KernelStats, RowOutcome, RunRow
 from flexrr.kernel.replan import ReplanOptions
 
 CAMPAIGN = "kernel-bench"
@@ -76,13 +77,13 @@ def _problem(variant: str, problem: int, benchmarks: str | None) -> tuple[Any, A
     from flexrr.experiment.jobs import benchmarks_dir, kernel_task, original_plan
     from flexrr.kernel.regress import compute_kernels
 
-    task, text = kernel_task(variant, problem, benchmarks_dir({"benchmarks": benchmarks}))
+    task, text = kernel_task(variant, problem, benchmarks_dir(benchmarks))
     key = f"zeno-{variant}-p{problem:02d}-" + hashlib.sha256(text.encode()).hexdigest()[:12]
     plan, _, _ = original_plan(task, key, PLAN_BUDGET_S)
     return task, plan, compute_kernels(task, plan)
 
 
-def kernel_bench_job(job: Job) -> dict[str, Any]:
+def kernel_bench_job(job: Job) -> RunRow:
     """The row of one job: the repair at the case's first failure in the job's configuration."""
     from flexrr.experiment.jobs import execute_with_fuel_noise
     from flexrr.kernel.replan import RepairStatus, kernel_replan, replan_from_scratch
@@ -92,57 +93,66 @@ def kernel_bench_job(job: Job) -> dict[str, Any]:
     problem, level = int(job.params["problem"]), float(job.noise_level or 0.0)
     task, plan, kernels = _problem(job.variant, problem, job.params.get("benchmarks"))
     found = execute_with_fuel_noise(task, plan, kernels, level, f"{job.variant}-{problem}-{level}")
-    row: dict[str, Any] = {**job.base_row(), "plan_length": len(plan)}
+    row = replace(job.row(RowOutcome.SOLVED), plan_length=len(plan))
     if found is None:
-        return {**row, "outcome": "valid", "cpu_s": 0.0, "stats": {"failed_at": None}}
+        stats = KernelStats(0.0, True, problem, None, RepairStatus.ALREADY_VALID.value, len(plan))
+        return replace(row, reason="nothing to repair", cpu_s=0.0, final_length=len(plan), stats=stats)
     step, state = found
     relaxed_task(task)  # compiled before the clock starts, for every configuration
     if job.config == "scratch":
         result = replan_from_scratch(task, state, timeout_s=THESIS.scratch_timeout_s)
     else:
-        options = THESIS if job.config == "kernel" else PLUS
-        result = kernel_replan(task, plan, step, state, kernels, options)
+        result = kernel_replan(task, plan, step, state, kernels, THESIS if job.config == "kernel" else PLUS)
     solved = result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED)
     if solved and predict(task, result.plan, state).status is not Status.VALID:
         raise RuntimeError(f"{job.config}: the repaired plan fails the predictor's check")
-    attempts = [[a.kernel, a.status, a.cpu_s] for a in result.attempts]
-    return {
-        **row,
-        "outcome": result.status.value,
-        "reason": result.detail,
-        "cpu_s": result.cpu_s,
-        "final_length": len(result.plan) if solved else None,
-        "stats": {"failed_at": step, "kernel": result.kernel, "attempts": attempts, "wall": result.wall_s},
-    }
+    attempts = tuple(KernelAttempt(a.kernel, a.status, a.cpu_s) for a in result.attempts)
+    repair = KernelRepair(len(result.patch), result.kernel, result.wall_s, attempts, result.detail)
+    length = len(result.plan) if solved else None
+    return replace(
+        row,
+        outcome=RowOutcome.SOLVED if solved else RowOutcome.UNSOLVED,
+        reason=result.detail,
+        cpu_s=result.cpu_s,
+        final_length=length,
+        stats=KernelStats(0.0, True, problem, step, result.status.value, length, repair),
+    )
 
 
 @dataclass(frozen=True, slots=True)
 class Case:
-    """One case's three repairs, as stored (a missing or killed job: ``None``)."""
+    """One case's three repairs, as stored (a missing or killed job: no row)."""
 
     variant: str
     problem: int
     level: float
-    rows: dict[str, dict[str, Any]]
+    rows: dict[str, RunRow]
 
     def cpu(self, config: str) -> float:
         row = self.rows.get(config)
-        return math.inf if row is None or row["cpu_s"] is None else float(row["cpu_s"])
+        return math.inf if row is None or row.cpu_s is None else row.cpu_s
 
     def status(self, config: str) -> str:
+        """The repair's status (patched, replanned, failed, already-valid), else the row's outcome."""
         row = self.rows.get(config)
-        return "missing" if row is None else str(row["outcome"])
+        if row is None:
+            return "missing"
+        return row.stats.status if isinstance(row.stats, KernelStats) else row.outcome.value
+
+    def length(self, config: str) -> int | None:
+        row = self.rows.get(config)
+        return None if row is None else row.final_length
 
     def reachable(self) -> bool:
         """Some kernel was reached: kernel or kernel+ patched the plan."""
         return "patched" in (self.status("kernel"), self.status("kernel+"))
 
 
-def cases_of(rows: list[dict[str, Any]]) -> list[Case]:
-    by: dict[tuple[str, int, float], dict[str, dict[str, Any]]] = {}
+def cases_of(rows: list[RunRow]) -> list[Case]:
+    by: dict[tuple[str, int, float], dict[str, RunRow]] = {}
     for r in rows:
-        key = (str(r["variant"]), int(r["size"]), float(r["noise_level"]))
-        by.setdefault(key, {})[str(r["config"])] = r
+        key = (r.variant, int(r.size or 0), float(r.noise_level or 0.0))
+        by.setdefault(key, {})[r.config] = r
     order = sorted(by, key=lambda k: (KERNEL_VARIANTS.index(k[0]), k[1], k[2]))
     return [Case(*k, by[k]) for k in order]
 
@@ -150,7 +160,7 @@ def cases_of(rows: list[dict[str, Any]]) -> list[Case]:
 def report(cases: list[Case], out: IO[str]) -> list[str]:
     """Print one line per case and the summary; return the PASS/FAIL lines."""
     print(f"{'case':<22} {'kernel':>16} {'kernel+':>16} {'scratch':>16} {'k+/scratch':>10}", file=out)
-    repaired = [c for c in cases if c.status("scratch") not in ("valid", "missing")]
+    repaired = [c for c in cases if c.status("scratch") not in ("already-valid", "missing")]
     for c in cases:
         cells = " ".join(f"{c.status(k)[:8]:>8} {c.cpu(k):6.2f}s" for k in CONFIGS)
         ratio = c.cpu("kernel+") / c.cpu("scratch") if c in repaired and c.cpu("scratch") > 0 else math.nan
@@ -183,8 +193,8 @@ def report(cases: list[Case], out: IO[str]) -> list[str]:
 
 def _lengths(cases: list[Case]) -> str:
     """Mean length of the plan run from the observed state, per configuration, over the cases all solved."""
-    solved = [c for c in cases if all(c.rows.get(k, {}).get("final_length") for k in CONFIGS)]
+    solved = [c for c in cases if all(c.length(k) for k in CONFIGS)]
     if not solved:
         return "-"
-    means = [statistics.mean(int(c.rows[k]["final_length"]) for c in solved) for k in CONFIGS]
+    means = [statistics.mean(c.length(k) or 0 for c in solved) for k in CONFIGS]
     return " / ".join(f"{m:.2f}" for m in means) + f" (kernel / kernel+ / scratch, {len(solved)} cases)"

@@ -15,7 +15,6 @@ import re
 import string
 from collections.abc import Iterable
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -43,12 +42,20 @@ _LOOKS_NUMERIC = re.compile(r"[+-]?\.?\d")
 _ASCII_LOWER = str.maketrans(string.ascii_uppercase, string.ascii_lowercase)
 
 
-def _cache_file() -> str | bool:
+def _cache_file(grammar: str) -> str | bool:
     """Where Lark keeps the built parser tables between processes: a folder only this user may write.
 
-    Lark names the grammar's hash in the file and rebuilds when it differs; without a
-    private folder (no home, read-only), the tables are built in every process.
+    The file is named by a hash of the grammar, Lark's version and Python's, so that
+    checkouts with different grammars (or interpreters) keep a file each instead of
+    rebuilding over one another's (Lark checks its own hash inside too, and rebuilds on a
+    mismatch); without a private folder (no home, read-only), the tables are built in
+    every process.
     """
+    import hashlib
+    import sys
+
+    import lark
+
     folder = Path.home() / ".cache" / "flexrr"
     try:
         folder.mkdir(mode=0o700, parents=True, exist_ok=True)
@@ -57,14 +64,21 @@ def _cache_file() -> str | bool:
         return False
     if info.st_uid != os.getuid() or info.st_mode & 0o022:
         return False
-    return str(folder / "grammar-lalr.cache")
+    key = f"{grammar}\0{lark.__version__}\0{sys.version_info[:2]}".encode()
+    return str(folder / f"grammar-lalr-{hashlib.sha256(key).hexdigest()[:16]}.cache")
 
 
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
-    grammar = resources.files("flexrr.lang").joinpath("grammar.lark").read_text(encoding="utf-8")
+    """The one parser of the grammar: files from ``start``, a lone expression (flexrr.lang.expression) from ``f_exp``."""
+    grammar = (Path(__file__).resolve().parent / "grammar.lark").read_text(encoding="utf-8")
     return Lark(
-        grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=_cache_file()
+        grammar,
+        parser="lalr",
+        start=["start", "f_exp"],
+        propagate_positions=True,
+        maybe_placeholders=False,
+        cache=_cache_file(grammar),
     )
 
 
@@ -226,9 +240,6 @@ def _describe_expected(parser: Lark, names: Iterable[str]) -> str:
 # PDDL constructs beyond PDDL 2.1 level 2 that the grammar does not know: a
 # parse error right after one of them is reported as "not supported" there.
 _UNSUPPORTED = {
-    "forall": "universal conditions and effects ('forall')",
-    "exists": "existential conditions ('exists')",
-    "when": "conditional effects ('when')",
     "preference": "preferences",
 }
 _UNSUPPORTED_SECTIONS = {
@@ -296,7 +307,7 @@ def parse_text(text: str, path: str = "<string>") -> s.SDomain | s.SProblem:
     precheck(text, path)
     parser = _parser()
     try:
-        tree = parser.parse(text.translate(_ASCII_LOWER))
+        tree = parser.parse(text.translate(_ASCII_LOWER), start="start")
     except UnexpectedInput as exc:
         raise _syntax_error(parser, exc, path, text) from None
     try:
@@ -332,6 +343,13 @@ def _pos(item: Any) -> s.Pos:
     if getattr(meta, "empty", True):
         return s.Pos(1, 1)
     return s.Pos(meta.line, meta.column)
+
+
+def _quantified(children: list[Any]) -> tuple[tuple[s.STyped, ...], Any]:
+    """The variables and the body of a ``forall``/``exists`` (no variables: ``typed_vars`` is absent)."""
+    if len(children) == 1:
+        return (), children[0]
+    return children[0], children[1]
 
 
 def _term(token: Token) -> s.STerm:
@@ -500,11 +518,17 @@ class _Builder(Transformer[Token, Any]):
     def not_gd(self, meta: Any, children: list[Any]) -> s.SNot:
         return s.SNot(children[0], _pos(meta))
 
-    def or_gd(self, meta: Any, children: list[Any]) -> s.SUnsupported:
-        return s.SUnsupported("or", _pos(meta))
+    def or_gd(self, meta: Any, children: list[Any]) -> s.SOr:
+        return s.SOr(tuple(children), _pos(meta))
 
-    def imply_gd(self, meta: Any, children: list[Any]) -> s.SUnsupported:
-        return s.SUnsupported("imply", _pos(meta))
+    def imply_gd(self, meta: Any, children: list[Any]) -> s.SImply:
+        return s.SImply(children[0], children[1], _pos(meta))
+
+    def exists_gd(self, meta: Any, children: list[Any]) -> s.SQuantified:
+        return s.SQuantified(False, *_quantified(children), _pos(meta))
+
+    def forall_gd(self, meta: Any, children: list[Any]) -> s.SQuantified:
+        return s.SQuantified(True, *_quantified(children), _pos(meta))
 
     def comparison(self, meta: Any, children: list[Any]) -> s.SCompare:
         op, lhs, rhs = children
@@ -532,6 +556,13 @@ class _Builder(Transformer[Token, Any]):
 
     def modality_eff(self, meta: Any, children: list[Any]) -> s.SModalityEff:
         return s.SModalityEff(str(children[0])[:-1], tuple(children[1:]), _pos(meta))
+
+    def when_eff(self, meta: Any, children: list[Any]) -> s.SWhen:
+        return s.SWhen(children[0], children[1], _pos(meta))
+
+    def forall_eff(self, meta: Any, children: list[Any]) -> s.SForallEff:
+        params, effect = _quantified(children)
+        return s.SForallEff(params, effect, _pos(meta))
 
     # -- expressions
     def number(self, meta: Any, children: list[Token]) -> s.SNumber:
