@@ -434,6 +434,7 @@ STATS_OF: Mapping[str, Callable[[JsonObject], Stats]] = {
     "scaling": ScalingStats.from_json,
     "optimise": ScalingStats.from_json,
     "kernel-replanning": KernelStats.from_json,
+    "kernel-bench": KernelStats.from_json,  # bench/kernel_replanning.py (experiment/kernel_bench.py)
     "acts": ActsStats.from_json,
     "recon-scaling": ReconScalingStats.from_json,
     "planner": PlannerStats.from_json,
