@@ -13,10 +13,9 @@ limit can stop them.
   is that of every ReCon and Replan call it took.
 * §7.3 ``scaling`` / §7.4 ``optimise`` — one ReCon call from step 0.
 * §8.5 ``kernel-replanning`` — kernel replanning vs replanning from scratch
-  at the first step where fuel noise makes the plan not valid. The case
-  logic duplicates ``bench/kernel_replanning.py`` (same stations, same
-  noise, same seeds) without importing it: bench scripts are not part of
-  the package.
+  at the first step where fuel noise makes the plan not valid; the same
+  cases (stations, noise, seeds) as ``bench/kernel_replanning.py``, whose
+  campaign (:mod:`flexrr.experiment.kernel_bench`) adds ``kernel+``.
 """
 
 from __future__ import annotations
@@ -417,6 +416,9 @@ JOB_FUNCTIONS: dict[str, JobFunction] = {
     "acts": lambda job: _acts_job(job),
     "planner": lambda job: _planner_job(job),
     "recon-scaling": lambda job: _scaling_bench_job(job),
+    "kernel-bench": lambda job: _kernel_bench_job(
+        job
+    ),  # bench/kernel_replanning.py: kernel, kernel+, scratch
     "reserve": competence_job,  # bench/reserve.py: FLEX-RR at several reserve sizes
 }
 
@@ -425,6 +427,12 @@ def _scaling_bench_job(job: Job) -> RunRow:
     from flexrr.experiment.scaling_bench import scaling_bench_job
 
     return scaling_bench_job(job)
+
+
+def _kernel_bench_job(job: Job) -> RunRow:
+    from flexrr.experiment.kernel_bench import kernel_bench_job
+
+    return kernel_bench_job(job)
 
 
 def _planner_job(job: Job) -> RunRow:

@@ -9,7 +9,8 @@ default budget 10 s.
 
 Planners: ``builtin`` (lazy GBFS, h_FF, helpful actions); ``enhsp``
 (flexrr's adapter, ENHSP through Unified Planning with UP's default
-``-h hadd -s gbfs``); ``enhsp-dap`` (``-dap``: AIBR preprocessing off; with
+``-h hadd -s gbfs``); ``enhsp-sat-hadd`` and ``enhsp-sat-hmrph`` (ENHSP's own
+``-planner`` presets, :data:`flexrr.plan.external.ENHSP_PRESETS`); ``enhsp-dap`` (``-dap``: AIBR preprocessing off; with
 it on, this ENHSP build declares every IPC-2002 driverlog-hard problem
 unsolvable although valid plans exist); ``enhsp-ha`` (``-ha true -dap``:
 ENHSP *prunes* to helpful actions, an incomplete search).
@@ -20,7 +21,16 @@ tree (ENHSP's JVM included) at budget + grace + :data:`LOAD_MARGIN_S`; its
 row is stored as it ends, so a run on the same ``--db`` resumes. A run is
 solved when the planner says so within the budget *and* its plan, replayed
 with flexrr's predictor from the initial state, is valid. Times are wall
-time around ``planner.solve()`` after parsing and grounding.
+time around ``planner.solve()`` after parsing and grounding (and, for ENHSP,
+after Unified Planning's imports: :func:`flexrr.plan.external.enhsp_warm_up`).
+
+The IPC-2023 numeric track (``--domains ipc2023``): the level-2 domains of
+a checkout of the public dataset (:func:`dataset_domains`), and the three
+copies shipped in ../shared/benchmarks, whose rows are the dataset's runs
+when the files are the same (:func:`mark_duplicates`). With two or more
+ENHSP configurations the summary has their per-problem best,
+:data:`PORTFOLIO`, and :func:`flexrr.experiment.planner_report.ipc2023_checks`
+the issue's targets.
 
 IPC-2002 zenotravel declares ``(either person aircraft)``, which neither
 UP's PDDL reader nor ENHSP's parser accepts; unless ``keep_either``, every
@@ -45,7 +55,7 @@ from flexrr.experiment.row import ErrorStats, PlannerStats, RowOutcome, RunRow
 from flexrr.experiment.store import Store
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.lang.planfile import parse_plan_text
-from flexrr.plan.external import EnhspPlanner, enhsp_available
+from flexrr.plan.external import ENHSP_PRESETS, EnhspPlanner, enhsp_available, enhsp_warm_up
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
 from flexrr.simulate.predict import Status, predict
@@ -56,6 +66,16 @@ CAMPAIGN = "planner"
 IPC_DOMAINS = ("zenotravel-numeric", "driverlog-numeric", "driverlog-hard-numeric", "rovers-numeric")
 #: The domains the issue's target names (built-in coverage at least ENHSP's within 60 s).
 TARGET_IPC = ("zenotravel-numeric", "driverlog-numeric", "rovers-numeric")
+
+#: The IPC-2023 numeric domains shipped in ../shared/benchmarks (p01-p20, same layout as the IPC-2002 ones).
+IPC2023_SHARED = ("counters-ipc2023", "farmland-ipc2023", "sailing-ipc2023")
+#: The public IPC-2023 numeric dataset: ``<domain>/domain.pddl`` and ``<domain>/instances/pfileN.pddl``.
+IPC2023_SUITE = "ipc2023"
+IPC2023_URL = "https://github.com/ipc2023-numeric/ipc2023-dataset"
+IPC2023_HOWTO = f"get it with: git clone {IPC2023_URL}"
+#: What puts a domain outside PDDL 2.1 level 2 (durative actions are level 3, processes and events PDDL+).
+_NOT_LEVEL2 = re.compile(r"\(\s*:(durative-action|process|event)\b", re.IGNORECASE)
+_PFILE = re.compile(r"pfile(\d+)\.pddl")
 
 #: Generated sets: name -> (generator domain, sizes, hard). Sizes as §7.2 describes them.
 GEN_SETS: dict[str, tuple[str, tuple[int, ...], bool]] = {
@@ -68,8 +88,15 @@ SMOKE_GEN_SIZE = {"gen-zenotravel": 4, "gen-driverlog": 5, "gen-rover": 5, "gen-
 
 ENHSP_HA_PARAMS = "-h hadd -s gbfs -ha true -dap"
 ENHSP_DAP_PARAMS = "-h hadd -s gbfs -dap"
-ENHSP_PARAMS = {"enhsp-ha": ENHSP_HA_PARAMS, "enhsp-dap": ENHSP_DAP_PARAMS}
-PLANNERS = ("builtin", "enhsp", "enhsp-ha", "enhsp-dap")
+ENHSP_PARAMS = {
+    "enhsp-ha": ENHSP_HA_PARAMS,
+    "enhsp-dap": ENHSP_DAP_PARAMS,
+    **{f"enhsp-{preset}": f"-planner {preset}" for preset in ENHSP_PRESETS},
+}
+PLANNERS = ("builtin", "enhsp", "enhsp-ha", "enhsp-dap", *(f"enhsp-{p}" for p in ENHSP_PRESETS))
+#: The virtual portfolio: per problem, the best of the ENHSP configurations run (solved if one solved it,
+#: its time and plan those of the fastest that did).
+PORTFOLIO = "enhsp-best"
 LOAD_MARGIN_S = 60.0  # parsing + grounding in the worker: a job is killed at budget + grace + this
 TIME_FLOOR_S = 1e-3  # times below this count as this in ratios
 
@@ -101,6 +128,8 @@ class CaseMeta:
     hard: bool | None = None
     generator_plan_length: int | None = None
     reference: str | None = None
+    file: str | None = None  # IPC-2023 dataset: <domain>/instances/pfileN.pddl
+    same_as: str | None = None  # the case_id of an earlier case with the same texts (its runs are this one's)
 
     def as_json(self) -> dict[str, object]:
         """The keys the problem has (none for an IPC problem without ``either``)."""
@@ -115,6 +144,7 @@ class CaseMeta:
                 generator_plan_length=self.generator_plan_length,
                 reference=self.reference,
             )
+        doc.update({k: v for k, v in (("file", self.file), ("same_as", self.same_as)) if v is not None})
         return doc
 
 
@@ -183,12 +213,12 @@ def problem_sets(names: Sequence[str]) -> tuple[list[str], list[str]]:
     ipc: list[str] = []
     gen: list[str] = []
     for name in names:
-        if name == "ipc" or name in IPC_DOMAINS:
+        if name == "ipc" or name in IPC_DOMAINS or name in IPC2023_SHARED:
             ipc.extend(IPC_DOMAINS if name == "ipc" else (name,))
         elif name == "generated" or name in GEN_SETS:
             gen.extend(GEN_SETS if name == "generated" else (name,))
         else:
-            known = ", ".join([*IPC_DOMAINS, *GEN_SETS])
+            known = ", ".join([*IPC_DOMAINS, *IPC2023_SHARED, *GEN_SETS])
             raise ValueError(f"unknown problem set '{name}' (known: {known}, ipc, generated)")
     return list(dict.fromkeys(ipc)), list(dict.fromkeys(gen))
 
@@ -211,8 +241,10 @@ def parse_problems(spec: str) -> list[int]:
 def ipc_cases(
     root: Path, domains: Sequence[str], numbers: Sequence[int], budget: float, keep_either: bool
 ) -> list[Case]:
+    """The IPC-2002 (and shipped IPC-2023) problems ``root/<domain>/pNN.pddl`` of ``numbers``."""
     cases: list[Case] = []
     for name in domains:
+        group = IPC2023_SUITE if name in IPC2023_SHARED else "ipc2002"
         folder = root / name
         if not folder.is_dir():
             print(f"bench/planner.py: no folder {folder}, skipped", file=sys.stderr)
@@ -225,8 +257,129 @@ def ipc_cases(
             path = folder / f"p{n:02d}.pddl"
             if path.is_file():
                 meta = CaseMeta(either_rewritten_to=tuple(rewritten))
-                cases.append(Case("ipc2002", name, path.stem, domain_text, path.read_text(), budget, meta))
+                cases.append(Case(group, name, path.stem, domain_text, path.read_text(), budget, meta))
     return cases
+
+
+def dataset_selection(names: Sequence[str]) -> tuple[list[str], tuple[str, ...] | None]:
+    """Split the IPC-2023 dataset's names out of ``names``.
+
+    ``ipc2023`` selects every level-2 domain of the dataset and the shipped
+    :data:`IPC2023_SHARED`; ``ipc2023:NAME`` one domain of the dataset. Returns the
+    other names (the shipped domains added) and the dataset's domains (empty: all;
+    None: the dataset is not wanted).
+    """
+    rest: list[str] = []
+    chosen: list[str] = []
+    wanted = False
+    for name in names:
+        if name == IPC2023_SUITE:
+            wanted = True
+            rest.extend(IPC2023_SHARED)
+        elif name.startswith(IPC2023_SUITE + ":"):
+            wanted = True
+            chosen.append(name.split(":", 1)[1])
+        else:
+            rest.append(name)
+    all_of_it = IPC2023_SUITE in names
+    return list(dict.fromkeys(rest)), (() if all_of_it else tuple(chosen)) if wanted else None
+
+
+@dataclass(frozen=True)
+class DatasetDomain:
+    """One domain folder of the IPC-2023 dataset: its problems in number order; why it is left out, if it is."""
+
+    name: str
+    domain: Path
+    problems: tuple[tuple[int, Path], ...]
+    excluded: str = ""  # "" when the domain is PDDL 2.1 level 2
+
+
+def _level2_violations(text: str) -> list[str]:
+    bare = re.sub(r";[^\n]*", "", text)
+    return sorted({f":{m.group(1).lower()}" for m in _NOT_LEVEL2.finditer(bare)})
+
+
+def dataset_domains(root: Path) -> list[DatasetDomain]:
+    """The domains of an IPC-2023 dataset checkout at ``root``, each marked level 2 or not (and why).
+
+    Raises ValueError (saying how to get the dataset) when ``root`` holds none.
+    """
+    if not root.is_dir():
+        raise ValueError(f"{root}: no such directory ({IPC2023_HOWTO})")
+    found: list[DatasetDomain] = []
+    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
+        domain = folder / "domain.pddl"
+        instances = folder / "instances"
+        if not domain.is_file() or not instances.is_dir():
+            continue
+        numbered = [(int(m.group(1)), f) for f in instances.iterdir() if (m := _PFILE.fullmatch(f.name))]
+        bad = _level2_violations(domain.read_text(errors="replace"))
+        why = f"not PDDL 2.1 level 2: {', '.join(bad)}" if bad else ""
+        found.append(DatasetDomain(folder.name, domain, tuple(sorted(numbered)), why))
+    if not found:
+        raise ValueError(
+            f"{root}: no <domain>/domain.pddl with <domain>/instances/pfileN.pddl ({IPC2023_HOWTO})"
+        )
+    return found
+
+
+def dataset_cases(
+    domains: Sequence[DatasetDomain], names: Sequence[str], numbers: Sequence[int], budget: float
+) -> list[Case]:
+    """The problems ``numbers`` of the level-2 ``domains`` (those named in ``names``; all when it is empty).
+
+    Raises ValueError for a name the dataset does not have or that is not level 2.
+    """
+    by_name = {d.name: d for d in domains}
+    for name in names:
+        if name not in by_name:
+            raise ValueError(f"the IPC-2023 dataset has no domain '{name}' (it has: {', '.join(by_name)})")
+        if by_name[name].excluded:
+            raise ValueError(f"IPC-2023 domain '{name}' is {by_name[name].excluded}")
+    cases: list[Case] = []
+    for d in domains:
+        if d.excluded or (names and d.name not in names):
+            continue
+        text = d.domain.read_text()
+        files = dict(d.problems)
+        for n in numbers:
+            if n in files:
+                meta = CaseMeta(file=f"{d.name}/instances/{files[n].name}")
+                cases.append(
+                    Case(IPC2023_SUITE, d.name, f"p{n:02d}", text, files[n].read_text(), budget, meta)
+                )
+    return cases
+
+
+def mark_duplicates(cases: Sequence[Case]) -> list[Case]:
+    """``cases``, a case with the same domain and problem text as an earlier one marked ``same_as`` it.
+
+    The shipped IPC-2023 domains are copies of the dataset's: their rows are the
+    dataset's runs (:func:`with_duplicates`), not new ones.
+    """
+    first: dict[tuple[str, str, float], Case] = {}
+    out: list[Case] = []
+    for c in cases:
+        key = (c.domain_text, c.problem_text, c.budget)
+        if key in first and first[key].domain != c.domain:
+            c = replace(c, meta=replace(c.meta, same_as=case_id(first[key])))
+        else:
+            first.setdefault(key, c)
+        out.append(c)
+    return out
+
+
+def with_duplicates(runs: Sequence[Run], cases: Sequence[Case]) -> list[Run]:
+    """``runs``, and for each case marked ``same_as`` the runs of the case it copies, under its own name."""
+    by_case: dict[str, list[Run]] = {}
+    for r in runs:
+        by_case.setdefault(f"{r.domain}/{r.problem}@{r.budget:g}s", []).append(r)
+    out = list(runs)
+    for c in cases:
+        if same := c.meta.same_as:
+            out += [replace(r, domain=c.domain, problem=c.problem) for r in by_case.get(same, [])]
+    return out
 
 
 def generated_cases(
@@ -312,6 +465,8 @@ def planner_job(job: Job) -> RunRow:
         domain = domain_from_text(p["domain_text"], f"{job.domain}/domain.pddl")
         task = ground(domain, problem_from_text(p["problem_text"], domain, f"{job.domain}/{p['problem']}"))
         planner = build_planner(job.config)
+        if isinstance(planner, EnhspPlanner):
+            enhsp_warm_up()  # UP's imports are not ENHSP's planning time (a fresh worker would pay them)
         t0 = time.perf_counter()
         result = planner.solve(task, task.init, task.goal, float(p["budget"]))
         wall = time.perf_counter() - t0

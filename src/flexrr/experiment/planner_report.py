@@ -13,9 +13,18 @@ import platform
 import statistics
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, replace
+from enum import Enum
 
-from flexrr.experiment.planner_bench import ENHSP_PARAMS, TARGET_IPC, TIME_FLOOR_S, Case, Run
+from flexrr.experiment.planner_bench import (
+    ENHSP_PARAMS,
+    IPC2023_SUITE,
+    PORTFOLIO,
+    TARGET_IPC,
+    TIME_FLOOR_S,
+    Case,
+    Run,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,10 +86,21 @@ class DomainLine:
     median_time: dict[str, float | None]
     known_solvable: int | None = None
     coverage_known_solvable: dict[str, int] | None = None
+    group: str = ""  # the cases' group ("ipc2002", "ipc2023", "generated"; "mixed" for a total)
+    errors: dict[str, int] = field(default_factory=dict)  # runs whose job failed (flexrr cannot load it...)
+    same_as: tuple[str, ...] = ()  # the domains whose runs these are (shipped copies of the dataset's)
+
+    @property
+    def not_loaded(self) -> bool:
+        """Every built-in run an error: flexrr cannot load the domain (no planner ran)."""
+        return self.errors.get("builtin", 0) == self.problems > 0
 
     def as_json(self) -> dict[str, object]:
         doc: dict[str, object] = {
             "domain": self.domain,
+            "group": self.group,
+            "errors": self.errors,
+            "same_as": list(self.same_as),
             "problems": self.problems,
             "coverage": self.coverage,
             "versus": {k: v.as_json() for k, v in self.versus.items()},
@@ -136,9 +156,15 @@ class PlannerSummary:
     differences: tuple[Disagreement, ...]
     invalid_plans: tuple[InvalidPlan, ...]
     refuted_unsolvable: tuple[Refuted, ...]
+    #: The planners and, with two or more ENHSP configurations, their per-problem best (:data:`PORTFOLIO`).
+    columns: tuple[str, ...] = ()
+    #: The IPC-2023 suite's total (the dataset's cases, or the shipped copies without the dataset).
+    totals: tuple[DomainLine, ...] = ()
 
     def as_json(self) -> dict[str, object]:
         return {
+            "columns": list(self.columns),
+            "totals": [d.as_json() for d in self.totals],
             "per_domain": [d.as_json() for d in self.per_domain],
             "differences": [d.as_json() for d in self.differences],
             "invalid_plans": [asdict(d) for d in self.invalid_plans],
@@ -183,6 +209,7 @@ def result_doc(
         "meta": meta.as_json(),
         "summary": summary.as_json(),
         "targets": targets(summary, planners),
+        "targets_missed": [t.text for t in missed(summary, planners)],
         "cases": [
             {
                 "group": c.group,
@@ -216,21 +243,57 @@ def _geomean(values: Sequence[float]) -> float | None:
 RunsBy = dict[tuple[str, str, str], Run]
 
 
+def enhsp_configs(planners: Sequence[str]) -> list[str]:
+    """The ENHSP configurations among ``planners``."""
+    return [p for p in planners if p.startswith("enhsp") and p != PORTFOLIO]
+
+
+def columns(planners: Sequence[str]) -> list[str]:
+    """The summary's columns: ``planners``, and :data:`PORTFOLIO` when two or more ENHSP configurations ran."""
+    return [*planners, PORTFOLIO] if len(enhsp_configs(planners)) >= 2 else list(planners)
+
+
+def portfolio_run(tried: Sequence[Run]) -> Run:
+    """The virtual portfolio's run of one problem over the ENHSP configurations' runs ``tried``.
+
+    Solved when one of them solved it, with the time and plan of the fastest that did; otherwise
+    ``unsolvable`` when one said so (and none solved it), else the first's outcome.
+    """
+    solved = [r for r in tried if r.solved]
+    if solved:
+        best = min(solved, key=lambda r: (r.time_s if r.time_s is not None else math.inf, r.length or 0))
+        return replace(best, planner=PORTFOLIO, reason=f"by {best.planner}")
+    proved = [r for r in tried if r.outcome == "unsolvable"]
+    return replace(proved[0] if proved else tried[0], planner=PORTFOLIO)
+
+
 def summarise(runs: Sequence[Run], cases: Sequence[Case], planners: Sequence[str]) -> PlannerSummary:
-    """Coverage, times and lengths per problem set; disagreements, invalid plans, refuted 'unsolvable's."""
+    """Coverage, times and lengths per problem set and for the IPC-2023 suite (``totals``: the dataset's
+    cases, or the shipped copies when the dataset was not run); disagreements, invalid plans, refuted
+    'unsolvable's. With two or more ENHSP configurations their per-problem best, :data:`PORTFOLIO`, is a column.
+    """
     by: RunsBy = {(r.domain, r.problem, r.planner): r for r in runs}
+    cols = columns(planners)
+    if PORTFOLIO in cols:
+        configs = enhsp_configs(planners)
+        for c in cases:
+            by[(c.domain, c.problem, PORTFOLIO)] = portfolio_run(
+                [by[(c.domain, c.problem, p)] for p in configs]
+            )
     domains = list(dict.fromkeys(c.domain for c in cases))
     per_domain = tuple(
-        _domain_line(domain, [c for c in cases if c.domain == domain], planners, by) for domain in domains
+        _domain_line(domain, [c for c in cases if c.domain == domain], cols, by) for domain in domains
     )
-    return PlannerSummary(per_domain, *_exceptions(runs, cases, planners, by))
+    suite = [c for c in cases if c.group == IPC2023_SUITE and not c.meta.same_as]
+    totals = (_domain_line(f"total {IPC2023_SUITE}", suite, cols, by),) if suite else ()
+    return PlannerSummary(per_domain, *_exceptions(runs, cases, planners, by), tuple(cols), totals)
 
 
-def _versus(domain: str, problems: list[Case], other: str, by: RunsBy) -> Versus:
+def _versus(problems: list[Case], other: str, by: RunsBy) -> Versus:
     both = [
-        (by[(domain, c.problem, "builtin")], by[(domain, c.problem, other)])
+        (by[(c.domain, c.problem, "builtin")], by[(c.domain, c.problem, other)])
         for c in problems
-        if by[(domain, c.problem, "builtin")].solved and by[(domain, c.problem, other)].solved
+        if by[(c.domain, c.problem, "builtin")].solved and by[(c.domain, c.problem, other)].solved
     ]
     tb = [max(b.time_s or 0.0, TIME_FLOOR_S) for b, _ in both]
     to = [max(o.time_s or 0.0, TIME_FLOOR_S) for _, o in both]
@@ -249,10 +312,10 @@ def _versus(domain: str, problems: list[Case], other: str, by: RunsBy) -> Versus
 
 def _domain_line(domain: str, problems: list[Case], planners: Sequence[str], by: RunsBy) -> DomainLine:
     def run(c: Case, p: str) -> Run:
-        return by[(domain, c.problem, p)]
+        return by[(c.domain, c.problem, p)]
 
     # decided: solved, or declared unsolvable with no other planner finding a valid plan
-    refuted = {c.problem for c in problems if any(run(c, p).solved for p in planners)}
+    refuted = {(c.domain, c.problem) for c in problems if any(run(c, p).solved for p in planners)}
     median_time: dict[str, float | None] = {}
     for p in planners:
         times = [t for c in problems if run(c, p).solved and (t := run(c, p).time_s) is not None]
@@ -260,7 +323,8 @@ def _domain_line(domain: str, problems: list[Case], planners: Sequence[str], by:
     known = [c for c in problems if c.meta.reference in ("plan-valid", "witness-valid", "recon-valid")]
     versus = {}
     if "builtin" in planners:
-        versus = {other: _versus(domain, problems, other, by) for other in planners if other != "builtin"}
+        versus = {other: _versus(problems, other, by) for other in planners if other != "builtin"}
+    groups = {c.group for c in problems}
     return DomainLine(
         domain=domain,
         problems=len(problems),
@@ -270,7 +334,8 @@ def _domain_line(domain: str, problems: list[Case], planners: Sequence[str], by:
             p: sum(
                 1
                 for c in problems
-                if run(c, p).solved or (run(c, p).outcome == "unsolvable" and c.problem not in refuted)
+                if run(c, p).solved
+                or (run(c, p).outcome == "unsolvable" and (c.domain, c.problem) not in refuted)
             )
             for p in planners
         },
@@ -279,6 +344,9 @@ def _domain_line(domain: str, problems: list[Case], planners: Sequence[str], by:
         coverage_known_solvable={p: sum(1 for c in known if run(c, p).solved) for p in planners}
         if known
         else None,
+        group=groups.pop() if len(groups) == 1 else "mixed",
+        errors={p: sum(1 for c in problems if run(c, p).outcome == "error") for p in planners},
+        same_as=tuple(sorted({c.meta.same_as.split("/")[0] for c in problems if c.meta.same_as})),
     )
 
 
@@ -314,37 +382,172 @@ def _brief(run: Run) -> str:
     return f"{run.outcome}{t}" + (f" ({detail})" if detail else "")
 
 
+class Verdict(Enum):
+    MET = "met"
+    MISSED = "NOT met"
+    INFO = "info"  # a figure, not a target
+
+
+@dataclass(frozen=True, slots=True)
+class Target:
+    """One of the issue's targets checked against a run (or a figure stated next to them)."""
+
+    text: str
+    verdict: Verdict
+
+    @property
+    def line(self) -> str:
+        return self.text if self.verdict is Verdict.INFO else f"{self.text} {self.verdict.value}"
+
+
+def _met(ok: bool) -> Verdict:
+    return Verdict.MET if ok else Verdict.MISSED
+
+
 def targets(summary: PlannerSummary, planners: Sequence[str]) -> list[str]:
-    """The issue's targets, checked against this run."""
-    lines: list[str] = []
-    rows = {r.domain: r for r in summary.per_domain}
+    """The issue's targets, checked against this run, as lines."""
+    return [t.line for t in checks(summary, planners)]
+
+
+def missed(summary: PlannerSummary, planners: Sequence[str]) -> list[Target]:
+    """The targets this run misses (``bench/planner.py`` exits 1 when there is one)."""
+    return [t for t in checks(summary, planners) if t.verdict is Verdict.MISSED]
+
+
+def checks(summary: PlannerSummary, planners: Sequence[str]) -> list[Target]:
+    """The issue's targets: IPC-2002, the generated problems, the IPC-2023 suite (:func:`ipc2023_checks`)."""
     if "builtin" not in planners:
-        return lines
+        return []
+    out: list[Target] = []
+    rows = {r.domain: r for r in summary.per_domain}
     for other in (p for p in planners if p != "builtin"):
         for domain in TARGET_IPC:
             if domain in rows:
                 cov, n = rows[domain].coverage, rows[domain].problems
-                verdict = "met" if cov["builtin"] >= cov[other] else "NOT met"
-                lines.append(
-                    f"IPC {domain}: builtin {cov['builtin']}/{n} vs {other} "
-                    f"{cov[other]}/{n} -> target (builtin >= {other}) {verdict}"
+                out.append(
+                    Target(
+                        f"IPC {domain}: builtin {cov['builtin']}/{n} vs {other} {cov[other]}/{n} "
+                        f"-> target (builtin >= {other})",
+                        _met(cov["builtin"] >= cov[other]),
+                    )
                 )
-    gen = [r for r in summary.per_domain if r.domain.startswith("gen-")]
-    if gen:
-        solved = sum(r.coverage["builtin"] for r in gen)
-        total = sum(r.problems for r in gen)
-        verdict = "met" if solved == total else "NOT met"
-        lines.append(f"generated: builtin {solved}/{total} -> target (100 %) {verdict}")
-        decided = sum(r.decided["builtin"] for r in gen)
-        lines.append(f"generated, solved or declared unsolvable (not refuted): builtin {decided}/{total}")
-        known = sum(r.known_solvable or 0 for r in gen)
-        if known:
-            ksolved = sum((r.coverage_known_solvable or {}).get("builtin", 0) for r in gen)
-            lines.append(
-                f"generated, known solvable (generator plan or witness valid, or ReCon reconfigures the plan): "
-                f"builtin {ksolved}/{known}"
+    return out + _generated_checks(summary.per_domain) + ipc2023_checks(summary, planners)
+
+
+def _generated_checks(per_domain: Sequence[DomainLine]) -> list[Target]:
+    gen = [r for r in per_domain if r.domain.startswith("gen-")]
+    if not gen:
+        return []
+    solved = sum(r.coverage["builtin"] for r in gen)
+    total = sum(r.problems for r in gen)
+    decided = sum(r.decided["builtin"] for r in gen)
+    out = [
+        Target(f"generated: builtin {solved}/{total} -> target (100 %)", _met(solved == total)),
+        Target(
+            f"generated, solved or declared unsolvable (not refuted): builtin {decided}/{total}", Verdict.INFO
+        ),
+    ]
+    known = sum(r.known_solvable or 0 for r in gen)
+    if known:
+        ksolved = sum((r.coverage_known_solvable or {}).get("builtin", 0) for r in gen)
+        out.append(
+            Target(
+                "generated, known solvable (generator plan or witness valid, or ReCon reconfigures the plan): "
+                f"builtin {ksolved}/{known}",
+                Verdict.INFO,
             )
-    return lines
+        )
+    return out
+
+
+def ipc2023_checks(summary: PlannerSummary, planners: Sequence[str]) -> list[Target]:
+    """Issue 18's IPC-2023 targets: per domain, builtin >= the best ENHSP configuration; in total,
+    builtin >= the per-problem best of ENHSP's configurations; every built-in plan valid.
+
+    A domain flexrr cannot load (every built-in run an error, so no planner ran) misses its target.
+    """
+    configs = enhsp_configs(planners)
+    rows = [r for r in summary.per_domain if r.group == IPC2023_SUITE]
+    if "builtin" not in planners or not configs or not rows:
+        return []
+    out: list[Target] = []
+    for r in rows:
+        cov, n = r.coverage, r.problems
+        best = max(configs, key=lambda p: cov[p])
+        note = " (flexrr cannot load it: every run an error)" if r.not_loaded else ""
+        out.append(
+            Target(
+                f"IPC-2023 {r.domain}: builtin {cov['builtin']}/{n} vs best ENHSP configuration "
+                f"{best} {cov[best]}/{n}{note} -> target (builtin >= it)",
+                _met(cov["builtin"] >= cov[best] and not r.not_loaded),
+            )
+        )
+    for t in summary.totals:
+        cov, n = t.coverage, t.problems
+        against = PORTFOLIO if PORTFOLIO in cov else configs[0]
+        bar = cov[PORTFOLIO] if PORTFOLIO in cov else max(cov[p] for p in configs)
+        out.append(
+            Target(
+                f"IPC-2023 total: builtin {cov['builtin']}/{n} vs per-problem best of "
+                f"{', '.join(configs)} {bar}/{n} -> target (builtin >= it)",
+                _met(cov["builtin"] >= bar),
+            )
+        )
+        if against in t.versus:
+            out.append(Target(_ratios_text(t.versus[against]), Verdict.INFO))
+    names = {r.domain for r in rows}
+    invalid = [d for d in summary.invalid_plans if d.domain in names]
+    own = [d for d in invalid if d.planner == "builtin"]
+    out.append(
+        Target(f"IPC-2023: {len(own)} invalid built-in plan(s) -> target (every plan valid)", _met(not own))
+    )
+    if others := len(invalid) - len(own):
+        out.append(
+            Target(f"IPC-2023: {others} ENHSP plan(s) flexrr's predictor rejects (not solved)", Verdict.INFO)
+        )
+    return out
+
+
+def _ratios_text(v: Versus) -> str:
+    def fmt(x: float | None) -> str:
+        return "-" if x is None else f"{x:.2f}"
+
+    return (
+        f"IPC-2023 total, on the {v.both_solved} problems both solved: geometric-mean time ratio "
+        f"({v.other} / builtin) {fmt(v.time_ratio_geomean)}, plan-length ratio {fmt(v.length_ratio_geomean)}"
+    )
+
+
+def markdown_table(summary: PlannerSummary, planners: Sequence[str]) -> str:
+    """The per-domain coverage table as markdown (for the README): one column per planner, the virtual
+    portfolio's, and the time and plan-length ratios (geometric means, other / builtin, over the problems
+    both solved, their number in brackets) against the portfolio (or the only ENHSP configuration)."""
+    cols = list(summary.columns or planners)
+    configs = enhsp_configs(planners)
+    against = PORTFOLIO if PORTFOLIO in cols else (configs[0] if configs else None)
+    ratios = against is not None and "builtin" in planners
+    head = ["domain", "n", *(f"`{c}`" for c in cols)]
+    if ratios:
+        head += [f"time ratio vs `{against}`", f"length ratio vs `{against}`"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
+    for row in [*summary.per_domain, *summary.totals]:
+        cells = [row.domain, str(row.problems), *(str(row.coverage[c]) for c in cols)]
+        cells[0] += " (not loaded)" if row.not_loaded else ""
+        cells[0] += f" (= {', '.join(row.same_as)})" if row.same_as else ""
+        if ratios:
+            v = row.versus.get(str(against))
+            cells += [
+                _ratio_cell(v, v.time_ratio_geomean if v else None),
+                _ratio_cell(v, v.length_ratio_geomean if v else None),
+            ]
+        if row.domain.startswith("total"):
+            cells = [f"**{c}**" for c in cells]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _ratio_cell(v: Versus | None, value: float | None) -> str:
+    return "-" if v is None or value is None else f"{value:.2f} ({v.both_solved})"
 
 
 # --------------------------------------------------------------------------- printing
@@ -379,34 +582,39 @@ def _print_domains(summary: PlannerSummary, planners: Sequence[str]) -> None:
     print(
         "ratio = other / builtin, geometric mean; > 1 means the built-in planner is faster / its plans shorter)"
     )
-    cov_head = f"{'domain':24s} {'n':>3s}" + "".join(f" {p + ' cov':>13s} {'median s':>8s}" for p in planners)
-    print(cov_head)
-    for row in summary.per_domain:
-        line = f"{row.domain:24s} {row.problems:3d}"
-        line += "".join(f" {row.coverage[p]:>13d} {_fmt_time(row.median_time[p]):>8s}" for p in planners)
-        dec = row.decided
-        if any(dec[p] != row.coverage[p] for p in planners):
-            line += "   (solved or unsolvable: " + ", ".join(f"{p} {dec[p]}" for p in planners) + ")"
-        if row.known_solvable is not None:
-            ks = row.coverage_known_solvable or {}
-            line += (
-                f"   (known solvable {row.known_solvable}: "
-                + ", ".join(f"{p} {ks[p]}" for p in planners)
-                + ")"
-            )
-        print(line)
+    cols = list(summary.columns or planners)
+    rows = [*summary.per_domain, *summary.totals]
+    print(f"{'domain':24s} {'n':>3s}" + "".join(f" {p + ' cov':>13s} {'median s':>8s}" for p in cols))
+    for row in rows:
+        print(_domain_text(row, cols))
     print()
-    vs_head = f"{'domain':24s} {'other':9s} {'both':>4s} {'med builtin':>11s} {'med other':>10s} {'time ratio':>10s} {'len ratio':>9s}"
+    vs_head = f"{'domain':24s} {'other':15s} {'both':>4s} {'med builtin':>11s} {'med other':>10s} {'time ratio':>10s} {'len ratio':>9s}"
     print(vs_head)
-    for row in summary.per_domain:
+    for row in rows:
         for other, v in row.versus.items():
             ratio = "-" if v.time_ratio_geomean is None else f"{v.time_ratio_geomean:.2f}"
             lratio = "-" if v.length_ratio_geomean is None else f"{v.length_ratio_geomean:.2f}"
             print(
-                f"{row.domain:24s} {other:9s} {v.both_solved:4d} {_fmt_time(v.median_time_builtin):>11s} "
+                f"{row.domain:24s} {other:15s} {v.both_solved:4d} {_fmt_time(v.median_time_builtin):>11s} "
                 f"{_fmt_time(v.median_time_other):>10s} {ratio:>10s} {lratio:>9s}"
             )
     print()
+
+
+def _domain_text(row: DomainLine, cols: Sequence[str]) -> str:
+    line = f"{row.domain:24s} {row.problems:3d}"
+    line += "".join(f" {row.coverage[p]:>13d} {_fmt_time(row.median_time[p]):>8s}" for p in cols)
+    dec = row.decided
+    if any(dec[p] != row.coverage[p] for p in cols):
+        line += "   (solved or unsolvable: " + ", ".join(f"{p} {dec[p]}" for p in cols) + ")"
+    if row.known_solvable is not None:
+        ks = row.coverage_known_solvable or {}
+        line += f"   (known solvable {row.known_solvable}: " + ", ".join(f"{p} {ks[p]}" for p in cols) + ")"
+    if row.not_loaded:
+        line += "   (every run an error: flexrr cannot load the domain)"
+    if row.same_as:
+        line += f"   (same files as {', '.join(row.same_as)}: its runs)"
+    return line
 
 
 def print_report(

@@ -122,6 +122,15 @@ class CommandPlanner:
             return PlanResult(PlanStatus.SOLVED, steps, self.name, time_s=elapsed)
 
 
+#: ENHSP's ``-planner`` presets for satisficing planning, and what the build up-enhsp 0.1.1 ships sets for
+#: each (read from its ``planners/ENHSP.class``); ``-planner`` overrides every other search option.
+#: Pass ``params=f"-planner {name}"`` to :class:`EnhspPlanner`.
+ENHSP_PRESETS: dict[str, str] = {
+    "sat-hadd": "-h hadd -s gbfs -ties smaller_g",
+    "sat-hmrph": "-h hmrp -ha true -s gbfs -ties arbitrary (helpful actions prune the search)",
+}
+
+
 def enhsp_available() -> str | None:
     """None when ENHSP can run (up-enhsp installed, java on PATH); otherwise why not."""
     try:
@@ -134,6 +143,22 @@ def enhsp_available() -> str | None:
     if which("java") is None:
         return "ENHSP needs Java: no 'java' on PATH"
     return None
+
+
+def enhsp_warm_up() -> None:
+    """Import Unified Planning and up-enhsp and make UP's ENHSP engine once, as a library caller that plans
+    more than once has done: the first call in a process otherwise spends ~3 s importing inside the budget.
+
+    Does nothing when ENHSP cannot run (:func:`enhsp_available` says why).
+    """
+    if enhsp_available() is not None:
+        return
+    import unified_planning.shortcuts as ups
+    from unified_planning.io import PDDLReader  # noqa: F401
+
+    ups.get_environment().credits_stream = None
+    with ups.OneshotPlanner(name="enhsp"):
+        pass
 
 
 class EnhspPlanner:
