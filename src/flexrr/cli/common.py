@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 from importlib import import_module
+from importlib.util import find_spec
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING
@@ -117,12 +118,26 @@ def write(text: str, output: str | None) -> None:
         raise UsageError(f"cannot write {output}: {exc.strerror}") from None
 
 
+def installed(extra: str, module: str) -> None:
+    """Check that ``module`` of the ``[extra]`` install is there, without importing it, as :func:`need` does."""
+    try:
+        found = find_spec(module) is not None
+    except (ImportError, ValueError):  # ValueError: sys.modules[module] is None (a test's stand-in)
+        found = False
+    if not found:
+        raise MissingExtra(f"this needs the '{extra}' extra: pip install 'flexrr[{extra}]'")
+
+
 def need_backend(backend: str) -> None:
-    """The ReCon backends that run z3 or HiGHS need the ``[smt]`` or ``[milp]`` extra; the default ``auto`` neither."""
+    """The ReCon backends that run z3 or HiGHS need the ``[smt]`` or ``[milp]`` extra; the default ``auto`` neither.
+
+    Only checked, not imported: the backend imports its solver when it first
+    solves, inside the budget (see :mod:`flexrr.recon.backends.solvers`).
+    """
     if backend in ("smt", "portfolio"):
-        need("smt", "z3")
+        installed("smt", "z3")
     if backend in ("milp", "portfolio"):
-        need("milp", "highspy")
+        installed("milp", "highspy")
 
 
 def need_acts() -> None:

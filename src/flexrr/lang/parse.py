@@ -27,7 +27,7 @@ from lark.exceptions import (
     VisitError,
 )
 
-from flexrr.deadline import OutOfTime
+from flexrr.deadline import OutOfTime, held_alarm
 from flexrr.errors import InputError
 from flexrr.lang import syntax as s
 
@@ -72,14 +72,15 @@ def _cache_file(grammar: str) -> str | bool:
 def _parser() -> Lark:
     """The one parser of the grammar: files from ``start``, a lone expression (flexrr.lang.expression) from ``f_exp``."""
     grammar = (Path(__file__).resolve().parent / "grammar.lark").read_text(encoding="utf-8")
-    return Lark(
-        grammar,
-        parser="lalr",
-        start=["start", "f_exp"],
-        propagate_positions=True,
-        maybe_placeholders=False,
-        cache=_cache_file(grammar),
-    )
+    with held_alarm():  # a budget's alarm must not ring inside: Lark would rebuild its tables (~1 s)
+        return Lark(
+            grammar,
+            parser="lalr",
+            start=["start", "f_exp"],
+            propagate_positions=True,
+            maybe_placeholders=False,
+            cache=_cache_file(grammar),
+        )
 
 
 def read_text(path: str | Path, kind: str = "PDDL text") -> str:
