@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from flexrr.experiment.cases import Job
+from flexrr.experiment.params import SleepParams
 
 
 def sleep_jobs(
@@ -14,6 +15,6 @@ def sleep_jobs(
     smoke: bool = False,
 ) -> list[Job]:
     return [
-        Job(campaign, smoke, f"{prefix}{i}", "sleep", "none", "", limit_s, params={"seconds": seconds})
+        Job(campaign, smoke, f"{prefix}{i}", "sleep", "none", "", limit_s, params=SleepParams(seconds))
         for i in range(n)
     ]

@@ -16,6 +16,7 @@ from flexrr.cli.main import main
 from flexrr.errors import UsageError
 from flexrr.experiment.acts import acts_job, acts_jobs, acts_summary, example_drive, rover_invariant
 from flexrr.experiment.cases import Selection
+from flexrr.experiment.params import ActsParams
 from flexrr.experiment.row import ActsStats, DriveResult, RowOutcome
 from flexrr.terrain import store
 from flexrr.terrain.dem import Terrain, generate_nominal, real_map
@@ -229,7 +230,7 @@ def test_terrain_generate_and_acts_command(tmp_path: Path, capsys: pytest.Captur
 
 def test_campaign_jobs_and_summary() -> None:
     jobs = acts_jobs(Selection(smoke=False))
-    assert len(jobs) == 6 * 8 * 2 * 2 and sum(int(j.params["drives"]) for j in jobs) == 3840
+    assert len(jobs) == 6 * 8 * 2 * 2 and sum(j.params_as(ActsParams).drives for j in jobs) == 3840
     assert len({j.key for j in jobs}) == len(jobs)
     smoke = [
         j

@@ -17,6 +17,7 @@ from flexrr.experiment import scaling_bench as sb
 from flexrr.experiment.campaign import run_campaign
 from flexrr.experiment.cases import Selection
 from flexrr.experiment.jobs import run_job
+from flexrr.experiment.params import CompetenceParams
 from flexrr.experiment.row import PlannerStats, RowOutcome, RunRow
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
@@ -80,7 +81,7 @@ def test_scaling_rows_are_stored_and_a_second_run_resumes(tmp_path: Path) -> Non
 
 def test_reserve_jobs_are_one_per_reserve() -> None:
     jobs = reserve_bench.reserve_jobs(Selection(domains=("zenotravel",), limit=2), [0.0, 3.0])
-    assert [j.params["reserve"] for j in jobs] == [0.0, 0.0, 3.0, 3.0]
+    assert [j.params_as(CompetenceParams).reserve for j in jobs] == [0.0, 0.0, 3.0, 3.0]
     assert len({j.key for j in jobs}) == 4 and all(j.campaign == "reserve" for j in jobs)
 
 

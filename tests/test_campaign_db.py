@@ -104,8 +104,9 @@ _SHARE = textwrap.dedent(
     from flexrr.experiment.campaign import run_campaign
     from flexrr.experiment.cases import Job, Selection
     from flexrr.experiment.runner import LocalRunner
+    from flexrr.experiment.params import SleepParams
     from flexrr.experiment.store import Store
-    jobs = [Job("test", False, f"c{i}", "sleep", "none", "", 60.0, params={"seconds": 0.25}) for i in range(16)]
+    jobs = [Job("test", False, f"c{i}", "sleep", "none", "", 60.0, params=SleepParams(0.25)) for i in range(16)]
     with Store(sys.argv[1]) as store:
         result = run_campaign("test", Selection(), store, LocalRunner(1), "test", None, jobs)
     print(json.dumps({"ran": result.ran, "skipped": result.skipped}))

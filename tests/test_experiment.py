@@ -26,6 +26,7 @@ from flexrr.cli.main import main
 from flexrr.errors import UsageError
 from flexrr.experiment.campaign import run_campaign, summarize
 from flexrr.experiment.cases import CAMPAIGNS, Selection, competence_cases, jobs_for
+from flexrr.experiment.params import CompetenceParams, KernelParams, ScalingParams
 from flexrr.experiment.row import KernelAttempt, KernelRepair, KernelStats, OtherStats, RowOutcome, RunRow
 from flexrr.experiment.runner import LocalRunner
 from flexrr.experiment.store import Store
@@ -336,9 +337,12 @@ def test_competence_suite_counts_and_noise_condition() -> None:
 def test_budgets_scale(capsys: pytest.CaptureFixture[str]) -> None:
     full = jobs_for("scaling", Selection(domains=("driverlog",), limit=1))
     half = jobs_for("scaling", Selection(domains=("driverlog",), limit=1, budget_scale=0.5))
-    assert full[0].params["budget_s"] == 60.0 and half[0].params["budget_s"] == 30.0
+    assert (
+        full[0].params_as(ScalingParams).budget_s == 60.0
+        and half[0].params_as(ScalingParams).budget_s == 30.0
+    )
     smoke = jobs_for("kernel-replanning", Selection(smoke=True))
-    assert {j.params["scratch_budget_s"] for j in smoke} == {170.0 * 0.05}
+    assert {j.params_as(KernelParams).scratch_budget_s for j in smoke} == {170.0 * 0.05}
 
 
 def test_bad_usage_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -427,8 +431,11 @@ def test_the_tight_suite_keeps_the_generators_bounds_under_its_own_campaign() ->
         and {j.campaign for j in tight} == {TIGHT_CAMPAIGN}
         and {j.campaign for j in slack} == {"competence"}
     )
-    assert all(j.params["bounds"] == {} and j.params["suite"] == "tight" for j in tight)
-    assert all(j.params["bounds"] for j in slack)  # the slack suite re-draws them
+    assert all(
+        j.params_as(CompetenceParams).bounds == () and j.params_as(CompetenceParams).suite == "tight"
+        for j in tight
+    )
+    assert all(j.params_as(CompetenceParams).bounds for j in slack)  # the slack suite re-draws them
     assert jobs_for(TIGHT_CAMPAIGN, Selection(domains=("zenotravel",), limit=1)) == tight  # resumable by name
     with pytest.raises(ValueError, match="only the competence campaign"):
         stored_campaign("scaling", "tight")

@@ -29,11 +29,6 @@ EDGES: dict[tuple[str, str], str] = {
     ("supervise.ipc_log", "IpcEventLog.write"): "the event log (IPC form), as EventLog.write",
     ("experiment.job", "Job.as_json"): "a job crosses to the worker process as one JSON line",
     ("experiment.job", "Job.from_json"): "a job read back from the worker's JSON line",
-    (
-        "experiment.job",
-        "Job.params",
-    ): "a job's inputs beyond its columns, per campaign (noise, budgets, texts); "
-    "they cross to the worker as JSON (typed per campaign: not done yet)",
 }
 
 

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from flexrr.experiment.job import Job, Selection
+from flexrr.experiment.params import ActsParams
 from flexrr.experiment.row import ActsStats, DriveResult, RowOutcome, RunRow
 from flexrr.experiment.tables import Summary, SummaryTable, TableRow
 from flexrr.terrain.dem import NOISE_DEGREES_M, Terrain, generate_nominal, real_map
@@ -77,7 +78,7 @@ def acts_jobs(selection: Selection) -> list[Job]:
                             seed,
                             sigma,
                             None,
-                            {"drives": per},
+                            params=ActsParams(per),
                         )
                     )
     return jobs
@@ -156,7 +157,7 @@ def rover_invariant() -> Any:
 def acts_job(job: Job) -> RunRow:
     """One batch: the job's class of drives on its terrain, at its noise degree, ActS off or on."""
     assert job.seed is not None and job.noise_level is not None
-    per = int(job.params.get("drives", PER_BATCH))
+    per = job.params_as(ActsParams).drives
     terrain, missions, planner = campaign_terrain(job.seed, per)
     mine = [m for m in missions if m.kind == job.variant][:per]
     real = real_map(terrain.nominal, float(job.noise_level), job.seed)

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 from flexrr.experiment.job import Job as Job  # re-exported: where campaigns have always found them
 from flexrr.experiment.job import Selection as Selection
+from flexrr.experiment.params import CompetenceParams, KernelParams, ScalingParams
 from flexrr.generate import Generated, generate, scaling_suite
 from flexrr.loading import load_text
 
@@ -403,15 +404,15 @@ def competence_jobs(selection: Selection) -> list[Job]:
             g = case.generated
             for config in COMPETENCE_CONFIGS:
                 recon, replan = budgets[config]
-                params = {
-                    "hard": g.hard,
-                    "noise": noise_spec(domain, NOISE_LEVEL),
-                    "recon_budget_s": recon,
-                    "replan_budget_s": replan,
-                    "first_partial": case.first_partial,
-                    "bounds": {str(i): b for i, b in sorted(case.bounds.items())},
-                    "suite": suite,
-                }
+                params = CompetenceParams(
+                    hard=g.hard,
+                    noise=noise_spec(domain, NOISE_LEVEL),
+                    recon_budget_s=recon,
+                    replan_budget_s=replan,
+                    first_partial=case.first_partial,
+                    bounds=tuple(sorted(case.bounds.items())),
+                    suite=suite,
+                )
                 jobs.append(
                     Job(
                         stored_campaign("competence", suite),
@@ -426,7 +427,7 @@ def competence_jobs(selection: Selection) -> list[Job]:
                         case.noise_seed,
                         NOISE_LEVEL,
                         g.plan_length,
-                        params,
+                        params=params,
                     )
                 )
     return jobs
@@ -453,9 +454,7 @@ def scaling_jobs(selection: Selection, *, optimise: bool) -> list[Job]:
     for domain in domains_of(campaign, selection.domains):
         for g in spread(scaling_suite(domain), count):
             for backend in SCALING_BACKENDS:
-                params: dict[str, Any] = {"backend": backend, "budget_s": budget}
-                if optimise:
-                    params["objective"] = OBJECTIVE[domain]
+                params = ScalingParams(backend, budget, OBJECTIVE[domain] if optimise else None)
                 jobs.append(
                     Job(
                         campaign,
@@ -470,7 +469,7 @@ def scaling_jobs(selection: Selection, *, optimise: bool) -> list[Job]:
                         None,
                         None,
                         g.plan_length,
-                        params,
+                        params=params,
                     )
                 )
     return jobs
@@ -516,14 +515,14 @@ def kernel_jobs(selection: Selection) -> list[Job]:
     for variant, problem, level in cases:
         for config in KERNEL_CONFIGS:
             patch, scratch = budgets[config]
-            params = {
-                "problem": problem,
+            params = KernelParams(
+                problem=problem,
                 # a --benchmarks folder travels with the job (None: the problems shipped with flexrr)
-                "benchmarks": selection.benchmarks,
-                "patch_budget_s": patch,
-                "scratch_budget_s": scratch,
-                "plan_budget_s": plan_budget,
-            }
+                benchmarks=selection.benchmarks,
+                patch_budget_s=patch,
+                scratch_budget_s=scratch,
+                plan_budget_s=plan_budget,
+            )
             jobs.append(
                 Job(
                     "kernel-replanning",
@@ -538,7 +537,7 @@ def kernel_jobs(selection: Selection) -> list[Job]:
                     None,
                     level,
                     None,
-                    params,
+                    params=params,
                 )
             )
     return jobs

@@ -7,10 +7,13 @@ Apart from :mod:`flexrr.experiment.cases` (which re-exports both) so that the ca
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import Any, TypeVar
 
+from flexrr.experiment.params import JobParams, params_from_json, params_json
 from flexrr.experiment.row import RowOutcome, RunRow
+
+P = TypeVar("P", bound=JobParams)
 
 #: Extra budget factor of ``--smoke`` (on top of ``--budget-scale``).
 SMOKE_SCALE = 0.05
@@ -21,7 +24,8 @@ class Job:
     """One (case, configuration) of a campaign: what to run, with which seeds, budgets and hard limit.
 
     ``params`` holds the budgets and whatever the job function needs beyond
-    the generator arguments (noise specification, tightness, backend, …);
+    the generator arguments (noise specification, bounds, backend, …), one
+    :mod:`~flexrr.experiment.params` class per campaign (keyword only);
     ``limit_s`` is the wall time after which the job is killed.
     """
 
@@ -37,20 +41,29 @@ class Job:
     noise_seed: int | None = None
     noise_level: float | None = None
     plan_length: int | None = None
-    params: Mapping[str, Any] = field(default_factory=dict)
+    params: JobParams = field(kw_only=True)
 
     @property
     def key(self) -> tuple[str, str]:
         return (self.case_id, self.config)
 
+    def params_as(self, kind: type[P]) -> P:
+        """``params``, which must be of class ``kind`` (TypeError naming the job otherwise)."""
+        if not isinstance(self.params, kind):
+            raise TypeError(
+                f"job {self.case_id} / {self.config} of campaign '{self.campaign}': "
+                f"params are {type(self.params).__name__}, not {kind.__name__}"
+            )
+        return self.params
+
     def as_json(self) -> dict[str, Any]:
-        doc = asdict(self)
-        doc["params"] = dict(self.params)
+        doc: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        doc["params"] = params_json(self.params)
         return doc
 
     @classmethod
     def from_json(cls, doc: Mapping[str, Any]) -> Job:
-        return cls(**{**doc, "params": dict(doc.get("params", {}))})
+        return cls(**{**doc, "params": params_from_json(doc["params"])})
 
     def row(self, outcome: RowOutcome, reason: str | None = None) -> RunRow:
         """The row of this job with ``outcome``: the columns every row of it has (the job adds the rest)."""

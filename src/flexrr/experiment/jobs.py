@@ -33,6 +33,7 @@ from typing import Any
 from flexrr import benchmarks as shipped_benchmarks
 from flexrr.clock import fine_cpu
 from flexrr.experiment.cases import Job, cache_dir, load_generated, scaling_generated
+from flexrr.experiment.params import CompetenceParams, KernelParams, ScalingParams, SleepParams
 from flexrr.experiment.row import (
     CompetenceStats,
     KernelAttempt,
@@ -87,9 +88,9 @@ def competence_job(job: Job) -> RunRow:
     from flexrr.supervise.noise import parse_noise
 
     assert job.size is not None and job.seed is not None
-    params = job.params
-    generated = generate(job.domain, job.size, job.seed, hard=bool(params.get("hard", False)))
-    task, plan = load_generated(apply_bounds(generated, params.get("bounds", {})))
+    params = job.params_as(CompetenceParams)
+    generated = generate(job.domain, job.size, job.seed, hard=params.hard)
+    task, plan = load_generated(apply_bounds(generated, dict(params.bounds)))
     impasses: list[tuple[Repair, ...]] = []
     proactive: list[Repair] = []
 
@@ -102,12 +103,12 @@ def competence_job(job: Job) -> RunRow:
         if step.reserve is not None:
             proactive.append(step.reserve)
 
-    env = SimulatedEnvironment(task, parse_noise(str(params["noise"])), seed=job.noise_seed or 0)
+    env = SimulatedEnvironment(task, parse_noise(params.noise), seed=job.noise_seed or 0)
     config = Config(
         mode=job.config,
-        recon_budget_s=float(params["recon_budget_s"]) or 1.0,
-        replan_budget_s=float(params["replan_budget_s"]) or None,
-        reserve=float(params.get("reserve", RESERVE)),
+        recon_budget_s=params.recon_budget_s or 1.0,
+        replan_budget_s=params.replan_budget_s or None,
+        reserve=RESERVE if params.reserve is None else params.reserve,
     )
     summary = TimedSupervisor(task, plan, env, config, EventLog(listener=listen)).run()
     repair_cpu = [sum(r.cpu_fine_s or 0.0 for r in records) for records in impasses]
@@ -131,10 +132,10 @@ def competence_job(job: Job) -> RunRow:
             sum(r.answer is RepairAnswer.RECONFIGURED for r in proactive),
             sum(r.cpu_fine_s or 0.0 for r in proactive),
         ),
-        first_partial=params.get("first_partial"),
+        first_partial=params.first_partial,
         end=summary.reason,
-        recon_budget_s=params["recon_budget_s"],
-        replan_budget_s=params["replan_budget_s"],
+        recon_budget_s=params.recon_budget_s,
+        replan_budget_s=params.replan_budget_s,
     )
     return replace(
         job.row(RowOutcome(summary.outcome.value), None if success else summary.reason),
@@ -149,7 +150,7 @@ def competence_job(job: Job) -> RunRow:
         seed_info={
             "generator_seed": job.seed,
             "noise_seed": job.noise_seed,
-            "noise": params["noise"],
+            "noise": params.noise,
             "pythonhashseed": os.environ.get("PYTHONHASHSEED"),
         },
     )
@@ -166,11 +167,11 @@ def scaling_job(job: Job) -> RunRow:
     from flexrr.recon.result import Answer
     from flexrr.task.ground import compile_expression
 
-    params = job.params
+    params = job.params_as(ScalingParams)
     task, plan = load_generated(scaling_generated(job))
     objective = None
-    if params.get("objective"):
-        name = str(params["objective"])
+    if params.objective:
+        name = params.objective
         objective = ("minimize", compile_expression(task, FluentTerm(name, ())), f"({name})")
     dmap = Dmap(task, plan)  # the plan's model, built once per plan (Alg. 3); the call solves its DMAP
     cpu0 = fine_cpu()
@@ -179,8 +180,8 @@ def scaling_job(job: Job) -> RunRow:
         plan,
         0,
         task.init,
-        backend=str(params["backend"]),
-        timeout_s=float(params["budget_s"]),
+        backend=params.backend,
+        timeout_s=params.budget_s,
         objective=objective,
         dmap=dmap,
     )
@@ -197,7 +198,7 @@ def scaling_job(job: Job) -> RunRow:
     if outcome is RowOutcome.ERROR:
         reason = f"ReCon answered {result.status.value}: {result.detail}"
     elif outcome is RowOutcome.TIMEOUT:
-        reason = f"no answer within {params['budget_s']:g} s"
+        reason = f"no answer within {params.budget_s:g} s"
     elif objective is not None and outcome is RowOutcome.RECONFIGURED and not result.optimal:
         reason = "best found within the budget, optimality not proven"
     return replace(
@@ -213,7 +214,7 @@ def scaling_job(job: Job) -> RunRow:
             changed=result.changed,
             conflict=tuple(result.conflict),
             detail=result.detail,
-            budget_s=params["budget_s"],
+            budget_s=params.budget_s,
         ),
         seed_info={"generator_seed": job.seed, "pythonhashseed": os.environ.get("PYTHONHASHSEED")},
     )
@@ -330,12 +331,12 @@ def kernel_job(job: Job) -> RunRow:
     from flexrr.kernel.replan import RepairStatus, ReplanOptions, kernel_replan, replan_from_scratch
     from flexrr.simulate.predict import Status, predict
 
-    params = dict(job.params)
-    problem = int(params["problem"])
+    params = job.params_as(KernelParams)
+    problem = params.problem
     level = float(job.noise_level or 0.0)
-    task, text = kernel_task(job.variant, problem, benchmarks_dir(params.get("benchmarks")))
+    task, text = kernel_task(job.variant, problem, benchmarks_dir(params.benchmarks))
     key = f"zeno-{job.variant}-p{problem:02d}-" + hashlib.sha256(text.encode()).hexdigest()[:12]
-    plan, plan_s, cached = original_plan(task, key, float(params["plan_budget_s"]))
+    plan, plan_s, cached = original_plan(task, key, params.plan_budget_s)
     kernels = compute_kernels(task, plan)
     noise_seed = f"{job.variant}-{problem}-{level}"
     found = execute_with_fuel_noise(task, plan, kernels, level, noise_seed)
@@ -362,12 +363,10 @@ def kernel_job(job: Job) -> RunRow:
             step,
             state,
             kernels,
-            ReplanOptions(
-                timeout_s=float(params["patch_budget_s"]), scratch_timeout_s=float(params["scratch_budget_s"])
-            ),
+            ReplanOptions(timeout_s=params.patch_budget_s, scratch_timeout_s=params.scratch_budget_s),
         )
     else:
-        result = replan_from_scratch(task, state, timeout_s=float(params["scratch_budget_s"]))
+        result = replan_from_scratch(task, state, timeout_s=params.scratch_budget_s)
     solved = result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED, RepairStatus.ALREADY_VALID)
     if solved and predict(task, result.plan, state).status is not Status.VALID:
         raise RuntimeError(f"{job.config}: the repaired plan fails the predictor's check")
@@ -401,8 +400,8 @@ def kernel_job(job: Job) -> RunRow:
 
 
 def sleep_job(job: Job) -> RunRow:
-    """For tests of the runner: sleep ``params['seconds']`` (a stuck solver), then succeed."""
-    time.sleep(float(job.params.get("seconds", 0.0)))
+    """For tests of the runner: sleep ``params.seconds`` (a stuck solver), then succeed."""
+    time.sleep(job.params.seconds if isinstance(job.params, SleepParams) else 0.0)
     return replace(job.row(RowOutcome.SUCCESS), stats=OtherStats({"pid": os.getpid()}))
 
 
@@ -449,7 +448,7 @@ def _acts_job(job: Job) -> RunRow:
 
 def run_job(job: Job) -> RunRow:
     """The row of ``job`` (without ``wall_s``); exceptions propagate to the worker."""
-    if job.config == "sleep" or job.params.get("test_sleep"):
+    if job.config == "sleep" or isinstance(job.params, SleepParams):
         return sleep_job(job)
     try:
         function = JOB_FUNCTIONS[job.campaign]

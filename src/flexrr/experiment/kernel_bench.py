@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 from typing import IO, Any
 
 from flexrr.experiment.cases import KERNEL_LEVELS, KERNEL_PROBLEMS, KERNEL_VARIANTS, Job, kernel_case_id
+from flexrr.experiment.params import KernelBenchParams
 from flexrr.experiment.row import KernelAttempt, KernelRepair, KernelStats, RowOutcome, RunRow
 from flexrr.kernel.replan import ReplanOptions
 
@@ -61,7 +62,7 @@ def kernel_bench_jobs(choice: Choice) -> list[Job]:
         for problem in choice.problems:
             for level in choice.levels:
                 for config in CONFIGS:
-                    params = {"problem": problem, "benchmarks": choice.benchmarks}
+                    params = KernelBenchParams(problem, choice.benchmarks)
                     limit = 2 * (PLAN_BUDGET_S + THESIS.timeout_s + THESIS.scratch_timeout_s)
                     case = kernel_case_id(variant, problem, level)
                     jobs.append(
@@ -90,8 +91,9 @@ def kernel_bench_job(job: Job) -> RunRow:
     from flexrr.plan.planner import relaxed_task
     from flexrr.simulate.predict import Status, predict
 
-    problem, level = int(job.params["problem"]), float(job.noise_level or 0.0)
-    task, plan, kernels = _problem(job.variant, problem, job.params.get("benchmarks"))
+    params = job.params_as(KernelBenchParams)
+    problem, level = params.problem, float(job.noise_level or 0.0)
+    task, plan, kernels = _problem(job.variant, problem, params.benchmarks)
     found = execute_with_fuel_noise(task, plan, kernels, level, f"{job.variant}-{problem}-{level}")
     row = replace(job.row(RowOutcome.SOLVED), plan_length=len(plan))
     if found is None:

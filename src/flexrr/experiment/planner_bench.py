@@ -41,6 +41,7 @@ from typing import Any
 
 from flexrr.experiment.campaign import Runner, run_campaign
 from flexrr.experiment.cases import Job, Selection
+from flexrr.experiment.params import PlannerParams
 from flexrr.experiment.row import ErrorStats, PlannerStats, RowOutcome, RunRow
 from flexrr.experiment.store import Store
 from flexrr.lang.load import domain_from_text, problem_from_text
@@ -307,13 +308,13 @@ def build_planner(name: str) -> Any:
 
 def planner_job(job: Job) -> RunRow:
     """Parse, ground, solve with the job's planner, replay the plan: the job's row (times in ``stats``)."""
-    p = job.params
+    p = job.params_as(PlannerParams)
     try:
-        domain = domain_from_text(p["domain_text"], f"{job.domain}/domain.pddl")
-        task = ground(domain, problem_from_text(p["problem_text"], domain, f"{job.domain}/{p['problem']}"))
+        domain = domain_from_text(p.domain_text, f"{job.domain}/domain.pddl")
+        task = ground(domain, problem_from_text(p.problem_text, domain, f"{job.domain}/{p.problem}"))
         planner = build_planner(job.config)
         t0 = time.perf_counter()
-        result = planner.solve(task, task.init, task.goal, float(p["budget"]))
+        result = planner.solve(task, task.init, task.goal, p.budget)
         wall = time.perf_counter() - t0
     except Exception as exc:
         lines = traceback.format_exception_only(type(exc), exc)
@@ -340,7 +341,7 @@ def planner_job(job: Job) -> RunRow:
             failure="" if prediction.failure is None else prediction.failure.describe(),
             plan=plan_text(result.plan),
         )
-    outcome = _outcome(out, float(p["budget"]))
+    outcome = _outcome(out, p.budget)
     return replace(job.row(outcome), cpu_s=wall, final_length=len(result.plan), stats=out)
 
 
@@ -370,12 +371,7 @@ def planner_jobs(cases: Sequence[Case], planners: Sequence[str], grace: float, s
             c.budget + grace + LOAD_MARGIN_S,
             size=c.meta.size,
             seed=c.meta.seed,
-            params={
-                "problem": c.problem,
-                "budget": c.budget,
-                "domain_text": c.domain_text,
-                "problem_text": c.problem_text,
-            },
+            params=PlannerParams(c.problem, c.budget, c.domain_text, c.problem_text),
         )
         for c in cases
         for planner in planners

@@ -1,7 +1,7 @@
 """``bench/reserve.py`` as a campaign: FLEX-RR on the §7.2 suite once per reserve size.
 
 The jobs are the ``competence`` campaign's FLEX-RR jobs, one copy per
-reserve (``params["reserve"]``, case ids ``<case>@<reserve>``), stored as
+reserve (``params.reserve``, case ids ``<case>@<reserve>``), stored as
 the campaign ``reserve``; :func:`summarise` gives, per domain and reserve,
 competence, mean stability of the successes, reconfigurations, replans, the
 median proactive CPU per run and the failing cases.
@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 from flexrr.experiment.cases import Job, Selection, jobs_for
+from flexrr.experiment.params import CompetenceParams
 from flexrr.experiment.row import CompetenceStats, RowOutcome, RunRow
 
 CAMPAIGN = "reserve"
@@ -24,7 +25,12 @@ def reserve_jobs(selection: Selection, reserves: Sequence[float]) -> list[Job]:
     """The FLEX-RR jobs of ``selection``'s §7.2 suite, once per reserve, reserve by reserve."""
     base = [j for j in jobs_for("competence", selection) if j.config == "flex-rr"]
     return [
-        replace(j, campaign=CAMPAIGN, case_id=f"{j.case_id}@{r:g}", params={**j.params, "reserve": r})
+        replace(
+            j,
+            campaign=CAMPAIGN,
+            case_id=f"{j.case_id}@{r:g}",
+            params=replace(j.params_as(CompetenceParams), reserve=r),
+        )
         for r in reserves
         for j in base
     ]
@@ -59,11 +65,18 @@ class ReserveLine:
     failed: tuple[str, ...]
 
 
+def _reserve(job: Job) -> float:
+    reserve = job.params_as(CompetenceParams).reserve
+    if reserve is None:
+        raise ValueError(f"job {job.case_id}: a reserve job without a reserve")
+    return reserve
+
+
 def _case(job: Job, row: RunRow) -> ReserveCase:
     stats = row.stats if isinstance(row.stats, CompetenceStats) else None
     return ReserveCase(
         group=job.domain + (f" {job.variant}" if job.variant else ""),
-        reserve=float(job.params["reserve"]),
+        reserve=_reserve(job),
         case=job.case_id.split("@", 1)[0],
         success=row.outcome is RowOutcome.SUCCESS,
         stability=row.stability,

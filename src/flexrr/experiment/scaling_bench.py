@@ -21,6 +21,7 @@ from typing import IO
 
 from flexrr.experiment.campaign import ANSWERED, BUCKETS, LENGTH_CLASSES
 from flexrr.experiment.cases import Job, load_generated, scaling_generated
+from flexrr.experiment.params import ReconScalingParams
 from flexrr.experiment.row import ReconScalingStats, RowOutcome, RunRow
 from flexrr.generate import Generated, extended_suite, scaling_suite
 
@@ -137,12 +138,12 @@ _WARM: set[tuple[str, bool]] = set()
 
 def scaling_bench_job(job: Job) -> RunRow:
     """The row of one (case, backend) job; the backend is warmed up first in a fresh worker."""
-    p = job.params
-    optimise = bool(p["optimise"])
+    p = job.params_as(ReconScalingParams)
+    optimise = p.optimise
     if (job.config, optimise) not in _WARM:
         run_case(scaling_suite("rover", smoke=True)[5], job.config, 10.0, optimise)
         _WARM.add((job.config, optimise))
-    r = run_case(scaling_generated(job), job.config, float(p["timeout"]), optimise)
+    r = run_case(scaling_generated(job), job.config, p.timeout, optimise)
     return replace(
         job.row(RowOutcome(r.answer), r.detail),
         cpu_s=r.cpu_seconds,
@@ -199,7 +200,7 @@ def scaling_bench_jobs(choice: Choice) -> list[Job]:
         for backend in choice.backends:
             for g in suite:
                 case = f"{g.name}/{mode}/{choice.timeout:g}s"
-                params = {"timeout": choice.timeout, "optimise": choice.optimise}
+                params = ReconScalingParams(choice.timeout, choice.optimise)
                 limit = 2 * choice.timeout + MARGIN_S
                 jobs.append(
                     Job(
