@@ -899,7 +899,7 @@ def test_perturbations_reach_all_three_statuses() -> None:
 
 def test_hard_zenotravel_refuels_only_at_stations() -> None:
     from flexrr import benchmarks as shipped
-    from flexrr.experiment.jobs import kernel_task
+    from flexrr.experiment.kernel_cases import kernel_task
 
     normal, _ = kernel_task("normal", 3, shipped.root())
     hard, _ = kernel_task("hard", 3, shipped.root())

@@ -270,7 +270,7 @@ def _command(args: argparse.Namespace) -> str:
 
 
 def _check_benchmarks(selection: Selection) -> None:
-    from flexrr.experiment.jobs import benchmarks_dir
+    from flexrr.experiment.kernel_cases import benchmarks_dir
 
     folder = benchmarks_dir(selection.benchmarks)
     if not (folder / "zenotravel-numeric" / "p14.pddl").is_file():

@@ -2,7 +2,7 @@
 
 A case is one IPC-2002 ZenoTravel problem (p14-p20), normal or hard domain,
 at one fuel-noise level, exactly as the ``kernel-replanning`` campaign
-builds it (:func:`flexrr.experiment.jobs.kernel_task`, the same cached
+builds it (:func:`flexrr.experiment.kernel_cases.kernel_task`, the same cached
 original plan, the same seeded noise, the first step the kernels say is
 not valid). A job repairs there in one configuration, in its own worker
 process under a hard limit:
@@ -75,7 +75,7 @@ def kernel_bench_jobs(choice: Choice) -> list[Job]:
 @functools.lru_cache(maxsize=1)
 def _problem(variant: str, problem: int, benchmarks: str | None) -> tuple[Any, Any, Any]:
     """The grounded task, its original plan and the plan's kernels (kept for the worker's next job)."""
-    from flexrr.experiment.jobs import benchmarks_dir, kernel_task, original_plan
+    from flexrr.experiment.kernel_cases import benchmarks_dir, kernel_task, original_plan
     from flexrr.kernel.regress import compute_kernels
 
     task, text = kernel_task(variant, problem, benchmarks_dir(benchmarks))
@@ -86,7 +86,7 @@ def _problem(variant: str, problem: int, benchmarks: str | None) -> tuple[Any, A
 
 def kernel_bench_job(job: Job) -> RunRow:
     """The row of one job: the repair at the case's first failure in the job's configuration."""
-    from flexrr.experiment.jobs import execute_with_fuel_noise
+    from flexrr.experiment.kernel_cases import execute_with_fuel_noise
     from flexrr.kernel.replan import RepairStatus, kernel_replan, replan_from_scratch
     from flexrr.plan.planner import relaxed_task
     from flexrr.simulate.predict import Status, predict

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import TYPE_CHECKING
 
 from flexrr.deadline import Deadline
 from flexrr.simulate.predict import Prediction
 from flexrr.task import expr as x
 from flexrr.task.plan import Plan
+
+if TYPE_CHECKING:
+    from flexrr.recon.dmap import DmapInstance
 
 
 class Answer(Enum):
@@ -92,3 +96,10 @@ class ReconResult:
     stats: dict[str, float | int] = field(default_factory=dict)
     #: The simulator's prediction of ``plan`` from the step asked, when ReCon made one (callers reuse it).
     prediction: Prediction | None = field(default=None, compare=False, repr=False)
+
+
+def proven_by_invariants(instance: DmapInstance) -> BackendAnswer | None:
+    """The answer every backend gives at once to an instance the invariant analysis proved infeasible, else None."""
+    if instance.infeasible is None:
+        return None
+    return BackendAnswer(Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis")

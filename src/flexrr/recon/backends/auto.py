@@ -34,7 +34,7 @@ from dataclasses import replace
 from flexrr.recon.backends.milp import MilpBackend, available
 from flexrr.recon.backends.search import SearchBackend
 from flexrr.recon.dmap import DmapInstance
-from flexrr.recon.result import Answer, BackendAnswer, Request
+from flexrr.recon.result import Answer, BackendAnswer, Request, proven_by_invariants
 
 #: The search's budget before the MILP takes over: about 40 ms of CPU on the development machine; on the
 #: §7.3 suites it leaves 3 of 630 DMAPs (fewest-changes proofs of 8-9 changes) to the MILP.
@@ -65,10 +65,8 @@ class AutoBackend:
         self._search = SearchBackend()
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
-        if instance.infeasible is not None:
-            return BackendAnswer(
-                Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
-            )
+        if (proof := proven_by_invariants(instance)) is not None:
+            return proof
         if self._milp is None:  # no HiGHS: the search alone, complete
             return _tagged(self._search.solve(instance, request), "search")
         deadline = request.deadline

@@ -47,7 +47,7 @@ from typing import Any
 from flexrr.deadline import Deadline, OutOfTime
 from flexrr.recon.backends.solvers import solver_modules
 from flexrr.recon.dmap import STRICT_MARGIN, DmapInstance
-from flexrr.recon.result import Answer, BackendAnswer, Request
+from flexrr.recon.result import Answer, BackendAnswer, Request, proven_by_invariants
 from flexrr.task import expr as x
 
 Interval = tuple[float, float]
@@ -83,10 +83,8 @@ class MilpBackend:
     bounds_changes = True
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
-        if instance.infeasible is not None:
-            return BackendAnswer(
-                Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
-            )
+        if (proof := proven_by_invariants(instance)) is not None:
+            return proof
         if not instance.linear or (
             request.objective is not None and not isinstance(request.objective.expr, x.Linear)
         ):

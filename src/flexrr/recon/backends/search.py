@@ -32,7 +32,7 @@ import sys
 from collections.abc import Sequence
 
 from flexrr.recon.dmap import Choice, DmapInstance
-from flexrr.recon.result import Answer, BackendAnswer, Request
+from flexrr.recon.result import Answer, BackendAnswer, Request, proven_by_invariants
 from flexrr.task import expr as x
 
 INF = math.inf
@@ -208,10 +208,8 @@ class SearchBackend:
         self.node_limit = node_limit
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
-        if instance.infeasible is not None:
-            return BackendAnswer(
-                Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
-            )
+        if (proof := proven_by_invariants(instance)) is not None:
+            return proof
         return _Search(instance, request, self.node_limit).run()
 
 

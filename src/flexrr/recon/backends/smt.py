@@ -18,7 +18,7 @@ from typing import Any
 from flexrr.deadline import Deadline, OutOfTime
 from flexrr.recon.backends.solvers import solver_modules
 from flexrr.recon.dmap import STRICT_MARGIN, Condition, DmapInstance
-from flexrr.recon.result import Answer, BackendAnswer, Request
+from flexrr.recon.result import Answer, BackendAnswer, Request, proven_by_invariants
 from flexrr.task import expr as x
 
 
@@ -76,10 +76,8 @@ class SmtBackend:
     bounds_changes = False
 
     def solve(self, instance: DmapInstance, request: Request) -> BackendAnswer:
-        if instance.infeasible is not None:
-            return BackendAnswer(
-                Answer.INFEASIBLE, conflict=(instance.infeasible,), detail="invariant analysis"
-            )
+        if (proof := proven_by_invariants(instance)) is not None:
+            return proof
         if instance.reads_undefined():
             return BackendAnswer(
                 Answer.UNSUPPORTED, detail="an observed fluent the plan changes is undefined"
