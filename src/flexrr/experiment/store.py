@@ -78,18 +78,21 @@ CREATE TABLE IF NOT EXISTS claims (
   PRIMARY KEY (campaign, smoke, case_id, config)
 );
 """
+#: The columns of ``campaigns``, in table order.
+CAMPAIGN_COLUMNS = (
+    "campaign",
+    "command",
+    "smoke",
+    "budget_scale",
+    "versions",
+    "started_at",
+    "finished_at",
+    "wall_s",
+)
+
 #: The tables of a results database and the columns each must have (``claims`` is added when missing).
 TABLES = {
-    "campaigns": {
-        "campaign",
-        "command",
-        "smoke",
-        "budget_scale",
-        "versions",
-        "started_at",
-        "finished_at",
-        "wall_s",
-    },
+    "campaigns": set(CAMPAIGN_COLUMNS),
     "runs": {"campaign", "smoke", "case_id", "config", "outcome", "finished_at"},
 }
 SQLITE_HEADER = b"SQLite format 3\x00"
@@ -231,19 +234,6 @@ def decode_row(cells: Mapping[str, object]) -> RunRow:
     not one of :class:`~flexrr.experiment.row.RowOutcome`.
     """
     return RunRow.from_json(cells)
-
-
-#: The columns of ``campaigns``, in table order.
-CAMPAIGN_COLUMNS = (
-    "campaign",
-    "command",
-    "smoke",
-    "budget_scale",
-    "versions",
-    "started_at",
-    "finished_at",
-    "wall_s",
-)
 
 
 @dataclass(frozen=True, slots=True)
