@@ -30,6 +30,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
+from flexrr.deadline import Deadline
 from flexrr.plan.relaxed import Form, Operator, RelaxedTask, ge_forms
 from flexrr.task import expr as x
 from flexrr.task.task import Goal, State
@@ -115,7 +116,9 @@ class NumericRelaxation:
         kind: str = "hff",
         consumption: bool = False,
         costs: Sequence[float] | None = None,
+        deadline: Deadline | None = None,
     ) -> None:
+        """``deadline``: checked while the achiever tables are built (~0.1 s on a large task)."""
         if kind not in ("hadd", "hff"):
             raise ValueError(f"unknown heuristic {kind!r}")
         if costs is not None and len(costs) != len(relaxed.operators):
@@ -168,7 +171,7 @@ class NumericRelaxation:
         # application) and those its other effects may change: looked up when the group fires
         self.raises: dict[int, list[tuple[int, float]]] = {}
         self.changes: dict[int, list[int]] = {}
-        for f in watched:
+        for f in watched if deadline is None else deadline.ticking(watched, 64):
             for g, delta in relaxed.achievers(f):
                 self.raises.setdefault(g, []).append((f, delta))
             for g, _ in relaxed.complex_achievers(f):

@@ -228,7 +228,7 @@ def _plan(
         deadline.check()
         dominance = sound_dominance(relaxed, target, relevant_fluents(relaxed, target), deadline)
         deadline.check()
-        complete = _Complete(relaxed, target, dominance, progress)
+        complete = _Complete(relaxed, target, dominance, progress, deadline)
         # nothing to allocate with one modality per action; ReCon cannot allocate with conditional effects
         multimodal = any(len(a.modalities) > 1 for a in task.actions)
         if spend and multimodal and not any(a.conditional for a in task.actions):
@@ -301,6 +301,8 @@ class _Complete:
     target: PlanningGoal
     dominance: list[tuple[int, float]]
     progress: Callable[[int, float], None] | None
+    # the call's whole budget, checked while a heuristic is set up (a stage's own deadline only ends the stage)
+    budget: Deadline
 
     def search(
         self,
@@ -345,7 +347,15 @@ class _Complete:
             self.relaxed,
             start,
             self.target,
-            [NumericRelaxation(self.relaxed, self.target, config.heuristic, consumption=config.consumption)],
+            [
+                NumericRelaxation(
+                    self.relaxed,
+                    self.target,
+                    config.heuristic,
+                    consumption=config.consumption,
+                    deadline=self.budget,
+                )
+            ],
             SearchOptions(
                 key=greedy,
                 lazy=True,
