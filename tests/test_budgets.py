@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
 from collections.abc import Callable
 from importlib.machinery import ModuleSpec
@@ -424,3 +425,15 @@ def test_the_parser_is_never_stopped_half_loaded(monkeypatch: pytest.MonkeyPatch
             assert time.perf_counter() - t0 < 2.0  # rang once the cached tables were in, not inside
     finally:
         parse._parser.cache_clear()  # the real parser again for the next test
+
+
+def test_an_alarm_is_held_back_while_another_thread_runs() -> None:
+    """With a second thread the kernel may deliver SIGALRM through it: the hold must not rely on a signal mask."""
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        test_an_alarm_held_back_rings_when_the_step_ends()
+    finally:
+        stop.set()
+        other.join()

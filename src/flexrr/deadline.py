@@ -145,6 +145,9 @@ def alarm(deadline: Deadline, grace_s: float = 0.0) -> Iterator[None]:
         return
 
     def ring(signum: int, frame: object) -> None:
+        if _HELD.depth:
+            _HELD.pending = True  # raised by held_alarm as its step ends
+            return
         raise OutOfTime
 
     previous = signal.signal(signal.SIGALRM, ring)
@@ -154,22 +157,40 @@ def alarm(deadline: Deadline, grace_s: float = 0.0) -> Iterator[None]:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+        _HELD.pending = False
+
+
+class _Held:
+    """How many :func:`held_alarm` blocks the main thread is in, and whether :func:`alarm` rang meanwhile."""
+
+    depth = 0
+    pending = False
+
+
+_HELD = _Held()
 
 
 @contextmanager
 def held_alarm() -> Iterator[None]:
-    """Hold back :func:`alarm`'s signal while a step runs that an exception would make longer, not shorter.
+    """Hold back :func:`alarm`'s :class:`OutOfTime` while a step runs that an exception would make longer.
 
-    A signal that comes meanwhile is delivered as the step ends (its
-    :class:`OutOfTime` raised then). Lark, stopped while it loads its cached
-    parser tables, builds them again from the grammar (~1 s). A no-op off
-    the main thread or where ``pthread_sigmask`` does not exist.
+    An alarm that rings meanwhile is raised as the step ends. Lark, stopped
+    while it loads its cached parser tables, builds them again from the
+    grammar (~1 s). The signal itself is not blocked: with other threads
+    running, the kernel would deliver it through one of them and Python
+    would still run the handler in the main thread; the handler sees the
+    hold instead. A no-op off the main thread (no alarm rings there).
     """
-    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
+    _HELD.depth += 1
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        _HELD.depth -= 1
+        rang = _HELD.depth == 0 and _HELD.pending
+        if _HELD.depth == 0:
+            _HELD.pending = False
+    if rang:
+        raise OutOfTime
