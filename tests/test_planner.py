@@ -408,8 +408,9 @@ def test_the_portfolio_runs_its_configurations_in_turn() -> None:
     )
     relaxed = relaxed_task(task)
     goal = planning_goal(relaxed, task.goal)
-    complete = planner._Complete(relaxed, goal, [], None)
     from flexrr.deadline import Deadline
+
+    complete = planner._Complete(relaxed, goal, [], None, Deadline.none())
 
     one = complete.search(task.init, Deadline.none(), 5, (planner.PLAIN,))
     two = complete.search(task.init, Deadline.none(), 5, (planner.PLAIN, planner.PORTFOLIO[-1]))
