@@ -15,6 +15,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from flexrr.cli import args as cli_args
+from flexrr.deadline import Deadline
 from flexrr.errors import UsageError
 
 if TYPE_CHECKING:
@@ -144,3 +145,17 @@ def need_acts() -> None:
     """ActS and its terrains need scipy and scikit-image (the ``[acts]`` extra)."""
     need("acts", "scipy.ndimage")
     need("acts", "skimage")
+
+
+#: What a command needs after its work stops to print its answer and exit (the interpreter's shutdown
+#: included): measured 10-20 ms after a ``--timeout 0.2`` on generated driverlog/rover n40 (``bench/budgets.py``).
+ANSWER_RESERVE_S = 0.03
+
+
+def command_deadline(timeout: float) -> Deadline:
+    """The deadline of a command's work under ``--timeout``: the budget less the time to answer and exit.
+
+    Started when the command starts, so that loading and grounding are
+    inside it; the reserve is at most a tenth of the budget.
+    """
+    return Deadline.after(timeout - min(ANSWER_RESERVE_S, 0.1 * timeout))

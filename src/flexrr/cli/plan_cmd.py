@@ -10,6 +10,7 @@ from typing import Any
 
 from rich.console import Console
 
+from flexrr.cli.common import command_deadline
 from flexrr.deadline import Deadline, OutOfTime, alarm, seconds
 from flexrr.errors import UsageError
 from flexrr.plan.planner import SEARCHES, PlanResult, PlanStatus
@@ -54,7 +55,7 @@ def add_parser(sub: Any) -> None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    deadline = Deadline.after(args.timeout)  # the budget covers the whole command from here
+    deadline = command_deadline(args.timeout)  # the budget covers the whole command from here
     err = Console(stderr=True, highlight=False)
 
     def progress(expanded: int, best_h: float) -> None:

@@ -11,7 +11,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from flexrr.cli.common import add_task_arguments, installed, need_backend
+from flexrr.cli.common import add_task_arguments, command_deadline, installed, need_backend
 from flexrr.deadline import Deadline, OutOfTime, alarm, seconds
 from flexrr.errors import UsageError
 from flexrr.lang.expression import parse_expression
@@ -89,7 +89,7 @@ def cmd_reconfigure(args: argparse.Namespace) -> int:
     need_backend(args.backend)
     if args.most_slack:  # the tie-break bounds the number of changes: the MILP does it
         installed("milp", "highspy")  # imported inside the budget, as the backends' solvers
-    deadline = Deadline.after(args.timeout)  # the budget covers the whole command from here
+    deadline = command_deadline(args.timeout)  # the budget covers the whole command from here
     if args.step != 0 and args.state is None:
         raise UsageError(
             f"--step {args.step} needs --state, the state observed before step {args.step} "
