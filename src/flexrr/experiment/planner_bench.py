@@ -26,7 +26,7 @@ after Unified Planning's imports: :func:`flexrr.plan.external.enhsp_warm_up`).
 
 The IPC-2023 numeric track (``--domains ipc2023``): the level-2 domains of
 a checkout of the public dataset (:func:`dataset_domains`), and the three
-copies shipped in ../shared/benchmarks, whose rows are the dataset's runs
+copies in the benchmark root (``--benchmarks``), whose rows are the dataset's runs
 when the files are the same (:func:`mark_duplicates`). With two or more
 ENHSP configurations the summary has their per-problem best,
 :data:`PORTFOLIO`, and :func:`flexrr.experiment.planner_report.ipc2023_checks`
@@ -68,7 +68,7 @@ IPC_DOMAINS = ("zenotravel-numeric", "driverlog-numeric", "driverlog-hard-numeri
 #: The domains the issue's target names (built-in coverage at least ENHSP's within 60 s).
 TARGET_IPC = ("zenotravel-numeric", "driverlog-numeric", "rovers-numeric")
 
-#: The IPC-2023 numeric domains shipped in ../shared/benchmarks (p01-p20, same layout as the IPC-2002 ones).
+#: The IPC-2023 numeric domains of the benchmark root, ``--benchmarks`` (p01-p20, same layout as the IPC-2002 ones).
 IPC2023_SHARED = ("counters-ipc2023", "farmland-ipc2023", "sailing-ipc2023")
 #: The public IPC-2023 numeric dataset: ``<domain>/domain.pddl`` and ``<domain>/instances/pfileN.pddl``.
 IPC2023_SUITE = "ipc2023"
