@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import sys
 from importlib import import_module
-from importlib.util import find_spec
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING
@@ -121,11 +120,9 @@ def write(text: str, output: str | None) -> None:
 
 def installed(extra: str, module: str) -> None:
     """Check that ``module`` of the ``[extra]`` install is there, without importing it, as :func:`need` does."""
-    try:
-        found = find_spec(module) is not None
-    except (ImportError, ValueError):  # ValueError: sys.modules[module] is None (a test's stand-in)
-        found = False
-    if not found:
+    from flexrr.recon.backends.solvers import is_installed
+
+    if not is_installed(module):
         raise MissingExtra(f"this needs the '{extra}' extra: pip install 'flexrr[{extra}]'")
 
 

@@ -35,7 +35,6 @@ beforehand, without importing HiGHS).
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
 import sys
@@ -45,7 +44,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from flexrr.deadline import Deadline, OutOfTime
-from flexrr.recon.backends.solvers import solver_modules
+from flexrr.recon.backends.solvers import is_installed, solver_modules
 from flexrr.recon.dmap import STRICT_MARGIN, DmapInstance
 from flexrr.recon.result import Answer, BackendAnswer, Request, proven_by_invariants
 from flexrr.task import expr as x
@@ -72,10 +71,7 @@ class _Unsupported(Exception):
 
 def available() -> bool:
     """Whether HiGHS (the ``[milp]`` extra) can be imported; found, not imported."""
-    try:
-        return importlib.util.find_spec("highspy") is not None
-    except (ImportError, ValueError):  # ValueError: sys.modules["highspy"] is None (a test's stand-in)
-        return False
+    return is_installed("highspy")
 
 
 class MilpBackend:

@@ -22,6 +22,7 @@ from __future__ import annotations
 import sys
 from contextlib import suppress
 from importlib import import_module
+from importlib.util import find_spec
 from types import ModuleType
 
 from flexrr.deadline import Deadline
@@ -37,6 +38,14 @@ SOLVER_MODULES: dict[str, tuple[str, ...]] = {
 #: ``bench/budgets.py --imports`` there). Under load an import may take longer: the command line's
 #: alarm (:func:`flexrr.deadline.alarm`) is the backstop there.
 IMPORT_COST_S: dict[str, float] = {"z3": 0.1, "numpy": 0.17, "highspy": 0.05}
+
+
+def is_installed(module: str) -> bool:
+    """Whether ``module`` can be imported; found, not imported (an import inside a budget costs time)."""
+    try:
+        return find_spec(module) is not None
+    except (ImportError, ValueError):  # ValueError: sys.modules[module] is None (a test's stand-in)
+        return False
 
 
 def import_cost(names: tuple[str, ...]) -> float:
