@@ -28,12 +28,17 @@ from dataclasses import replace
 
 from flexrr.clock import fine_cpu
 from flexrr.experiment.cases import Job, load_generated, scaling_generated
-from flexrr.experiment.kernel_cases import benchmarks_dir, execute_with_fuel_noise, kernel_task, original_plan
+from flexrr.experiment.kernel_cases import (
+    benchmarks_dir,
+    checked_repair,
+    execute_with_fuel_noise,
+    kernel_task,
+    original_plan,
+    plan_key,
+)
 from flexrr.experiment.params import CompetenceParams, KernelParams, ScalingParams, SleepParams
 from flexrr.experiment.row import (
     CompetenceStats,
-    KernelAttempt,
-    KernelRepair,
     KernelStats,
     OtherStats,
     Proactive,
@@ -221,18 +226,14 @@ def scaling_job(job: Job) -> RunRow:
 
 def kernel_job(job: Job) -> RunRow:
     """Kernel replanning (``kernel``) or replanning from scratch (``scratch``) at the first failure (§8.5)."""
-    import hashlib
-
     from flexrr.kernel.regress import compute_kernels
     from flexrr.kernel.replan import RepairStatus, ReplanOptions, kernel_replan, replan_from_scratch
-    from flexrr.simulate.predict import Status, predict
 
     params = job.params_as(KernelParams)
     problem = params.problem
     level = float(job.noise_level or 0.0)
     task, text = kernel_task(job.variant, problem, benchmarks_dir(params.benchmarks))
-    key = f"zeno-{job.variant}-p{problem:02d}-" + hashlib.sha256(text.encode()).hexdigest()[:12]
-    plan, plan_s, cached = original_plan(task, key, params.plan_budget_s)
+    plan, plan_s, cached = original_plan(task, plan_key(job.variant, problem, text), params.plan_budget_s)
     kernels = compute_kernels(task, plan)
     noise_seed = f"{job.variant}-{problem}-{level}"
     found = execute_with_fuel_noise(task, plan, kernels, level, noise_seed)
@@ -264,15 +265,7 @@ def kernel_job(job: Job) -> RunRow:
     else:
         result = replan_from_scratch(task, state, timeout_s=params.scratch_budget_s)
     solved = result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED, RepairStatus.ALREADY_VALID)
-    if solved and predict(task, result.plan, state).status is not Status.VALID:
-        raise RuntimeError(f"{job.config}: the repaired plan fails the predictor's check")
-    repair = KernelRepair(
-        len(result.patch),
-        result.kernel,
-        result.wall_s,
-        tuple(KernelAttempt(a.kernel, a.status, a.cpu_s) for a in result.attempts),
-        result.detail,
-    )
+    repair = checked_repair(task, state, result, job.config, solved)
     return replace(
         row,
         outcome=RowOutcome.SOLVED if solved else RowOutcome.UNSOLVED,

@@ -23,7 +23,6 @@ their ratio, and the PASS/FAIL lines of §8.5's bounded price.
 from __future__ import annotations
 
 import functools
-import hashlib
 import math
 import statistics
 from dataclasses import dataclass, replace
@@ -31,7 +30,7 @@ from typing import IO, Any
 
 from flexrr.experiment.cases import KERNEL_LEVELS, KERNEL_PROBLEMS, KERNEL_VARIANTS, Job, kernel_case_id
 from flexrr.experiment.params import KernelBenchParams
-from flexrr.experiment.row import KernelAttempt, KernelRepair, KernelStats, RowOutcome, RunRow
+from flexrr.experiment.row import KernelStats, RowOutcome, RunRow
 from flexrr.kernel.replan import ReplanOptions
 
 CAMPAIGN = "kernel-bench"
@@ -75,21 +74,19 @@ def kernel_bench_jobs(choice: Choice) -> list[Job]:
 @functools.lru_cache(maxsize=1)
 def _problem(variant: str, problem: int, benchmarks: str | None) -> tuple[Any, Any, Any]:
     """The grounded task, its original plan and the plan's kernels (kept for the worker's next job)."""
-    from flexrr.experiment.kernel_cases import benchmarks_dir, kernel_task, original_plan
+    from flexrr.experiment.kernel_cases import benchmarks_dir, kernel_task, original_plan, plan_key
     from flexrr.kernel.regress import compute_kernels
 
     task, text = kernel_task(variant, problem, benchmarks_dir(benchmarks))
-    key = f"zeno-{variant}-p{problem:02d}-" + hashlib.sha256(text.encode()).hexdigest()[:12]
-    plan, _, _ = original_plan(task, key, PLAN_BUDGET_S)
+    plan, _, _ = original_plan(task, plan_key(variant, problem, text), PLAN_BUDGET_S)
     return task, plan, compute_kernels(task, plan)
 
 
 def kernel_bench_job(job: Job) -> RunRow:
     """The row of one job: the repair at the case's first failure in the job's configuration."""
-    from flexrr.experiment.kernel_cases import execute_with_fuel_noise
+    from flexrr.experiment.kernel_cases import checked_repair, execute_with_fuel_noise
     from flexrr.kernel.replan import RepairStatus, kernel_replan, replan_from_scratch
     from flexrr.plan.planner import relaxed_task
-    from flexrr.simulate.predict import Status, predict
 
     params = job.params_as(KernelBenchParams)
     problem, level = params.problem, float(job.noise_level or 0.0)
@@ -106,10 +103,7 @@ def kernel_bench_job(job: Job) -> RunRow:
     else:
         result = kernel_replan(task, plan, step, state, kernels, THESIS if job.config == "kernel" else PLUS)
     solved = result.status in (RepairStatus.PATCHED, RepairStatus.REPLANNED)
-    if solved and predict(task, result.plan, state).status is not Status.VALID:
-        raise RuntimeError(f"{job.config}: the repaired plan fails the predictor's check")
-    attempts = tuple(KernelAttempt(a.kernel, a.status, a.cpu_s) for a in result.attempts)
-    repair = KernelRepair(len(result.patch), result.kernel, result.wall_s, attempts, result.detail)
+    repair = checked_repair(task, state, result, job.config, solved)
     length = len(result.plan) if solved else None
     return replace(
         row,

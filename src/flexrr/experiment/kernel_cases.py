@@ -6,6 +6,7 @@ kernel-bench campaign (:mod:`flexrr.experiment.kernel_bench`), which both import
 
 from __future__ import annotations
 
+import hashlib
 import os
 import random
 import re
@@ -15,6 +16,7 @@ from typing import Any
 
 from flexrr import benchmarks as shipped_benchmarks
 from flexrr.experiment.cases import cache_dir
+from flexrr.experiment.row import KernelAttempt, KernelRepair
 
 
 def benchmarks_dir(given: str | None = None) -> Path:
@@ -115,3 +117,18 @@ def execute_with_fuel_noise(task: Any, plan: Any, kernels: Any, level: float, se
     if classify(kernels, state, len(plan)) is not Status.VALID:
         return len(plan), state
     return None
+
+
+def plan_key(variant: str, problem: int, text: str) -> str:
+    """The name of the case's cached original plan: the domain variant, the problem and its text's hash."""
+    return f"zeno-{variant}-p{problem:02d}-" + hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def checked_repair(task: Any, state: Any, result: Any, config: str, solved: bool) -> KernelRepair:
+    """The stored record of a repair ``result`` (kernel or scratch), its plan replayed by the predictor if ``solved``."""
+    from flexrr.simulate.predict import Status, predict
+
+    if solved and predict(task, result.plan, state).status is not Status.VALID:
+        raise RuntimeError(f"{config}: the repaired plan fails the predictor's check")
+    attempts = tuple(KernelAttempt(a.kernel, a.status, a.cpu_s) for a in result.attempts)
+    return KernelRepair(len(result.patch), result.kernel, result.wall_s, attempts, result.detail)
