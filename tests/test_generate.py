@@ -295,3 +295,10 @@ def test_generate_command_rejects_bad_usage(tmp_path: Path) -> None:
     blocker.write_text("x", encoding="utf-8")
     code, _, err = run_cli("generate", "rover", "--size", "3", "-o", str(blocker / "sub"))
     assert code == 2 and "cannot write" in err and "Traceback" not in err
+
+
+def test_a_plan_without_a_better_witness_is_its_own() -> None:
+    """Generated driverlog size 3 seed 27: no other modality of its drives is quicker or more frugal (it drew forever)."""
+    from flexrr.generate import generate as draw
+
+    assert draw("driverlog", 3, 27) is not None

@@ -265,6 +265,10 @@ def _build_plan(rng: random.Random, roads: _Map, objects: _Objects) -> _Plan:
     return plan
 
 
+#: Witnesses drawn before the plan stands as its own (a few suffice where a better one exists).
+WITNESS_TRIES = 10000
+
+
 def _draw_witness(rng: random.Random, plan: _Plan) -> list[str | None]:
     """The plan with other modalities, quicker or more frugal than the plan (one changed drive always is)."""
     time, fuel = plan.values([s.modality for s in plan.steps])
@@ -273,9 +277,10 @@ def _draw_witness(rng: random.Random, plan: _Plan) -> list[str | None]:
         w_time, w_fuel = plan.values(witness)
         return w_time < time - 0.05 or w_fuel < fuel - 0.05
 
-    witness = draw_better_witness(rng, plan.steps, better)
-    assert witness is not None  # drawn until found
-    return witness
+    witness = draw_better_witness(rng, plan.steps, better, tries=WITNESS_TRIES)
+    # none when no other modality of the plan's drives is quicker or more frugal (e.g. generated driverlog
+    # size 3 seed 27): the plan is its own witness (it drew forever before)
+    return witness if witness is not None else [s.modality for s in plan.steps]
 
 
 def _draw_goals(
