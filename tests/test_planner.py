@@ -305,6 +305,67 @@ def test_skeleton_weights_move_toward_the_overspent_budget() -> None:
     assert _reweighted([1.0, 1.0], [0.0, 0.0]) == [1.0, 1.0]
 
 
+def _generated(domain_name: str, size: int, seed: int, hard: bool = False) -> Task:
+    from flexrr.generate import generate
+
+    case = generate(domain_name, size, seed, hard=hard)
+    domain = load_domain(domains.resolve_domain(case.domain))
+    return ground(domain, problem_from_text(case.problem_text, domain, "gen.pddl"))
+
+
+def test_perturbed_skeleton_costs_keep_achiever_groups_equal_and_repeat() -> None:
+    from flexrr.plan.allocate import NOISE_HIGH, NOISE_LOW, _noise
+    from flexrr.plan.costs import budgets, operator_costs
+
+    task = _generated("zenotravel", 8, 0)
+    relaxed = relaxed_task(task)
+    spend = budgets(relaxed, planning_goal(relaxed, task.goal), task.init.values)
+    costs = operator_costs(relaxed, spend, task.init.values)
+    noisy = _noise(relaxed, costs, 3)
+    assert noisy == _noise(relaxed, costs, 3) and noisy != _noise(relaxed, costs, 4)
+    by_group: dict[int, set[float]] = {}
+    for op in relaxed.operators:
+        factor = noisy[op.index] / costs[op.index]
+        assert NOISE_LOW - 1e-9 <= factor <= NOISE_HIGH + 1e-9
+        by_group.setdefault(relaxed.group_of[op.index], set()).add(round(noisy[op.index], 12))
+    assert all(len(v) == 1 for v in by_group.values())  # the relaxation's achiever groups need equal costs
+
+
+def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -> None:
+    from flexrr.deadline import Deadline
+    from flexrr.plan.allocate import CONFIGS, RERUN_MIN_S, Budgeted, _Allocator
+    from flexrr.plan.costs import budgets
+
+    task = _generated("zenotravel", 8, 0)
+    relaxed = relaxed_task(task)
+    target = planning_goal(relaxed, task.goal)
+    spend = budgets(relaxed, target, task.init.values)
+    run = _Allocator(
+        Budgeted(task, relaxed, task.init, task.goal, target, spend), Deadline.after(5), None, None
+    )
+    assert run.schedule(1, CONFIGS) == CONFIGS  # no configuration has found a skeleton yet: all of them again
+    run.took = {"ff2": 0.1, "wa2": 0.5, "wa5": 0.2}
+    run.stale = {"wa5"}  # it found a skeleton another configuration had found
+    run.closest = {"ff2": 1.08, "wa2": 1.05}
+    assert [name for name, _ in run.schedule(1, CONFIGS)] == ["wa2", "ff2"]
+    assert [name for name, _ in run.schedule(0, CONFIGS)] == [name for name, _ in CONFIGS]
+    assert run.allowed("ff2", 1, 9.0) == pytest.approx(max(RERUN_MIN_S, 0.4))
+    assert run.allowed("gc", 1, 9.0) == 9.0 and run.allowed("ff2", 0, 9.0) == 9.0
+    run.stale = {"ff2", "wa2", "wa5"}  # every one stale: they all run again rather than none
+    assert {name for name, _ in run.schedule(2, CONFIGS)} == {"ff2", "wa2", "wa5"}
+
+
+def test_a_generated_rover_case_without_a_reconfiguration_is_proved_unsolvable() -> None:
+    """rover n5 s0: the rover generator has no witness, and here none exists; the answer is a proof.
+
+    Both pictures take 1 time unit, the only road s5-s2 (5 units) takes 2.5 at the agile speed, and
+    the final comm sends at least 2 units of data at bandwidth 2: 5.5 > 5.03, the time budget.
+    """
+    task = _generated("rover", 5, 0)
+    assert not _bfs_solvable(task, "(time)", 5.03)
+    assert plan(task, timeout_s=30).status is PlanStatus.UNSOLVABLE
+
+
 # ------------------------------------------------------------------ state-dependent effects, undefined fluents
 
 SAILING = """

@@ -43,6 +43,25 @@ exactly and quickly. So:
    skeleton that did not allocate overspent (each scaled by its share of
    that skeleton's spending over the mean share, within [1/2, 2]).
 
+   From the second round on, each operator's cost is also multiplied by a
+   factor drawn per achiever group in [:data:`NOISE_LOW`,
+   :data:`NOISE_HIGH`] (seeded by the round, :func:`_noise`): the budget
+   weights alone hardly move a route (on ZenoTravel n8 the same 7-flight
+   route for every weighting of time against fuel), perturbed distances
+   do, and some of the routes found spend less than the unperturbed one
+   (wa2 on ZenoTravel n8 s0: 5 of 12 perturbed skeletons allocate, the
+   unperturbed one does not). g stays what the steps really spend. A later
+   round runs only the configurations that found a skeleton in an earlier
+   one (all of them while none has) and has not yet returned a skeleton
+   found before (greedy h_FF on ZenoTravel returns the same route however
+   the costs are perturbed; while every such configuration has, all of
+   them), each for :data:`RERUN_FACTOR` times its longest search so far (at
+   least :data:`RERUN_MIN_S`): a configuration that timed out with its share
+   in the first round times out again, and one that answers in 0.2 s should
+   not hold the time that ten more perturbed searches could use. The
+   configuration whose skeletons came closest to the budgets (the least
+   greatest fraction of a budget spent) runs first.
+
 2. **Elimination.** Steps the skeleton goal does not need are dropped
    (:func:`flexrr.plan.improve.eliminate`), which spends less of every budget.
 3. **Allocation.** ReCon assigns the modalities against the full goal,
@@ -99,8 +118,15 @@ CONFIGS: tuple[tuple[str, float], ...] = (
 WEIGHTS = {"wa5": 5.0, "wa2": 2.0}
 #: Configurations whose search looks ahead along the relaxed plan.
 LOOKAHEAD = frozenset({"la", "lac"})
-#: Rounds of configurations (the first with unit weights, the others perturbed).
-ROUNDS = 6
+#: Rounds of configurations, at most (the first with unit weights, the others perturbed); time ends them first.
+ROUNDS = 60
+#: The range of the per-group cost factors of the perturbed rounds (:func:`_noise`).
+NOISE_LOW = 0.7
+NOISE_HIGH = 1.4
+#: A later round's search may take this many times the configuration's longest search so far ...
+RERUN_FACTOR = 4.0
+#: ... and at least this many seconds.
+RERUN_MIN_S = 0.25
 #: Time for one allocation, at most (ReCon answers most skeletons in milliseconds).
 ALLOCATION_S = 2.0
 #: Steps :func:`thin` tries to drop, at most.
@@ -269,6 +295,10 @@ class _Allocator:
         self.usage: list[float] | None = (
             None  # what the last skeleton that did not allocate spent of each budget
         )
+        self.took: dict[str, float] = {}  # per configuration that found a skeleton: its longest search (s)
+        self.seen: set[tuple[int, ...]] = set()  # the skeletons found so far, as operator indices
+        self.stale: set[str] = set()  # configurations that found a skeleton found before
+        self.closest: dict[str, float] = {}  # per configuration: the least overspending of its skeletons
 
     def outcome(self, plan: Plan | None, detail: str) -> Outcome:
         return Outcome(plan, self.expanded, self.generated, self.evaluated, detail)
@@ -279,11 +309,14 @@ class _Allocator:
         """Each configuration with these weights: an outcome to return (a plan, or out of budget), else None."""
         problem = self.problem
         costs = operator_costs(problem.relaxed, problem.spend, problem.start.values, weights=weights)
+        if round_ > 0:
+            costs = _noise(problem.relaxed, costs, round_)
         spent = spending(problem.relaxed, problem.spend, weights=weights)
-        for name, share in configs:
+        for name, share in self.schedule(round_, configs):
             left = self.deadline.left()
             if left <= 0.05 or (self.max_nodes is not None and self.expanded >= self.max_nodes):
                 return self.outcome(None, "; ".join(self.notes))
+            t0 = self.deadline.clock()
             found = best_first(
                 problem.relaxed,
                 problem.start,
@@ -301,8 +334,14 @@ class _Allocator:
                     lookahead=name in LOOKAHEAD,
                     step_cost=spent,
                 ),
-                self.deadline.within(left * share),
+                self.deadline.within(self.allowed(name, round_, left * share)),
             )
+            if found.status is SearchStatus.SOLVED:
+                self.took[name] = max(self.took.get(name, 0.0), self.deadline.clock() - t0)
+                route = tuple(op.index for op in found.operators)
+                if route in self.seen:
+                    self.stale.add(name)
+                self.seen.add(route)
             self.expanded += found.expanded
             self.generated += found.generated
             self.evaluated += found.evaluated
@@ -310,6 +349,21 @@ class _Allocator:
             if allocated is not None:
                 return allocated
         return None
+
+    def schedule(self, round_: int, configs: Sequence[tuple[str, float]]) -> Sequence[tuple[str, float]]:
+        """The configurations of this round: after the first, those that found a skeleton before (if any did)."""
+        if round_ == 0 or not self.took:
+            return configs
+        fresh = [(name, share) for name, share in configs if name in self.took and name not in self.stale]
+        chosen = fresh or [(name, share) for name, share in configs if name in self.took]
+        return sorted(chosen, key=lambda c: self.closest.get(c[0], math.inf))
+
+    def allowed(self, name: str, round_: int, share_s: float) -> float:
+        """Seconds for a search of ``name``: its share in the first round, later a few times its longest one."""
+        took = self.took.get(name)
+        if took is None or round_ == 0:
+            return share_s
+        return max(RERUN_MIN_S, RERUN_FACTOR * took)
 
     def allocated(self, found: SearchResult, tag: str, costs: Sequence[float]) -> Outcome | None:
         """The skeleton ``found`` with modalities allocated (directly, else thinned), or None (noted)."""
@@ -332,6 +386,8 @@ class _Allocator:
             detail = f"skeleton ({tag}, thinned to {len(thinned)} steps) with modalities allocated by ReCon"
             return self.outcome(thinned, detail)
         self.usage = _usage(problem.relaxed, problem.spend, start, candidates[0][1])
+        name = tag.split("/")[0]
+        self.closest[name] = min(self.closest.get(name, math.inf), max(self.usage, default=0.0))
         self.notes.append(f"{tag}: skeleton of {len(found.operators)} steps, no allocation")
         return None
 
@@ -423,6 +479,23 @@ def _weights(round_: int, count: int) -> list[float] | None:
         return None
     rng = random.Random(f"flexrr.plan.allocate/{round_}")
     return [math.exp(rng.uniform(-math.log(2.0), math.log(2.0))) for _ in range(count)]
+
+
+def _noise(relaxed: RelaxedTask, costs: Sequence[float], round_: int) -> list[float]:
+    """``costs`` each multiplied by a factor in [NOISE_LOW, NOISE_HIGH] drawn per achiever group, seeded by the round.
+
+    One factor per group keeps the costs of operators with the same numeric
+    effects equal, as the relaxation's achiever groups require.
+    """
+    rng = random.Random(f"flexrr.plan.allocate/noise/{round_}")
+    factor: dict[int, float] = {}
+    out: list[float] = []
+    for op in relaxed.operators:
+        group = relaxed.group_of[op.index]
+        if group not in factor:
+            factor[group] = rng.uniform(NOISE_LOW, NOISE_HIGH)
+        out.append(costs[op.index] * factor[group])
+    return out
 
 
 def _candidates(
