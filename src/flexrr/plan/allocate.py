@@ -52,10 +52,10 @@ exactly and quickly. So:
    (wa2 on ZenoTravel n8 s0: 5 of 12 perturbed skeletons allocate, the
    unperturbed one does not). g stays what the steps really spend. A later
    round runs only the configurations that found a skeleton in an earlier
-   one (all of them while none has) and has not yet returned a skeleton
+   one (all of them while none has) and have not yet returned a skeleton
    found before (greedy h_FF on ZenoTravel returns the same route however
-   the costs are perturbed; while every such configuration has, all of
-   them), each for :data:`RERUN_FACTOR` times its longest search so far (at
+   the costs are perturbed; once every one of them has, all of them again),
+   each for :data:`RERUN_FACTOR` times its longest search so far (at
    least :data:`RERUN_MIN_S`): a configuration that timed out with its share
    in the first round times out again, and one that answers in 0.2 s should
    not hold the time that ten more perturbed searches could use. The
@@ -127,6 +127,8 @@ NOISE_HIGH = 1.4
 RERUN_FACTOR = 4.0
 #: ... and at least this many seconds.
 RERUN_MIN_S = 0.25
+#: Notes on searches that did not allocate kept in an outcome's detail (the rest are counted).
+NOTES = 12
 #: Time for one allocation, at most (ReCon answers most skeletons in milliseconds).
 ALLOCATION_S = 2.0
 #: Steps :func:`thin` tries to drop, at most.
@@ -267,7 +269,7 @@ def plan_then_allocate(
         outcome = run.round(round_, weights, configs)
         if outcome is not None:
             return outcome
-    return run.outcome(None, "; ".join(run.notes))
+    return run.outcome(None, run.summary())
 
 
 class _Allocator:
@@ -300,6 +302,12 @@ class _Allocator:
         self.stale: set[str] = set()  # configurations that found a skeleton found before
         self.closest: dict[str, float] = {}  # per configuration: the least overspending of its skeletons
 
+    def summary(self) -> str:
+        """The notes of the searches that did not allocate: the first :data:`NOTES` of them, then a count."""
+        shown = "; ".join(self.notes[:NOTES])
+        more = len(self.notes) - NOTES
+        return f"{shown}; {more} more searches, none allocated" if more > 0 else shown
+
     def outcome(self, plan: Plan | None, detail: str) -> Outcome:
         return Outcome(plan, self.expanded, self.generated, self.evaluated, detail)
 
@@ -315,7 +323,7 @@ class _Allocator:
         for name, share in self.schedule(round_, configs):
             left = self.deadline.left()
             if left <= 0.05 or (self.max_nodes is not None and self.expanded >= self.max_nodes):
-                return self.outcome(None, "; ".join(self.notes))
+                return self.outcome(None, self.summary())
             t0 = self.deadline.clock()
             found = best_first(
                 problem.relaxed,
