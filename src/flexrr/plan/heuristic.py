@@ -179,11 +179,10 @@ class NumericRelaxation:
 
     def failing(self, values: Sequence[float]) -> dict[int, float]:
         """The watched forms that fail in ``values``, with how much they must still rise."""
-        forms = self.relaxed.forms
-        tol = self.tol
+        needs = self.relaxed.form_needs
         need: dict[int, float] = {}
         for f in self.general:
-            n = form_need(forms[f], values, tol)
+            n = needs[f](values)
             if n > 0:
                 need[f] = n
         for (fluent, positive), (ts, fs) in self.thresholds.items():
@@ -196,7 +195,7 @@ class NumericRelaxation:
             # c > 0: x ≥ t holds well inside when t < v - margin; c < 0: x ≤ t holds when t > v + margin
             candidates = fs[bisect_left(ts, v - margin) :] if positive else fs[: bisect_right(ts, v + margin)]
             for f in candidates:
-                n = form_need(forms[f], values, tol)
+                n = needs[f](values)
                 if n > 0:
                     need[f] = n
         return need
@@ -237,6 +236,7 @@ class NumericRelaxation:
         form_by: dict[int, tuple[int, int]] = {}
         goal_atoms_left = sum(1 for a in self.goal.atoms if atom_cost[a] != 0.0)
         unresolved = {f for f in self.goal.forms if f in need}
+        raises, changes = self.raises, self.changes
         while heap and (goal_atoms_left or unresolved):
             cost, _, kind, ident = heapq.heappop(heap)
             if kind == 0:
@@ -254,8 +254,17 @@ class NumericRelaxation:
                 if g in fired:
                     continue
                 fired.add(g)  # the group's cheapest operator is the only one that matters
-                for f, reps in self._supports(g, op, values, need):
-                    candidate = cost + (reps - 1) * costs[ident]
+                step = costs[ident]
+                # the failing forms its constant increments raise, ⌈need/Δ⌉ applications each (inline: hot)
+                supports = [
+                    (f, max(1, math.ceil(n / delta - 1e-9)))
+                    for f, delta in raises.get(g, ())
+                    if (n := need.get(f)) is not None and n != INF
+                ]
+                if g in changes:
+                    supports += self._complex_supports(g, op, values, need)
+                for f, reps in supports:
+                    candidate = cost + (reps - 1) * step
                     if candidate < form_cost[f]:
                         form_cost[f] = candidate
                         form_by[f] = (ident, reps)
@@ -310,15 +319,12 @@ class NumericRelaxation:
                 remaining[o] += 1
         return remaining
 
-    def _supports(
+    def _complex_supports(
         self, group: int, op: Operator, values: Sequence[float], need: dict[int, float]
     ) -> list[tuple[int, int]]:
-        """The failing forms that ``group`` (fired by ``op``) raises, with how many applications it takes."""
+        """The failing forms that ``group`` (fired by ``op``) may change by an assignment or a state-dependent
+        effect, with how many applications it takes (the constant increments are :attr:`raises`)."""
         out: list[tuple[int, int]] = []
-        for f, delta in self.raises.get(group, ()):
-            n = need.get(f)
-            if n is not None and n != INF:
-                out.append((f, max(1, math.ceil(n / delta - 1e-9))))
         changes = self.changes.get(group)
         if changes:
             after: list[float] | None = None

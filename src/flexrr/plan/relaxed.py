@@ -16,9 +16,10 @@ violated.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from flexrr.deadline import Deadline
+from flexrr.plan import compiled
 from flexrr.task import expr as x
 from flexrr.task.expr import EffectOp
 from flexrr.task.task import GroundAction, GroundModality, Task
@@ -54,6 +55,9 @@ class Operator:
     # effects on fluents: constant increments, and the rest (assign / state-dependent)
     increments: tuple[tuple[int, float], ...]
     complex_targets: tuple[int, ...]
+    # the modality's numeric preconditions (with the task's tolerance) and effects, compiled for search
+    holds: compiled.Predicate = field(compare=False, repr=False)
+    effects: compiled.Effects = field(compare=False, repr=False)
 
 
 class RelaxedTask:
@@ -64,6 +68,10 @@ class RelaxedTask:
         clock = deadline if deadline is not None else Deadline.none()
         self.task = task
         self.forms: list[Form] = []
+        self.form_values: list[compiled.Evaluator] = []  # each form's expression, compiled
+        self.form_needs: list[
+            compiled.Evaluator
+        ] = []  # how much each form must still rise (compiled form_need)
         self.form_ids: dict[tuple[object, bool], int] = {}
         self.operators: list[Operator] = []
         for action in task.actions:
@@ -143,6 +151,8 @@ class RelaxedTask:
         if fid is None:
             fid = self.form_ids[key] = len(self.forms)
             self.forms.append(form)
+            self.form_values.append(compiled.evaluator(form[0]))
+            self.form_needs.append(compiled.need(form[0], form[1], self.task.tolerance))
         return fid
 
     def _operator(self, index: int, action: GroundAction, modality: GroundModality) -> Operator:
@@ -173,6 +183,8 @@ class RelaxedTask:
             tuple(sorted(add)),
             tuple(sorted(increments.items())),
             tuple(sorted(complex_targets)),
+            compiled.conjunction(modality.preconditions, self.task.tolerance),
+            compiled.effects(modality.effects),
         )
 
     def achievers(self, form: int) -> list[tuple[int, float]]:

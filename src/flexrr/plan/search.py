@@ -21,11 +21,11 @@ from dataclasses import dataclass
 from enum import Enum
 
 from flexrr.deadline import Deadline, OutOfTime
-from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal, form_need
+from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal
 from flexrr.plan.relaxed import Operator, RelaxedTask
 from flexrr.simulate.apply import apply, fired
 from flexrr.task import expr as x
-from flexrr.task.expr import EffectOp, apply_effects
+from flexrr.task.expr import EffectOp
 from flexrr.task.task import DEFAULT_TOLERANCE, GroundAction, State
 
 
@@ -64,24 +64,19 @@ def applicable(relaxed: RelaxedTask, state: State) -> Iterator[Operator]:
     """The operators applicable in ``state`` (propositional and numeric preconditions)."""
     atoms = state.atoms
     values = state.values
-    tol = relaxed.task.tolerance
-    defined = not any(v != v for v in values)  # v != v: nan
+    defined = not any(map(math.isnan, values))
     total = relaxed.total_effects
     candidates: list[Operator] = list(relaxed.no_atom_pre)
+    by_atom = relaxed.by_atom
     for a in atoms:
-        bucket = relaxed.by_atom.get(a)
+        bucket = by_atom.get(a)
         if bucket:
             candidates.extend(bucket)
     for op in candidates:
         action = op.action
-        if not action.pre_pos <= atoms or action.pre_neg & atoms:
+        if (action.pre_pos and not action.pre_pos <= atoms) or (action.pre_neg and action.pre_neg & atoms):
             continue
-        ok = True
-        for cond in op.modality.preconditions:
-            if not cond.holds(values, tol):
-                ok = False
-                break
-        if not ok:
+        if not op.holds(values):  # the modality's numeric preconditions, compiled with the task's tolerance
             continue
         if action.conditional and _conditional_undefined(relaxed, state, action):
             continue
@@ -105,10 +100,11 @@ def successor(state: State, op: Operator, tol: float = DEFAULT_TOLERANCE) -> Sta
     """The state after ``op`` (conditional effects fire by their condition compared with ``tol``)."""
     if op.action.conditional:
         return apply(state, op.action, op.modality, tol)
-    atoms = (state.atoms - op.action.delete) | op.action.add
+    action = op.action
+    atoms = (state.atoms - action.delete) | action.add if action.delete or action.add else state.atoms
     if not op.modality.effects:
         return State(atoms, state.values)
-    return State(atoms, tuple(apply_effects(state.values, op.modality.effects)))
+    return State(atoms, op.effects(state.values))
 
 
 def relevant_fluents(relaxed: RelaxedTask, goal: PlanningGoal) -> tuple[int, ...]:
@@ -194,13 +190,14 @@ class _Budget(Exception):
     pass
 
 
-def _variant(relaxed: RelaxedTask, op: Operator, state: State, tol: float) -> Operator | None:
+def _variant(relaxed: RelaxedTask, op: Operator, state: State) -> Operator | None:
     """``op`` if it is applicable in ``state``, else another applicable modality of its action, else None."""
     action = op.action
     if not action.pre_pos <= state.atoms or action.pre_neg & state.atoms:
         return None
+    values = state.values
     for candidate in (op, *relaxed.modalities_of[id(action)]):
-        if all(c.holds(state.values, tol) for c in candidate.modality.preconditions):
+        if candidate.holds(values):  # compiled with the task's tolerance
             return candidate
     return None
 
@@ -231,7 +228,7 @@ def _lookahead(
     while todo and len(steps) < limit:
         chosen: Operator | None = None
         for k, op in enumerate(todo):
-            chosen = _variant(relaxed, op, current, tol)
+            chosen = _variant(relaxed, op, current)
             if chosen is not None:
                 del todo[k]
                 break
@@ -354,6 +351,17 @@ class _OpenLists:
         return heapq.heappop(self.lists[which])
 
 
+def picker(indices: Sequence[int]) -> Callable[[Sequence[float]], tuple[float, ...]]:
+    """``values ↦ tuple(values[i] for i in indices)``, by :func:`operator.itemgetter` (which returns a bare
+    value for one index and cannot take none)."""
+    if not indices:
+        return lambda values: ()
+    if len(indices) == 1:
+        (i,) = indices
+        return lambda values: (values[i],)
+    return operator.itemgetter(*indices)
+
+
 #: How many of the states reached with the same atoms and plain fluents a new state is compared with.
 DOMINANCE_WINDOW = 32
 
@@ -364,6 +372,7 @@ class _Dominance:
     def __init__(self, relevant: Sequence[int], dominance: Sequence[tuple[int, float]], blind: bool) -> None:
         self.ranked = [f for f, _ in dominance]
         self.plain = tuple(f for f in relevant if f not in set(self.ranked))
+        self.pick_plain = picker(self.plain)
         self.signs = [d for _, d in dominance]
         self.blind = blind  # greedy search does not care how dear a path was: dominance alone decides
         self.reached: dict[object, list[tuple[tuple[float, ...], float, float]]] = {}
@@ -371,7 +380,7 @@ class _Dominance:
     def dominated(self, state: State, g: float) -> bool:
         """True when a state reached no dearer is at least as good on every ranked fluent (then recorded)."""
         values = state.values
-        base = (state.atoms, tuple(values[f] for f in self.plain))
+        base = (state.atoms, self.pick_plain(values))
         mine = tuple(values[f] * d for f, d in zip(self.ranked, self.signs, strict=True))
         total = sum(mine)
         seen = self.reached.setdefault(base, [])
@@ -407,6 +416,7 @@ class _Search:
         self.relevant = (
             relevant_fluents(relaxed, goal) if options.key_fluents is None else tuple(options.key_fluents)
         )
+        self.pick = picker(self.relevant)
         self.goal_atoms = frozenset(goal.atoms)
         # with a coarser key, modalities that change no key fluent lead to one state: the first applicable
         # (the cheapest, with costs) stands for them all
@@ -429,8 +439,7 @@ class _Search:
         self.expanded = self.generated = self.evaluated = 0
 
     def key_of(self, state: State) -> StateKey:
-        values = state.values
-        return state.atoms, tuple(values[f] for f in self.relevant)
+        return state.atoms, self.pick(state.values)
 
     def evaluate(self, state: State) -> list[Evaluation]:
         self.evaluated += 1
@@ -438,8 +447,10 @@ class _Search:
 
     def doomed(self, state: State) -> bool:
         """A goal condition that can only get worse is already violated."""
-        forms = self.relaxed.forms
-        return any(form_need(forms[f], state.values, self.tol) > 0 for f in self.dead_forms)
+        if not self.dead_forms:
+            return False
+        needs, values = self.relaxed.form_needs, state.values
+        return any(needs[f](values) > 0 for f in self.dead_forms)
 
     def path_g(self, g: float, before: State, after: State, steps: Sequence[Operator]) -> float:
         """g after ``steps`` from ``before`` to ``after``: what they spent, else their costs (1 each)."""
