@@ -20,7 +20,8 @@ from flexrr.plan import planner
 from flexrr.plan.external import CommandPlanner, EnhspPlanner, enhsp_available
 from flexrr.plan.heuristic import planning_goal
 from flexrr.plan.planner import PlanStatus, plan, relaxed_task
-from flexrr.plan.search import applicable, is_goal, successor
+from flexrr.plan.search import is_goal
+from flexrr.plan.step import applicable, successor
 from flexrr.simulate.predict import Status, predict
 from flexrr.task.ground import ground
 from flexrr.task.task import Task

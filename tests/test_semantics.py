@@ -221,7 +221,7 @@ def test_scaling_down_by_zero_makes_the_action_inapplicable_everywhere() -> None
     from flexrr.kernel.regress import compute_kernels
     from flexrr.lang.planfile import parse_plan_text
     from flexrr.plan.planner import relaxed_task
-    from flexrr.plan.search import applicable
+    from flexrr.plan.step import applicable
     from flexrr.task.plan import bind_plan
 
     for b, runs in ((0.0, False), (2.0, True)):
@@ -288,7 +288,7 @@ def test_the_simulator_the_planner_the_kernels_and_recon_agree_on_what_cannot_ru
     from flexrr.lang.planfile import parse_plan_text
     from flexrr.plan.planner import plan as find_plan
     from flexrr.plan.planner import relaxed_task
-    from flexrr.plan.search import applicable
+    from flexrr.plan.step import applicable
     from flexrr.recon.backends import BACKEND_NAMES
     from flexrr.recon.reconfigure import reconfigure
     from flexrr.recon.result import Answer

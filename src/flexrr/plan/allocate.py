@@ -75,9 +75,9 @@ from flexrr.plan.search import (
     greedy,
     nodes_left,
     relevant_fluents,
-    successor,
     weighted,
 )
+from flexrr.plan.step import successor
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
 from flexrr.simulate.predict import predict

@@ -16,7 +16,8 @@ from collections.abc import Sequence
 from flexrr.deadline import Deadline
 from flexrr.plan.heuristic import PlanningGoal
 from flexrr.plan.relaxed import Operator
-from flexrr.plan.search import is_goal, successor
+from flexrr.plan.search import is_goal
+from flexrr.plan.step import successor
 from flexrr.task.expr import effect_undefined
 from flexrr.task.task import State
 

@@ -260,6 +260,7 @@ class Config:
     consumption: bool
     share: float
     lookahead: bool = False  # the relaxed plan applied as far as it goes, repetitions included
+    walk: bool = False  # the relaxed plan's goal achievers applied, their preconditions reached
 
 
 #: The default search's portfolio (without budgets, or without modalities to allocate), measured on
@@ -365,6 +366,7 @@ class _Complete:
                 dominance=self.dominance,
                 lookahead=config.lookahead,
                 repeat_lookahead=config.lookahead,
+                walk=config.walk,
             ),
             deadline,
         )

@@ -120,6 +120,9 @@ class RelaxedTask:
                 )
             )
         self.groups = len(groups)
+        self._members: list[list[Operator]] = [[] for _ in range(self.groups)]
+        for op in self.operators:
+            self._members[self.group_of[op.index]].append(op)
         # operators by the fluents they increment by a constant, or change otherwise
         self.increments_of: dict[int, list[tuple[Operator, float]]] = {}
         self.complex_of: dict[int, list[Operator]] = {}
@@ -186,6 +189,10 @@ class RelaxedTask:
             compiled.conjunction(modality.preconditions, self.task.tolerance),
             compiled.effects(modality.effects),
         )
+
+    def members_of(self, group: int) -> Sequence[Operator]:
+        """The operators of a group (identical numeric effects), by index."""
+        return self._members[group]
 
     def achievers(self, form: int) -> list[tuple[int, float]]:
         """Groups of operators whose constant increments move form ``form`` up, with the amount per application."""

@@ -16,17 +16,18 @@ import heapq
 import math
 import operator
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
 from flexrr.deadline import Deadline, OutOfTime
 from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal
+from flexrr.plan.lookahead import lookahead, walk
 from flexrr.plan.relaxed import Operator, RelaxedTask
-from flexrr.simulate.apply import apply, fired
+from flexrr.plan.step import applicable, successor
 from flexrr.task import expr as x
 from flexrr.task.expr import EffectOp
-from flexrr.task.task import DEFAULT_TOLERANCE, GroundAction, State
+from flexrr.task.task import State
 
 
 class SearchStatus(Enum):
@@ -58,53 +59,6 @@ def weighted(w: float) -> Key:
         return g + w * h
 
     return key
-
-
-def applicable(relaxed: RelaxedTask, state: State) -> Iterator[Operator]:
-    """The operators applicable in ``state`` (propositional and numeric preconditions)."""
-    atoms = state.atoms
-    values = state.values
-    defined = not any(map(math.isnan, values))
-    total = relaxed.total_effects
-    candidates: list[Operator] = list(relaxed.no_atom_pre)
-    by_atom = relaxed.by_atom
-    for a in atoms:
-        bucket = by_atom.get(a)
-        if bucket:
-            candidates.extend(bucket)
-    for op in candidates:
-        action = op.action
-        if (action.pre_pos and not action.pre_pos <= atoms) or (action.pre_neg and action.pre_neg & atoms):
-            continue
-        if not op.holds(values):  # the modality's numeric preconditions, compiled with the task's tolerance
-            continue
-        if action.conditional and _conditional_undefined(relaxed, state, action):
-            continue
-        if defined and total[op.index]:
-            yield op
-            continue
-        if op.modality.effects and any(x.effect_undefined(e, values) for e in op.modality.effects):
-            continue
-        yield op
-
-
-def _conditional_undefined(relaxed: RelaxedTask, state: State, action: GroundAction) -> bool:
-    """A conditional effect that fires in ``state`` cannot be applied (PDDL 2.1: the action cannot run)."""
-    for effect in fired(relaxed.task, state, action):
-        if effect.undefined or any(x.effect_undefined(e, state.values) for e in effect.effects):
-            return True
-    return False
-
-
-def successor(state: State, op: Operator, tol: float = DEFAULT_TOLERANCE) -> State:
-    """The state after ``op`` (conditional effects fire by their condition compared with ``tol``)."""
-    if op.action.conditional:
-        return apply(state, op.action, op.modality, tol)
-    action = op.action
-    atoms = (state.atoms - action.delete) | action.add if action.delete or action.add else state.atoms
-    if not op.modality.effects:
-        return State(atoms, state.values)
-    return State(atoms, op.effects(state.values))
 
 
 def relevant_fluents(relaxed: RelaxedTask, goal: PlanningGoal) -> tuple[int, ...]:
@@ -190,82 +144,6 @@ class _Budget(Exception):
     pass
 
 
-def _variant(relaxed: RelaxedTask, op: Operator, state: State) -> Operator | None:
-    """``op`` if it is applicable in ``state``, else another applicable modality of its action, else None."""
-    action = op.action
-    if not action.pre_pos <= state.atoms or action.pre_neg & state.atoms:
-        return None
-    values = state.values
-    for candidate in (op, *relaxed.modalities_of[id(action)]):
-        if candidate.holds(values):  # compiled with the task's tolerance
-            return candidate
-    return None
-
-
-def _lookahead(
-    relaxed: RelaxedTask,
-    state: State,
-    plan: Sequence[Operator],
-    costs: Sequence[float] | None,
-    tol: float,
-    by_state: bool = False,
-) -> tuple[list[Operator], State]:
-    """Apply the relaxed plan as far as it goes (YAHSP's lookahead, Vidal 2004).
-
-    Repeatedly the first operator of the relaxed plan that is applicable
-    (in some modality) is applied and struck off; when none is, an
-    applicable operator that adds a missing precondition of the first
-    blocked one is applied instead (the cheapest); the walk stops when
-    neither helps, or when it would revisit a set of atoms (``by_state``: a
-    state, for the numeric tasks whose atoms seldom change; ``plan`` then
-    lists an operator once per repetition the relaxed plan counts).
-    """
-    todo = list(plan)
-    current = state
-    steps: list[Operator] = []
-    seen: set[object] = {state if by_state else state.atoms}
-    limit = 2 * len(todo) + 4
-    while todo and len(steps) < limit:
-        chosen: Operator | None = None
-        for k, op in enumerate(todo):
-            chosen = _variant(relaxed, op, current)
-            if chosen is not None:
-                del todo[k]
-                break
-        if chosen is None:
-            chosen = _repair(relaxed, todo, current, costs)
-            if chosen is None:
-                break
-        nxt = successor(current, chosen, tol)
-        mark = nxt if by_state else nxt.atoms
-        if mark in seen:
-            break
-        seen.add(mark)
-        steps.append(chosen)
-        current = nxt
-    return steps, current
-
-
-def _repair(
-    relaxed: RelaxedTask, todo: Sequence[Operator], state: State, costs: Sequence[float] | None
-) -> Operator | None:
-    """The cheapest applicable operator adding a missing atom precondition of the first blocked operator."""
-    for op in todo:
-        missing = op.action.pre_pos - state.atoms
-        if not missing:
-            continue
-        best: Operator | None = None
-        for candidate in applicable(relaxed, state):
-            action = candidate.action
-            if not action.add & missing or action.delete & state.atoms & op.action.pre_pos:
-                continue  # adds none of them, or undoes a precondition already there
-            if best is None or (costs is not None and costs[candidate.index] < costs[best.index]):
-                best = candidate
-        if best is not None:
-            return best
-    return None
-
-
 @dataclass(frozen=True, slots=True)
 class SearchOptions:
     """How :func:`best_first` searches; the defaults are lazy greedy best-first with helpful operators.
@@ -293,6 +171,7 @@ class SearchOptions:
     ``repeat_lookahead`` each operator as often as the relaxed plan repeats
     it, and the walk stops on a repeated state rather than a repeated set of
     atoms.
+    With ``walk`` the state :func:`flexrr.plan.lookahead.walk` reaches is one more such successor.
     ``step_cost(before, after, steps)``, when given, replaces ``costs`` in g
     with what the steps really spent (costs then only order the successors).
     """
@@ -307,6 +186,7 @@ class SearchOptions:
     dominance: Sequence[tuple[int, float]] = ()
     lookahead: bool = False
     repeat_lookahead: bool = False
+    walk: bool = False
     step_cost: Callable[[State, State, int], float] | None = None
 
 
@@ -511,6 +391,11 @@ class _Search:
                     op for op, k in zip(plan, evaluations[0].repetitions, strict=True) for _ in range(k)
                 )
             self.look_ahead(state, g, plan)
+        if self.options.walk and evaluations[0].plan:
+            first = evaluations[0]
+            self.queue_far(
+                state, g, *walk(self.relaxed, state, self.goal, first.plan, first.repetitions, self.tol)
+            )
         self.note_progress(evaluations)
         return None
 
@@ -575,9 +460,13 @@ class _Search:
 
     def look_ahead(self, state: State, g: float, plan: Sequence[Operator]) -> None:
         """Queue the state the relaxed plan leads to (in every list), if it is new and alive."""
-        steps, far = _lookahead(
+        steps, far = lookahead(
             self.relaxed, state, plan, self.options.costs, self.tol, self.options.repeat_lookahead
         )
+        self.queue_far(state, g, steps, far)
+
+    def queue_far(self, state: State, g: float, steps: Sequence[Operator], far: State) -> None:
+        """Queue ``far``, reached from ``state`` by ``steps`` (in every list, first), if it is new and alive."""
         far_key = self.key_of(far)
         if len(steps) < 2 or far_key in self.closed or far_key in self.parents or self.doomed(far):
             return
