@@ -401,6 +401,40 @@ def test_the_repeating_lookahead_walks_tasks_without_atoms() -> None:
     assert expanded["repeating"] < expanded["none"]
 
 
+def test_the_numeric_walk_carries_loads_in_trips_to_the_goal() -> None:
+    # two units at most are carried: six pours need three trips between the tap (x = 0) and the plant (x = 8),
+    # which the walk takes from the first state (load twice, go, pour twice, come back for more)
+    from flexrr.deadline import Deadline
+    from flexrr.plan.heuristic import NumericRelaxation
+    from flexrr.plan.lookahead import walk
+    from flexrr.plan.search import SearchOptions, SearchStatus, best_first
+
+    task = _text_task(
+        WATER,
+        "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
+        " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
+    )
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    first = NumericRelaxation(relaxed, goal, consumption=True)(task.init)
+    steps, far = walk(
+        relaxed, task.init, goal, first.plan, first.repetitions, task.tolerance, Deadline.none()
+    )
+    assert is_goal(goal, far, task.tolerance)
+    walked = tuple(planner.Step(op.action, op.modality) for op in steps)
+    assert predict(task, walked).status is Status.VALID
+    assert [op.action.name for op in steps].count("(load)") == 6
+    result = best_first(
+        relaxed,
+        task.init,
+        goal,
+        NumericRelaxation(relaxed, goal, consumption=True),
+        SearchOptions(walk=True),
+    )
+    assert result.status is SearchStatus.SOLVED
+    assert result.expanded == 1
+
+
 def test_the_portfolio_runs_its_configurations_in_turn() -> None:
     task = _text_task(
         WATER,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from flexrr.deadline import Deadline
 from flexrr.plan.heuristic import PlanningGoal
 from flexrr.plan.relaxed import Operator, RelaxedTask
 from flexrr.plan.step import applicable, successor, variant
@@ -95,13 +96,15 @@ def walk(
     plan: Sequence[Operator],
     repetitions: Sequence[int],
     tol: float,
+    clock: Deadline,
 ) -> tuple[list[Operator], State]:
     """Apply the relaxed plan's goal achievers, each as often as it repeats, reaching their preconditions.
 
     The targets are the operators of the relaxed plan that add a goal atom or raise a goal condition, in
     the plan's order. While a target is not applicable, one step brings it closer (:func:`_closer`); the
     walk moves on to the next target when no step does, and stops on a state it has seen or after
-    :data:`WALK_LIMIT` steps. Every step is applicable where it is taken, so the walk is a real path.
+    :data:`WALK_LIMIT` steps, or once ``clock`` has expired (checked every 64 steps). Every step is
+    applicable where it is taken, so the walk is a real path.
     """
     raising = {g for f in goal.forms for g, _ in relaxed.achievers(f)}
     goal_atoms = set(goal.atoms)
@@ -113,6 +116,8 @@ def walk(
             continue
         done = 0
         while done < reps and len(steps) < WALK_LIMIT:
+            if (len(steps) & 63) == 63 and clock.expired():
+                return steps, current
             chosen = variant(relaxed, op, current)
             if chosen is not None:
                 done += 1
@@ -170,20 +175,48 @@ def _closer(
         use = -_own_change(relaxed, target, f) * (remaining - 1)
         if use > 0 and n + use > 0:
             short.append((f, n + use))
-    best: Operator | None = None
-    best_gain = 0.0
+    improving: list[tuple[Operator, Sequence[float], float]] = []
+    improved: set[int] = set()
     for c in applicable(relaxed, state):
         after = c.effects(values) if c.modality.effects else values
         if any(needs[f](after) > 0 for f in holding):
             continue  # breaks a condition of the target that holds
         if short and any(needs[f](after) < needs[f](values) for f, _ in short):
             return c
-        gain = sum(n - max(0.0, needs[f](after)) for f, n in failing)
-        if gain > best_gain:
-            best, best_gain = c, gain
-    if best is not None or depth <= 0:
+        gain = 0.0
+        for f, n in failing:
+            if needs[f](after) < n:
+                improved.add(f)
+                gain += n - max(0.0, needs[f](after))
+        if gain > 0:
+            improving.append((c, after, gain))
+    best = _keeping(improving)
+    # a condition no step improves from here is reached first, through its achievers (the load before
+    # the walk to the plant): improving the others first would only be undone on the way
+    blocked = [f for f, _ in failing if f not in improved]
+    if not blocked or depth <= 0:
         return best
-    for f, _ in failing:
+    return _via_achievers(relaxed, target, state, blocked, depth) or best
+
+
+def _keeping(improving: Sequence[tuple[Operator, Sequence[float], float]]) -> Operator | None:
+    """Of the improving steps (with the values after and the gain), the one after which most of the others
+    stay applicable, then the one that gains most: load at the tap before walking away from it."""
+    best: Operator | None = None
+    best_key = (-1, 0.0)
+    for c, after, gain in improving:
+        kept = sum(1 for o, _, _ in improving if o is not c and o.holds(after))
+        if (kept, gain) > best_key:
+            best, best_key = c, (kept, gain)
+    return best
+
+
+def _via_achievers(
+    relaxed: RelaxedTask, target: Operator, state: State, blocked: Sequence[int], depth: int
+) -> Operator | None:
+    """A step towards (or the application of) an operator whose constant increments raise a form of
+    ``blocked``, the first found."""
+    for f in blocked:
         for group, _ in relaxed.achievers(f):
             for op in relaxed.members_of(group):
                 if op is target:

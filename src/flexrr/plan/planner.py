@@ -9,7 +9,10 @@ Without budgets (or with nothing to allocate: one modality per action)
 ``gbfs`` is a portfolio (:data:`PORTFOLIO`, :data:`NUMERIC_PORTFOLIO`) of
 complete lazy searches run in turn within the one time budget, each for its
 share of the time left: plain h_FF, and h_FF with consumption repairs whose
-relaxed plan is applied with its repetitions as a lookahead successor. An
+relaxed plan is applied with its repetitions as a lookahead successor; for
+tasks without deletes first h_FF with the numeric walk as that successor
+(:func:`flexrr.plan.lookahead.walk`: the relaxed plan's goal achievers with
+their numeric preconditions reached). An
 exhausted one proves the goal unreachable. The plan found is then shortened
 by action elimination (:func:`flexrr.plan.improve.eliminate`) within a
 quarter of the time left.
@@ -277,11 +280,14 @@ PORTFOLIO: tuple[Config, ...] = (
 )
 
 
-#: The same two in the other order, for tasks whose operators delete no atom (counters, farmland,
-#: ext-plant-watering, sailing: the propositional part of the relaxation is exact, the numeric part is the
-#: problem): the lookahead solves farmland and fo-farmland p01 in 1-4 expansions, counters p04 as fast as
-#: plain h_FF, and ext-plant-watering, which plain h_FF does not.
+#: For tasks whose operators delete no atom (counters, farmland, ext-plant-watering, sailing: the
+#: propositional part of the relaxation is exact, the numeric part is the problem): first the numeric walk
+#: (:func:`flexrr.plan.lookahead.walk`: ext-plant-watering p01-p20 in 6-125 expansions, where the lookahead
+#: needed ~10,000 for p03 and plain h_FF does not solve p03; farmland, sailing and fo-sailing p01-p04 in 1-2),
+#: then the same two as above in the other order: the lookahead solves farmland and fo-farmland p01 in 1-4
+#: expansions, counters p04 as fast as plain h_FF.
 NUMERIC_PORTFOLIO: tuple[Config, ...] = (
+    Config("hff", True, 0.3, walk=True),
     Config("hff", True, 0.55, lookahead=True),
     Config("hff", False, 1.0),
 )

@@ -394,7 +394,9 @@ class _Search:
         if self.options.walk and evaluations[0].plan:
             first = evaluations[0]
             self.queue_far(
-                state, g, *walk(self.relaxed, state, self.goal, first.plan, first.repetitions, self.tol)
+                state,
+                g,
+                *walk(self.relaxed, state, self.goal, first.plan, first.repetitions, self.tol, self.clock),
             )
         self.note_progress(evaluations)
         return None
