@@ -6,6 +6,7 @@ import math
 import random
 import sys
 import textwrap
+import time
 from collections import deque
 from pathlib import Path
 
@@ -150,13 +151,49 @@ def test_command_template_needs_domain_and_problem() -> None:
         CommandPlanner("planner --only-domain {domain}")
 
 
-@pytest.mark.skipif(enhsp_available() is not None, reason=str(enhsp_available()))
-def test_enhsp_through_unified_planning_gives_valid_mma_plans() -> None:
+needs_enhsp = pytest.mark.skipif(enhsp_available() is not None, reason=str(enhsp_available()))
+
+
+@needs_enhsp
+def test_enhsp_gives_valid_mma_plans() -> None:
     task = _shipped("zenotravel", "fig6-7")
     result = EnhspPlanner().solve(task, task.init, task.goal, 60)
     assert result.status is PlanStatus.SOLVED
     assert predict(task, result.plan).status is Status.VALID
     assert any(s.modality.name in ("cruise", "zoom") for s in result.plan)
+
+
+@needs_enhsp
+def test_enhsp_keeps_its_budget_jvm_start_included() -> None:
+    task = _shipped("zenotravel", "fig6-7")
+    t0 = time.perf_counter()
+    result = EnhspPlanner(params="-planner sat-hmrph").solve(task, task.init, task.goal, 0.05)
+    assert result.status is PlanStatus.TIMEOUT
+    assert time.perf_counter() - t0 < 0.05 + 0.5
+
+
+SAME_NAME = """
+(define (domain same-name) (:requirements :typing :fluents)
+ (:predicates (stock) (done))
+ (:functions (stock))
+ (:action make :parameters () :precondition (and (stock) (>= (stock) 1))
+  :effect (and (done) (decrease (stock) 1))))
+"""
+
+
+@needs_enhsp
+@pytest.mark.parametrize(("amount", "status"), [(2, PlanStatus.SOLVED), (0, PlanStatus.UNSOLVABLE)])
+def test_enhsp_reads_a_predicate_and_a_function_of_one_name(amount: int, status: PlanStatus) -> None:
+    """Unified Planning's reader refuses such a domain; ENHSP's jar, run directly, does not."""
+    domain = domain_from_text(SAME_NAME, "same.pddl")
+    problem = f"(define (problem p) (:domain same-name) (:init (stock) (= (stock) {amount})) (:goal (done)))"
+    task = ground(domain, problem_from_text(problem, domain, "p.pddl"))
+    result = EnhspPlanner().solve(task, task.init, task.goal, 30)
+    assert result.status is status, result.detail
+    if status is PlanStatus.SOLVED:
+        assert predict(task, result.plan).status is Status.VALID
+    else:
+        assert "unsolvable" in result.detail
 
 
 # ------------------------------------------------------------------ exactness on finite tasks

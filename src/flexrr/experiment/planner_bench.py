@@ -8,8 +8,8 @@ medium and with the hard-case constraints) on the shipped MMA domains,
 default budget 10 s.
 
 Planners: ``builtin`` (lazy GBFS, h_FF, helpful actions); ``enhsp``
-(flexrr's adapter, ENHSP through Unified Planning with UP's default
-``-h hadd -s gbfs``); ``enhsp-sat-hadd`` and ``enhsp-sat-hmrph`` (ENHSP's own
+(ENHSP's jar from ``up-enhsp``, run directly, with Unified Planning's
+default ``-h hadd -s gbfs``); ``enhsp-sat-hadd`` and ``enhsp-sat-hmrph`` (ENHSP's own
 ``-planner`` presets, :data:`flexrr.plan.external.ENHSP_PRESETS`); ``enhsp-dap`` (``-dap``: AIBR preprocessing off; with
 it on, this ENHSP build declares every IPC-2002 driverlog-hard problem
 unsolvable although valid plans exist); ``enhsp-ha`` (``-ha true -dap``:
@@ -21,8 +21,9 @@ tree (ENHSP's JVM included) at budget + grace + :data:`LOAD_MARGIN_S`; its
 row is stored as it ends, so a run on the same ``--db`` resumes. A run is
 solved when the planner says so within the budget *and* its plan, replayed
 with flexrr's predictor from the initial state, is valid. Times are wall
-time around ``planner.solve()`` after parsing and grounding (and, for ENHSP,
-after Unified Planning's imports: :func:`flexrr.plan.external.enhsp_warm_up`).
+time around ``planner.solve()`` after parsing and grounding; for ENHSP that
+includes writing the flattened task and the JVM's start-up (its jar runs
+directly, :class:`flexrr.plan.external.EnhspPlanner`).
 
 The IPC-2023 numeric track (``--domains ipc2023``): the level-2 domains of
 a checkout of the public dataset (:func:`dataset_domains`), and the three
@@ -56,7 +57,7 @@ from flexrr.experiment.row import ErrorStats, PlannerStats, RowOutcome, RunRow
 from flexrr.experiment.store import Store
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.lang.planfile import parse_plan_text
-from flexrr.plan.external import ENHSP_PRESETS, EnhspPlanner, enhsp_available, enhsp_warm_up
+from flexrr.plan.external import ENHSP_DEFAULT_PARAMS, ENHSP_PRESETS, EnhspPlanner, enhsp_available
 from flexrr.plan.planner import PlanStatus
 from flexrr.plan.registry import make_planner
 from flexrr.simulate.predict import Status, predict
@@ -466,8 +467,6 @@ def planner_job(job: Job) -> RunRow:
         domain = domain_from_text(p.domain_text, f"{job.domain}/domain.pddl")
         task = ground(domain, problem_from_text(p.problem_text, domain, f"{job.domain}/{p.problem}"))
         planner = build_planner(job.config)
-        if isinstance(planner, EnhspPlanner):
-            enhsp_warm_up()  # UP's imports are not ENHSP's planning time (a fresh worker would pay them)
         t0 = time.perf_counter()
         result = planner.solve(task, task.init, task.goal, p.budget)
         wall = time.perf_counter() - t0
@@ -656,8 +655,10 @@ def available(planners: Sequence[str]) -> tuple[list[str], list[str]]:
         notes.append(f"ENHSP skipped: {missing}")
         kept = [p for p in kept if not p.startswith("enhsp")]
     if "enhsp" in kept:
-        notes.append("enhsp = flexrr's adapter, UP's default ENHSP parameters '-h hadd -s gbfs'")
+        notes.append(
+            f"enhsp = ENHSP's jar run directly with UP's default parameters '{ENHSP_DEFAULT_PARAMS}'"
+        )
     notes += [
-        f"{name} = ENHSP through UP with '{params}'" for name, params in ENHSP_PARAMS.items() if name in kept
+        f"{name} = ENHSP's jar with '{params}'" for name, params in ENHSP_PARAMS.items() if name in kept
     ]
     return kept, notes

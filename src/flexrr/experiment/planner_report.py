@@ -25,6 +25,7 @@ from flexrr.experiment.planner_bench import (
     Case,
     Run,
 )
+from flexrr.plan.external import ENHSP_DEFAULT_PARAMS
 
 
 @dataclass(frozen=True, slots=True)
@@ -193,7 +194,7 @@ def meta(
         wall_s=wall,
         python=platform.python_version(),
         machine=platform.platform(),
-        enhsp_params={"enhsp": "-h hadd -s gbfs (UP default)", **ENHSP_PARAMS},
+        enhsp_params={"enhsp": f"{ENHSP_DEFAULT_PARAMS} (UP default)", **ENHSP_PARAMS},
         started=time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(time.time() - wall)),
         pythonhashseed=os.environ.get("FLEXRR_WORKER_HASHSEED", "0"),  # the workers'
         notes=tuple((either if rewritten else []) + list(notes)),

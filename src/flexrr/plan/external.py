@@ -1,4 +1,4 @@
-"""External planners: ENHSP through Unified Planning, or any command that prints a plan.
+"""External planners: ENHSP (its jar, run directly), or any command that prints a plan.
 
 Both write the flattened task (Fig. 3.2) as plain PDDL 2.1 — the domain
 flattened, the problem with the observed state as its initial state and the
@@ -84,42 +84,52 @@ class CommandPlanner:
         self.template = template
 
     def solve(self, task: Task, state: State, goal: Goal, timeout_s: float | Deadline) -> PlanResult:
-        deadline = deadline_of(timeout_s)
-        t0 = time.perf_counter()
-        with tempfile.TemporaryDirectory(prefix="flexrr-plan-") as tmp:
-            directory = Path(tmp)
-            domain_path, problem_path = write_flattened(task, state, goal, directory)
-            plan_path = directory / "plan.txt"
-            words = [
-                w.format(domain=domain_path, problem=problem_path, plan=plan_path)
-                for w in shlex.split(self.template)
-            ]
-            try:
-                proc = subprocess.Popen(
-                    words, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
-                )
-            except OSError as exc:
-                return PlanResult(
-                    PlanStatus.UNSOLVABLE, (), self.name, detail=f"cannot run {words[0]}: {exc.strerror}"
-                )
-            try:
-                out, err = proc.communicate(timeout=max(0.001, deadline.left()))
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.communicate()
-                return PlanResult(PlanStatus.TIMEOUT, (), self.name, time_s=time.perf_counter() - t0)
-            text = plan_path.read_text() if plan_path.is_file() else out
-            elapsed = time.perf_counter() - t0
-            if not _STEP.search(text):
-                solved_empty = "found plan" in out.lower() or "solution found" in out.lower()
-                if solved_empty:
-                    return PlanResult(PlanStatus.SOLVED, (), self.name, time_s=elapsed)
-                detail = (
-                    (err or out).strip().splitlines()[-1:] if (err or out).strip() else ["no plan printed"]
-                )
-                return PlanResult(PlanStatus.UNSOLVABLE, (), self.name, time_s=elapsed, detail=detail[0])
-            steps = plan_from_steps(task, text, "<planner output>")
-            return PlanResult(PlanStatus.SOLVED, steps, self.name, time_s=elapsed)
+        words = shlex.split(self.template)
+        return run_planner_command(self.name, words, task, state, goal, deadline_of(timeout_s))
+
+
+def run_planner_command(
+    name: str, template: list[str], task: Task, state: State, goal: Goal, deadline: Deadline
+) -> PlanResult:
+    """Write the flattened task, run ``template`` (words with ``{domain}``/``{problem}``/``{plan}``) until
+    ``deadline`` (then its process group is killed), and read the plan it printed or wrote."""
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="flexrr-plan-") as tmp:
+        directory = Path(tmp)
+        domain_path, problem_path = write_flattened(task, state, goal, directory)
+        plan_path = directory / "plan.txt"
+        words = [w.format(domain=domain_path, problem=problem_path, plan=plan_path) for w in template]
+        try:
+            proc = subprocess.Popen(
+                words, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+            )
+        except OSError as exc:
+            return PlanResult(
+                PlanStatus.UNSOLVABLE, (), name, detail=f"cannot run {words[0]}: {exc.strerror}"
+            )
+        try:
+            out, err = proc.communicate(timeout=max(0.001, deadline.left()))
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            return PlanResult(PlanStatus.TIMEOUT, (), name, time_s=time.perf_counter() - t0)
+        text = plan_path.read_text() if plan_path.is_file() else out
+        return _answer(name, task, text, out, err, time.perf_counter() - t0)
+
+
+def _answer(name: str, task: Task, text: str, out: str, err: str, elapsed: float) -> PlanResult:
+    """What a finished planner process said: its plan, an empty plan, or why it has none."""
+    if _STEP.search(text):
+        return PlanResult(
+            PlanStatus.SOLVED, plan_from_steps(task, text, "<planner output>"), name, time_s=elapsed
+        )
+    if "found plan" in out.lower() or "solution found" in out.lower():
+        return PlanResult(PlanStatus.SOLVED, (), name, time_s=elapsed)
+    said = (err or out).strip().splitlines()
+    detail = said[-1] if said else "no plan printed"
+    if "unsolvable" in out.lower():  # ENHSP: "Problem unsolvable" or "Unsolvable Problem"
+        detail = "the planner says the problem is unsolvable"
+    return PlanResult(PlanStatus.UNSOLVABLE, (), name, time_s=elapsed, detail=detail)
 
 
 #: ENHSP's ``-planner`` presets for satisficing planning, and what the build up-enhsp 0.1.1 ships sets for
@@ -129,43 +139,43 @@ ENHSP_PRESETS: dict[str, str] = {
     "sat-hadd": "-h hadd -s gbfs -ties smaller_g",
     "sat-hmrph": "-h hmrp -ha true -s gbfs -ties arbitrary (helpful actions prune the search)",
 }
+#: ENHSP's options when none are given: Unified Planning's defaults for it.
+ENHSP_DEFAULT_PARAMS = "-h hadd -s gbfs"
+
+
+def enhsp_jar() -> Path | None:
+    """The ENHSP jar that the ``up-enhsp`` package ships, found without importing it (or None)."""
+    from importlib.util import find_spec
+
+    spec = find_spec("up_enhsp")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    for folder in spec.submodule_search_locations:
+        jar = Path(folder) / "ENHSP" / "enhsp.jar"
+        if jar.is_file():
+            return jar
+    return None
 
 
 def enhsp_available() -> str | None:
-    """None when ENHSP can run (up-enhsp installed, java on PATH); otherwise why not."""
-    try:
-        import unified_planning  # noqa: F401
-        import up_enhsp  # noqa: F401
-    except ImportError:
-        return "ENHSP needs the 'up-enhsp' and 'unified-planning' packages (pip install 'flexrr[enhsp]')"
+    """None when ENHSP can run (up-enhsp's jar installed, java on PATH); otherwise why not."""
     from shutil import which
 
+    if enhsp_jar() is None:
+        return "ENHSP needs the 'up-enhsp' package, which ships its jar (pip install 'flexrr[enhsp]')"
     if which("java") is None:
         return "ENHSP needs Java: no 'java' on PATH"
     return None
 
 
-def enhsp_warm_up() -> None:
-    """Import Unified Planning and up-enhsp and make UP's ENHSP engine once, as a library caller that plans
-    more than once has done: the first call in a process otherwise spends ~3 s importing inside the budget.
-
-    Does nothing when ENHSP cannot run (:func:`enhsp_available` says why).
-    """
-    if enhsp_available() is not None:
-        return
-    import unified_planning.shortcuts as ups
-    from unified_planning.io import PDDLReader  # noqa: F401
-
-    ups.get_environment().credits_stream = None
-    with ups.OneshotPlanner(name="enhsp"):
-        pass
-
-
 class EnhspPlanner:
-    """ENHSP (Scala et al.) through the Unified Planning framework's ``OneshotPlanner``.
+    """ENHSP (Scala et al.): the jar that ``up-enhsp`` ships, run directly on the flattened task.
 
-    ``params`` are ENHSP's own command-line options (e.g. ``"-h hadd -s gbfs -ha true"``); None keeps
-    Unified Planning's defaults.
+    ``params`` are ENHSP's own command-line options (e.g. ``"-h hadd -s gbfs -ha true"``, or ``"-planner
+    sat-hmrph"``); None gives Unified Planning's defaults (:data:`ENHSP_DEFAULT_PARAMS`). The JVM runs in its
+    own process group, killed at the deadline; its start-up counts in the budget. Unified Planning is not
+    in the way: its reader refused some domains ENHSP reads (a predicate and a function of the same name)
+    and its problem analysis, before ENHSP's clock, overran budgets on large tasks.
     """
 
     def __init__(self, params: str | None = None, name: str = "enhsp") -> None:
@@ -175,40 +185,21 @@ class EnhspPlanner:
     def solve(self, task: Task, state: State, goal: Goal, timeout_s: float | Deadline) -> PlanResult:
         deadline = deadline_of(timeout_s)
         missing = enhsp_available()
-        if missing is not None:
-            return PlanResult(PlanStatus.UNSOLVABLE, (), self.name, detail=missing)
-        import unified_planning.shortcuts as ups
-        from unified_planning.engines import PlanGenerationResultStatus as S
-        from unified_planning.io import PDDLReader
-
-        ups.get_environment().credits_stream = None
-        t0 = time.perf_counter()
-        with tempfile.TemporaryDirectory(prefix="flexrr-enhsp-") as tmp:
-            domain_path, problem_path = write_flattened(task, state, goal, Path(tmp))
-            try:
-                problem = PDDLReader().parse_problem(str(domain_path), str(problem_path))
-            except Exception as exc:  # UP's reader rejects some valid PDDL, e.g. (either ...) types
-                return PlanResult(
-                    PlanStatus.UNSOLVABLE,
-                    (),
-                    self.name,
-                    time_s=time.perf_counter() - t0,
-                    detail=f"Unified Planning cannot read the task: {type(exc).__name__}: {exc}",
-                )
-            options = {} if self.params is None else {"params": {"params": self.params}}
-            with ups.OneshotPlanner(name="enhsp", **options) as planner:
-                result = planner.solve(problem, timeout=max(0.001, deadline.left()))
-        elapsed = time.perf_counter() - t0
-        if result.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY) and result.plan is not None:
-            text = "\n".join(
-                f"({a.action.name} {' '.join(str(p) for p in a.actual_parameters)})"
-                for a in result.plan.actions
-            )
-            return PlanResult(
-                PlanStatus.SOLVED, plan_from_steps(task, text, "<enhsp>"), self.name, time_s=elapsed
-            )
-        if result.status == S.TIMEOUT:
-            return PlanResult(PlanStatus.TIMEOUT, (), self.name, time_s=elapsed)
-        return PlanResult(
-            PlanStatus.UNSOLVABLE, (), self.name, time_s=elapsed, detail=str(result.status.name)
-        )
+        jar = enhsp_jar()
+        if missing is not None or jar is None:
+            return PlanResult(PlanStatus.UNSOLVABLE, (), self.name, detail=missing or "no ENHSP jar")
+        params = shlex.split(self.params if self.params is not None else ENHSP_DEFAULT_PARAMS)
+        words = [
+            "java",
+            "-jar",
+            str(jar),
+            "-o",
+            "{domain}",
+            "-f",
+            "{problem}",
+            "-sp",
+            "{plan}",
+            "-npm",
+            *params,
+        ]
+        return run_planner_command(self.name, words, task, state, goal, deadline)
