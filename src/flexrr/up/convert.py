@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -71,11 +71,18 @@ def _name(n: str) -> str:
     return n if n.startswith("?") else f"?{n}"
 
 
-def _term(node: Any) -> m.Term:
+#: UP variables (of quantifiers and forall effects) → their flexrr names (``?name``, renamed on a clash).
+Names = Mapping[Any, str]
+_NO_NAMES: Names = {}
+
+
+def _term(node: Any, names: Names = _NO_NAMES) -> m.Term:
     if node.is_parameter_exp():
         return m.Term(_name(node.parameter().name))
     if node.is_object_exp():
         return m.Term(node.object().name)
+    if node.is_variable_exp() and node.variable() in names:
+        return m.Term(names[node.variable()])
     raise Unsupported(f"'{node}' is not an object or a parameter (object-valued fluents are not supported)")
 
 
@@ -86,16 +93,16 @@ def _number(value: Any) -> m.Number:
     return m.Number(number)
 
 
-def _expr(node: Any) -> m.Expr:
+def _expr(node: Any, names: Names = _NO_NAMES) -> m.Expr:
     if node.is_int_constant() or node.is_real_constant():
         return _number(node.constant_value())
     if node.is_fluent_exp():
         if not node.fluent().type.is_int_type() and not node.fluent().type.is_real_type():
             raise Unsupported(f"'{node}' is not numeric")
-        return m.FluentTerm(node.fluent().name, tuple(_term(a) for a in node.args))
+        return m.FluentTerm(node.fluent().name, tuple(_term(a, names) for a in node.args))
     for test, op in (("is_plus", "+"), ("is_minus", "-"), ("is_times", "*"), ("is_div", "/")):
         if getattr(node, test)():
-            args = tuple(_expr(a) for a in node.args)
+            args = tuple(_expr(a, names) for a in node.args)
             if op == "-" and len(args) > 2:
                 return m.Op("-", (args[0], m.Op("+", args[1:])))
             if op == "/" and len(args) > 2:
@@ -104,49 +111,184 @@ def _expr(node: Any) -> m.Expr:
     raise Unsupported(f"the expression '{node}' is not supported")
 
 
-def _conditions(node: Any, positive: bool = True) -> list[m.Condition]:
-    """A conjunction of literals, equalities and comparisons (raises Unsupported on anything else)."""
-    if node.is_and() and positive:
-        return [c for a in node.args for c in _conditions(a)]
+#: Truth constants inside a formula: comparisons of numbers, which grounding folds away.
+_TRUE = m.Comparison("<=", m.Number(0.0), m.Number(0.0))
+_FALSE = m.Comparison("<", m.Number(0.0), m.Number(0.0))
+
+
+def _bind(variables: Any, names: Names, taken: frozenset[str]) -> tuple[tuple[m.Parameter, ...], Names]:
+    """Quantified UP variables as typed flexrr parameters, and ``names`` extended by them.
+
+    A variable named like an action parameter or an outer variable gets a
+    suffix: flexrr's terms are names, UP's variables and parameters are not.
+    """
+    params: list[m.Parameter] = []
+    inner = dict(names)
+    used = set(taken) | set(names.values())
+    for v in variables:
+        if not v.type.is_user_type():
+            raise Unsupported(f"the variable {v.name} ranges over {v.type}: quantifiers range over objects")
+        name, k = _name(v.name), 1
+        while name in used:
+            name, k = f"{_name(v.name)}_{k}", k + 1
+        used.add(name)
+        inner[v] = name
+        params.append(m.Parameter(name, (v.type.name,)))
+    return tuple(params), inner
+
+
+def _junction(conjunction: bool, items: tuple[m.Formula, ...]) -> m.Formula:
+    """``and``/``or`` of ``items``, nested ones of the same kind merged, a single item unwrapped."""
+    kind = m.And if conjunction else m.Or
+    flat: list[m.Formula] = []
+    for item in items:
+        flat.extend(item.items if isinstance(item, kind) else (item,))
+    return flat[0] if len(flat) == 1 else kind(tuple(flat))
+
+
+def _formula(node: Any, positive: bool, names: Names, taken: frozenset[str]) -> m.Formula:
+    """``node`` (negated unless ``positive``) in negation normal form, as the PDDL checker builds it.
+
+    ``taken`` holds the names a quantified variable must not shadow (the action's parameters).
+    """
+
+    def sub(n: Any, pos: bool = positive) -> m.Formula:
+        return _formula(n, pos, names, taken)
+
     if node.is_not():
-        return _conditions(node.arg(0), not positive)
+        return sub(node.arg(0), not positive)
+    if node.is_and() or node.is_or():
+        return _junction(node.is_and() == positive, tuple(sub(a) for a in node.args))
+    if node.is_implies():  # a → b is ¬a ∨ b
+        return _junction(not positive, (sub(node.arg(0), not positive), sub(node.arg(1))))
+    if node.is_iff():  # a ↔ b is (a ∧ b) ∨ (¬a ∧ ¬b); ¬(a ↔ b) is (a ∧ ¬b) ∨ (¬a ∧ b)
+        a, b = node.arg(0), node.arg(1)
+        return m.Or(
+            (
+                _junction(True, (sub(a, True), sub(b, positive))),
+                _junction(True, (sub(a, False), sub(b, not positive))),
+            )
+        )
+    if node.is_exists() or node.is_forall():
+        params, inner = _bind(node.variables(), names, taken)
+        body = _formula(node.arg(0), positive, inner, taken)
+        return m.Quantified(node.is_forall() == positive, params, body) if params else body
     if node.is_bool_constant():
-        if node.bool_constant_value() == positive:
-            return []
-        return [m.Comparison("<", m.Number(0.0), m.Number(0.0))]  # false: a condition that never holds
+        return _TRUE if node.bool_constant_value() == positive else _FALSE
     if node.is_fluent_exp():
-        return [m.Literal(m.Atom(node.fluent().name, tuple(_term(a) for a in node.args)), positive)]
+        return m.Literal(m.Atom(node.fluent().name, tuple(_term(a, names) for a in node.args)), positive)
     if node.is_equals() and node.arg(0).type.is_user_type():
-        return [m.Equality(_term(node.arg(0)), _term(node.arg(1)), positive)]
+        return m.Equality(_term(node.arg(0), names), _term(node.arg(1), names), positive)
     if node.is_equals() or node.is_le() or node.is_lt():
         op = "=" if node.is_equals() else ("<=" if node.is_le() else "<")
-        lhs, rhs = _expr(node.arg(0)), _expr(node.arg(1))
+        lhs, rhs = _expr(node.arg(0), names), _expr(node.arg(1), names)
         if positive:
-            return [m.Comparison(_CMP[op], lhs, rhs)]
-        if op == "=":
-            raise Unsupported(f"the negated equality '{node}' is a disjunction")
-        return [m.Comparison(m.NEGATED_COMPARISON[op], lhs, rhs)]
-    raise Unsupported(f"the condition '{node}' is not a conjunction of literals and comparisons")
+            return m.Comparison(_CMP[op], lhs, rhs)
+        if op == "=":  # x ≠ y: x < y or x > y
+            return m.Or((m.Comparison("<", lhs, rhs), m.Comparison(">", lhs, rhs)))
+        return m.Comparison(m.NEGATED_COMPARISON[op], lhs, rhs)
+    raise Unsupported(f"the condition '{node}' is not supported")
 
 
-def _effects(action: Any) -> tuple[list[m.Atom], list[m.Atom], list[m.NumericEffect]]:
-    add: list[m.Atom] = []
-    delete: list[m.Atom] = []
-    numeric: list[m.NumericEffect] = []
+def _conditions(
+    node: Any, positive: bool = True, names: Names = _NO_NAMES, taken: frozenset[str] = frozenset()
+) -> list[m.Formula]:
+    """The conjuncts of ``node``: literals and comparisons where they can be, compound formulas otherwise."""
+    if (node.is_and() and positive) or (node.is_or() and not positive):  # ¬(a ∨ b) is ¬a ∧ ¬b
+        return [c for a in node.args for c in _conditions(a, positive, names, taken)]
+    if node.is_implies() and not positive:  # ¬(a → b) is a ∧ ¬b
+        return [*_conditions(node.arg(0), True, names, taken), *_conditions(node.arg(1), False, names, taken)]
+    if node.is_not():
+        return _conditions(node.arg(0), not positive, names, taken)
+    if node.is_bool_constant():
+        return [] if node.bool_constant_value() == positive else [_FALSE]
+    return [_formula(node, positive, names, taken)]
+
+
+def _split(
+    formulas: list[m.Formula],
+) -> tuple[list[m.Literal | m.Equality], list[m.Comparison], list[m.Formula]]:
+    """Conjuncts as the model keeps them: literals, comparisons, and the compound rest."""
+    literals = [f for f in formulas if isinstance(f, (m.Literal, m.Equality))]
+    comparisons = [f for f in formulas if isinstance(f, m.Comparison)]
+    compound: list[m.Formula] = [
+        f for f in formulas if not isinstance(f, (m.Literal, m.Equality, m.Comparison))
+    ]
+    return literals, comparisons, compound
+
+
+@dataclass
+class _Effects:
+    """An action's effects: the unconditional ones, the conditional/universal ones, and what bounds need."""
+
+    add: list[m.Atom] = field(default_factory=list)
+    delete: list[m.Atom] = field(default_factory=list)
+    numeric: list[m.NumericEffect] = field(default_factory=list)
+    conditional: list[m.ConditionalEffect] = field(default_factory=list)
+    #: Preconditions for bounded fluents the conditional effects change (see :func:`_bound_conditions`).
+    bounds: list[m.Formula] = field(default_factory=list)
+
+
+def _effect(e: Any, action: Any, names: Names, into: _Effects) -> None:
+    """One UP effect (its ``forall`` variables already in ``names``) added to ``into``."""
+    args = tuple(_term(a, names) for a in e.fluent.args)
+    if e.fluent.type.is_bool_type():
+        if not e.value.is_bool_constant() or not e.is_assignment():
+            raise Unsupported(f"the effect '{e}' of {action.name} assigns a non-constant truth value")
+        atom = m.Atom(e.fluent.fluent().name, args)
+        (into.add if e.value.bool_constant_value() else into.delete).append(atom)
+        return
+    if not (e.is_assignment() or e.is_increase() or e.is_decrease()):
+        raise Unsupported(f"the effect '{e}' of {action.name} is not supported")
+    op = "assign" if e.is_assignment() else ("increase" if e.is_increase() else "decrease")
+    fluent = m.FluentTerm(e.fluent.fluent().name, args)
+    into.numeric.append(m.NumericEffect(op, fluent, _expr(e.value, names)))
+
+
+@dataclass
+class _Group:
+    """Conditional or ``forall`` effects of one action with the same variables and condition."""
+
+    parameters: tuple[m.Parameter, ...]
+    names: Names
+    condition: Any  # the UP condition, None for a forall without one
+    effects: _Effects
+
+
+def _effects(action: Any, taken: frozenset[str]) -> _Effects:
+    """The effects of ``action``; conditional and ``forall`` ones grouped by their variables and condition.
+
+    UP evaluates every effect's condition in the state before the step, and
+    applies deletions before additions, as PDDL (and flexrr's grounding) do.
+    """
+    out = _Effects()
+    groups: dict[tuple[Any, Any], _Group] = {}
     for e in action.effects:
-        if e.is_conditional() or e.is_forall():
-            raise Unsupported(f"the effect '{e}' of {action.name} is conditional or universal")
-        args = tuple(_term(a) for a in e.fluent.args)
-        if e.fluent.type.is_bool_type():
-            if not e.value.is_bool_constant() or not e.is_assignment():
-                raise Unsupported(f"the effect '{e}' of {action.name} assigns a non-constant truth value")
-            (add if e.value.bool_constant_value() else delete).append(m.Atom(e.fluent.fluent().name, args))
+        if not (e.is_conditional() or e.is_forall()):
+            _effect(e, action, _NO_NAMES, out)
             continue
-        op = "assign" if e.is_assignment() else ("increase" if e.is_increase() else "decrease")
-        if op == "assign" and not e.is_assignment():
-            raise Unsupported(f"the effect '{e}' of {action.name} is not supported")
-        numeric.append(m.NumericEffect(op, m.FluentTerm(e.fluent.fluent().name, args), _expr(e.value)))
-    return add, delete, numeric
+        condition = e.condition if e.is_conditional() else None
+        group = groups.get((e.forall, condition))
+        if group is None:
+            params, names = _bind(e.forall, _NO_NAMES, taken)
+            group = groups[(e.forall, condition)] = _Group(params, names, condition, _Effects())
+        _effect(e, action, group.names, group.effects)
+    bounds = {f.name: _bounds(f) for f in {e.fluent.fluent() for e in action.effects}}
+    for g in groups.values():
+        condition = () if g.condition is None else tuple(_conditions(g.condition, True, g.names, taken))
+        sub = g.effects
+        out.conditional.append(
+            m.ConditionalEffect(
+                g.parameters, condition, tuple(sub.add), tuple(sub.delete), tuple(sub.numeric)
+            )
+        )
+        within = _bound_conditions(bounds, sub.numeric)
+        if within:  # forall vars: if condition then within bounds
+            guarded = _junction(True, tuple(within))
+            if g.condition is not None:
+                guarded = _junction(False, (_formula(g.condition, False, g.names, taken), guarded))
+            out.bounds.append(m.Quantified(True, g.parameters, guarded) if g.parameters else guarded)
+    return out
 
 
 def _bounds(fluent: Any) -> tuple[float | None, float | None]:
@@ -157,14 +299,15 @@ def _bounds(fluent: Any) -> tuple[float | None, float | None]:
     return (None if lo is None else float(Fraction(lo))), (None if hi is None else float(Fraction(hi)))
 
 
-def _bound_conditions(action: Any, effects: list[m.NumericEffect]) -> list[m.Comparison]:
+def _bound_conditions(
+    bounds: Mapping[str, tuple[float | None, float | None]], effects: list[m.NumericEffect]
+) -> list[m.Comparison]:
     """UP's bounded types as preconditions: the value each effect gives a bounded fluent stays in its bounds.
 
     UP checks the bounds as state invariants after every step; effects read
     the state before the step, so the value after is known before it.
     """
     out: list[m.Comparison] = []
-    bounds = {f.name: _bounds(f) for f in {e.fluent.fluent() for e in action.effects}}
     for e in effects:
         lo, hi = bounds.get(e.fluent.function, (None, None))
         if lo is None and hi is None:
@@ -187,18 +330,23 @@ def _action(action: Any) -> m.Action:
         if not p.type.is_user_type():
             raise Unsupported(f"parameter {p.name} of {action.name} is not an object")
         params.append(m.Parameter(_name(p.name), (p.type.name,)))
-    conditions = [c for pre in action.preconditions for c in _conditions(pre)]
-    add, delete, numeric = _effects(action)
-    conditions.extend(_bound_conditions(action, numeric))
+    taken = frozenset(p.name for p in params)
+    conditions = [c for pre in action.preconditions for c in _conditions(pre, True, _NO_NAMES, taken)]
+    effects = _effects(action, taken)
+    bounds = {f.name: _bounds(f) for f in {e.fluent.fluent() for e in action.effects}}
+    conditions.extend(_bound_conditions(bounds, effects.numeric))
+    literals, comparisons, compound = _split([*conditions, *effects.bounds])
     return m.Action(
         name=action.name,
         parameters=tuple(params),
-        preconditions=tuple(c for c in conditions if not isinstance(c, m.Comparison)),
-        num_preconditions=tuple(c for c in conditions if isinstance(c, m.Comparison)),
-        add=tuple(add),
-        delete=tuple(delete),
-        num_effects=tuple(numeric),
+        preconditions=tuple(literals),
+        num_preconditions=tuple(comparisons),
+        add=tuple(effects.add),
+        delete=tuple(effects.delete),
+        num_effects=tuple(effects.numeric),
         modalities=(m.Modality(m.DEFAULT_MODALITY),),
+        formulas=tuple(compound),
+        conditional=tuple(effects.conditional),
     )
 
 
@@ -262,13 +410,14 @@ def _check_undefined(task: Task) -> None:
     if not undefined:
         return
     for action in task.actions:
-        for modality in action.modalities:
-            for e in modality.effects:
-                if e.expr.fluents() & undefined or (e.op != "assign" and e.target in undefined):
-                    raise Unsupported(
-                        f"{action.name} reads {task.fluents[e.target] if e.target in undefined else 'a fluent'} "
-                        "that the initial state leaves undefined (UP and flexrr differ on such steps)"
-                    )
+        effects = [e for mod in action.modalities for e in mod.effects]
+        effects += [e for c in action.conditional for e in c.effects]
+        for e in effects:
+            if e.expr.fluents() & undefined or (e.op != "assign" and e.target in undefined):
+                raise Unsupported(
+                    f"{action.name} reads {task.fluents[e.target] if e.target in undefined else 'a fluent'} "
+                    "that the initial state leaves undefined (UP and flexrr differ on such steps)"
+                )
 
 
 def check_kind(problem: Any) -> None:
@@ -302,16 +451,18 @@ def lift(problem: Any) -> tuple[m.Domain, m.Problem]:
         path=f"<UP problem {name}>",
     )
     atoms, values = _init(problem)
-    goal = tuple(c for g in problem.goals for c in _conditions(g))
+    goal = [c for g in problem.goals for c in _conditions(g)]
+    compound = _split(goal)[2]
     prob = m.Problem(
         name=name,
         domain_name=name,
         objects=tuple((o.name, o.type.name) for o in problem.all_objects),
         init_atoms=tuple(atoms),
         init_values=tuple(values),
-        goal=goal,
+        goal=tuple(c for c in goal if isinstance(c, (m.Literal, m.Equality, m.Comparison))),
         metric=_metric(problem),
         path=f"<UP problem {name}>",
+        goal_formulas=tuple(compound),
     )
     return domain, prob
 
@@ -354,6 +505,11 @@ def _merge(mma: str, members: list[tuple[m.Action, str]]) -> m.Action:
             raise Unsupported(
                 f"{a.name} and {first.name} cannot be modalities of {mma}: propositional parts differ"
             )
+        if (a.formulas, a.conditional) != (first.formulas, first.conditional):
+            raise Unsupported(
+                f"{a.name} and {first.name} cannot be modalities of {mma}: their compound preconditions or "
+                "conditional effects differ (the modalities of an action share them)"
+            )
         modalities.append(m.Modality(mod, a.num_preconditions, a.num_effects))
     return m.Action(
         name=mma,
@@ -364,6 +520,8 @@ def _merge(mma: str, members: list[tuple[m.Action, str]]) -> m.Action:
         delete=first.delete,
         num_effects=(),
         modalities=tuple(modalities),
+        formulas=first.formulas,
+        conditional=first.conditional,
     )
 
 
@@ -547,36 +705,78 @@ class _ToUp:
         build = {"<": em.LT, "<=": em.LE, "=": em.Equals, ">=": em.GE, ">": em.GT}[c.op]
         return build(lhs, rhs)
 
+    def formula(self, f: m.Formula, scope: dict[str, Any]) -> Any:
+        """A formula in negation normal form as a UP expression (quantified variables as UP variables)."""
+        em = self.up.environment.expression_manager
+        if isinstance(f, (m.Literal, m.Equality, m.Comparison)):
+            return self.condition(f, scope)
+        if isinstance(f, (m.And, m.Or)):
+            return (em.And if isinstance(f, m.And) else em.Or)(*(self.formula(i, scope) for i in f.items))
+        variables, inner = self.variables(f.parameters, scope)
+        return (em.Forall if f.universal else em.Exists)(self.formula(f.body, inner), *variables)
+
+    def variables(
+        self, params: tuple[m.Parameter, ...], scope: dict[str, Any]
+    ) -> tuple[list[Any], dict[str, Any]]:
+        """UP variables for the parameters of a ``forall``/``exists``, and ``scope`` with them."""
+        variables = []
+        inner = dict(scope)
+        for p in params:
+            if len(p.types) != 1:
+                raise Unsupported(f"the variable {p.name} has the type (either {' '.join(p.types)})")
+            v = ups.Variable(p.name.lstrip("?"), self.type(p.types[0]))
+            variables.append(v)
+            inner[p.name.lstrip("?")] = v
+        return variables, inner
+
+    def effect(
+        self, act: Any, e: m.NumericEffect, scope: dict[str, Any], when: Any, forall: list[Any]
+    ) -> None:
+        """A numeric effect on ``act`` (conditional on ``when``, universal over ``forall``)."""
+        em = self.up.environment.expression_manager
+        target = self.expr(e.fluent, scope)
+        value = self.expr(e.expr, scope)
+        if e.op == "increase":
+            act.add_increase_effect(target, value, when, forall)
+        elif e.op == "decrease":
+            act.add_decrease_effect(target, value, when, forall)
+        else:
+            if e.op != "assign":
+                value = em.Times(target, value if e.op == "scale-up" else em.Div(1, value))
+            act.add_effect(target, value, when, forall)
+
+    def effects(
+        self,
+        act: Any,
+        parts: tuple[tuple[m.Atom, ...], tuple[m.Atom, ...], tuple[m.NumericEffect, ...]],
+        scope: dict[str, Any],
+        when: Any = True,
+        forall: tuple[Any, ...] = (),
+    ) -> None:
+        """Deletions, additions and numeric effects on ``act`` (UP applies additions after deletions)."""
+        add, delete, numeric = parts
+        for value, atoms in ((False, delete), (True, add)):
+            for atom in atoms:
+                fluent = self.fluents[atom.predicate](*(self.term(t, scope) for t in atom.args))
+                act.add_effect(fluent, value, when, list(forall))
+        for e in numeric:
+            self.effect(act, e, scope, when, list(forall))
+
     def action(self, a: m.Action) -> Any:
         if a.over_all:
             raise Unsupported(
                 f"{a.name} has invariants (:condition (over all ...)); UP's actions here are instantaneous"
             )
-        if a.formulas or a.conditional:
-            raise Unsupported(
-                f"{a.name} has disjunctive or quantified preconditions or conditional effects, "
-                "which the conversion to UP does not write"
-            )
         act = ups.InstantaneousAction(a.name, **self._params(a.parameters))
         scope = {p.name: act.parameter(p.name) for p in act.parameters}
-        for c in (*a.preconditions, *a.num_preconditions):
-            act.add_precondition(self.condition(c, scope))
-        for atom in a.delete:
-            act.add_effect(self.fluents[atom.predicate](*(self.term(t, scope) for t in atom.args)), False)
-        for atom in a.add:
-            act.add_effect(self.fluents[atom.predicate](*(self.term(t, scope) for t in atom.args)), True)
-        for e in a.num_effects:
-            target = self.expr(e.fluent, scope)
-            value = self.expr(e.expr, scope)
-            if e.op == "assign":
-                act.add_effect(target, value)
-            elif e.op == "increase":
-                act.add_increase_effect(target, value)
-            elif e.op == "decrease":
-                act.add_decrease_effect(target, value)
-            else:
-                scale = value if e.op == "scale-up" else self.up.environment.expression_manager.Div(1, value)
-                act.add_effect(target, self.up.environment.expression_manager.Times(target, scale))
+        for c in (*a.preconditions, *a.num_preconditions, *a.formulas):
+            act.add_precondition(self.formula(c, scope))
+        self.effects(act, (a.add, a.delete, a.num_effects), scope)
+        em = self.up.environment.expression_manager
+        for ce in a.conditional:
+            forall, inner = self.variables(ce.parameters, scope)
+            when = em.And(*(self.formula(f, inner) for f in ce.condition))
+            self.effects(act, (ce.add, ce.delete, ce.num_effects), inner, when, tuple(forall))
         return act
 
 
@@ -601,10 +801,8 @@ def to_up(domain: m.Domain, problem: m.Problem) -> tuple[Any, FlatteningMap]:
         )
     for fluent, value in problem.init_values:
         build.up.set_initial_value(build.expr(fluent, {}), build.expr(m.Number(value), {}))
-    if problem.goal_formulas:
-        raise Unsupported("the goal is disjunctive or quantified, which the conversion to UP does not write")
-    for c in problem.goal:
-        build.up.add_goal(build.condition(c, {}))
+    for c in (*problem.goal, *problem.goal_formulas):
+        build.up.add_goal(build.formula(c, {}))
     if problem.metric is not None and _declared(problem.metric.expr, build.fluents):
         expr = build.expr(problem.metric.expr, {})
         metric = (

@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import IO, Any
+from typing import IO, Any, ClassVar
 
 import unified_planning.engines as upe
 from unified_planning.engines import mixins
@@ -84,7 +84,13 @@ def _convert(problem: Any, modalities: bool | Mapping[str, tuple[str, str]] = Fa
 
 
 class _Common(upe.Engine):  # type: ignore[misc]
-    """What the flexrr engines share: the supported kind, the credits, the options."""
+    """What the flexrr engines share: the supported kind, the credits, the options.
+
+    ``ADL``: the engine takes disjunctions, quantifiers and conditional effects
+    (:data:`flexrr.up.kind.ADL`); the planner and the predictor do, ReCon does not.
+    """
+
+    ADL: ClassVar[bool] = False
 
     def __init__(self, **options: Any) -> None:
         upe.Engine.__init__(self)
@@ -92,13 +98,13 @@ class _Common(upe.Engine):  # type: ignore[misc]
         if self.search not in SEARCHES:
             raise ValueError(f"unknown search '{self.search}' (known: {', '.join(SEARCHES)})")
 
-    @staticmethod
-    def supported_kind() -> Any:
-        return k.supported_kind()
+    @classmethod
+    def supported_kind(cls) -> Any:
+        return k.supported_kind(adl=cls.ADL)
 
-    @staticmethod
-    def supports(problem_kind: Any) -> bool:
-        return bool(problem_kind <= k.supported_kind())
+    @classmethod
+    def supports(cls, problem_kind: Any) -> bool:
+        return bool(problem_kind <= k.supported_kind(adl=cls.ADL))
 
     @staticmethod
     def supports_plan(plan_kind: Any) -> bool:
@@ -112,8 +118,11 @@ class _Common(upe.Engine):  # type: ignore[misc]
 class FlexrrEngine(_Common, mixins.OneshotPlannerMixin, mixins.PlanValidatorMixin):  # type: ignore[misc]
     """``flexrr``: the built-in numeric planner (OneshotPlanner) and the predictor (PlanValidator).
 
-    Options: ``search`` (``gbfs`` the default, ``wastar``, ``astar``).
+    Options: ``search`` (``gbfs`` the default, ``wastar``, ``astar``). Disjunctive and
+    quantified conditions and conditional effects are compiled at grounding.
     """
+
+    ADL = True
 
     def __init__(self, **options: Any) -> None:
         _Common.__init__(self, **options)
@@ -278,6 +287,10 @@ class FlexrrRepairer(_Common, mixins.PlanRepairerMixin):  # type: ignore[misc]
 
     def _repair(self, problem: Any, plan: Any) -> PlanGenerationResult:
         t0 = time.perf_counter()
+        adl = [f for f in k.unsupported_features(problem.kind, adl=False) if f in k.REPAIR_WHY_NOT]
+        if adl:  # past UP's kind check (skip_checks): say why rather than replan blindly
+            why = "; ".join(f"{f}: {k.REPAIR_WHY_NOT[f]}" for f in adl)
+            return _unsupported(self.name, f"flexrr-repair does not support {why} (the flexrr planner does)")
         converted = _convert(problem, self.modality_map)
         if isinstance(converted, str):
             return _unsupported(self.name, converted)
@@ -322,16 +335,26 @@ class FlexrrRepairer(_Common, mixins.PlanRepairerMixin):  # type: ignore[misc]
             prediction = predict(task, bound)
             if prediction.valid:
                 return Repair("none", bound, 1.0, 0, "the plan is valid: nothing to repair")
-            result = reconfigure(
-                task, bound, 0, task.init, backend=self.backend, timeout_s=self.recon_timeout, most_slack=True
-            )
-            if result.status is Answer.RECONFIGURED and result.plan is not None:
-                s = stability(items(bound), items(result.plan))
-                text = (
-                    f"reconfigured: {result.changed} modality change(s), stability {s:.3f} vs the input plan"
+            try:
+                result = reconfigure(
+                    task,
+                    bound,
+                    0,
+                    task.init,
+                    backend=self.backend,
+                    timeout_s=self.recon_timeout,
+                    most_slack=True,
                 )
-                return Repair("reconfigure", result.plan, s, result.changed, text)
-            why = f"no reconfiguration ({result.status.value}{': ' + result.detail if result.detail else ''})"
+            except (
+                InputError
+            ) as exc:  # a disjunction the kind does not show (an iff, x != c): ReCon refuses it
+                why = f"no reconfiguration ({exc.message})"
+            else:
+                if result.status is Answer.RECONFIGURED and result.plan is not None:
+                    s = stability(items(bound), items(result.plan))
+                    text = f"reconfigured: {result.changed} modality change(s), stability {s:.3f} vs the input plan"
+                    return Repair("reconfigure", result.plan, s, result.changed, text)
+                why = f"no reconfiguration ({result.status.value}{': ' + result.detail if result.detail else ''})"
         else:
             why = "no plan to reconfigure"
         found = plan(task, search=self.search, timeout_s=self.replan_timeout)

@@ -1,13 +1,16 @@
 """What flexrr supports, as UP problem kinds: precisely what its model expresses, nothing it does not.
 
 flexrr's model (:mod:`flexrr.lang.model`) is PDDL 2.1 level 2 with modalities:
-typed objects, truth-valued and numeric fluents, conjunctive preconditions and
-goals of literals (negative ones included), object equalities and numeric
-comparisons (linear or not), add/delete effects and numeric assignments,
-increases and decreases whose right-hand sides read any fluent. Not in it:
-disjunctions, quantifiers, conditional and universal effects, time, processes
-and events, object-valued fluents, parameters that are not objects,
-hierarchies, multiple agents, trajectory constraints, state invariants and simulated effects.
+typed objects, truth-valued and numeric fluents, preconditions and goals of
+literals (negative ones included), object equalities and numeric comparisons
+(linear or not), add/delete effects and numeric assignments, increases and
+decreases whose right-hand sides read any fluent. Disjunctions, implications,
+``exists``/``forall`` conditions and conditional/``forall`` effects (:data:`ADL`)
+are compiled at grounding: the planner and the predictor (the ``flexrr``
+engine) take them, ReCon and kernel regression (the ``flexrr-repair``
+engine) do not. Not in it at all: time, processes and events, object-valued
+fluents, parameters that are not objects, hierarchies, multiple agents,
+trajectory constraints, state invariants and simulated effects.
 """
 
 from __future__ import annotations
@@ -36,6 +39,15 @@ SUPPORTED: tuple[tuple[str, str], ...] = (
     ("numbers", "BOUNDED_TYPES"),  # compiled into preconditions: convert.py
 )
 
+#: PDDL 2.1 level-2 constructs: the planner and the predictor take them, ReCon does not.
+ADL: tuple[tuple[str, str], ...] = (
+    ("conditions_kind", "DISJUNCTIVE_CONDITIONS"),
+    ("conditions_kind", "EXISTENTIAL_CONDITIONS"),
+    ("conditions_kind", "UNIVERSAL_CONDITIONS"),
+    ("effects_kind", "CONDITIONAL_EFFECTS"),
+    ("effects_kind", "FORALL_EFFECTS"),
+)
+
 #: The planner is satisficing: it accepts these metrics and does not optimise them.
 METRICS: tuple[tuple[str, str], ...] = (
     ("quality_metrics", "PLAN_LENGTH"),
@@ -47,13 +59,8 @@ METRICS: tuple[tuple[str, str], ...] = (
     ("actions_cost_kind", "REAL_NUMBERS_IN_ACTIONS_COST"),
 )
 
-#: Why each feature that UP's test cases use is not supported (the README's table).
+#: Why each feature that UP's test cases use is not supported by any flexrr engine (the README's table).
 WHY_NOT: dict[str, str] = {
-    "DISJUNCTIVE_CONDITIONS": "preconditions and goals are conjunctions (Def. 1); no disjunction",
-    "EXISTENTIAL_CONDITIONS": "no quantifiers in conditions",
-    "UNIVERSAL_CONDITIONS": "no quantifiers in conditions",
-    "CONDITIONAL_EFFECTS": "effects are unconditional (Def. 3); ReCon's layers assume it",
-    "FORALL_EFFECTS": "no universal effects",
     "FLUENTS_IN_BOOLEAN_ASSIGNMENTS": "an atom is added or deleted, never assigned an expression",
     "STATIC_FLUENTS_IN_BOOLEAN_ASSIGNMENTS": "an atom is added or deleted, never assigned an expression",
     "OBJECT_FLUENTS": "fluents are truth values or numbers",
@@ -76,16 +83,30 @@ WHY_NOT: dict[str, str] = {
     "BOUNDED_INT_FLUENT_PARAMETERS": "fluent parameters are objects",
 }
 
+#: Why ``flexrr-repair`` does not take the :data:`ADL` features (``flexrr`` does).
+REPAIR_WHY_NOT: dict[str, str] = {
+    "DISJUNCTIVE_CONDITIONS": "ReCon's encodings need conjunctive preconditions and goals (Def. 1)",
+    "EXISTENTIAL_CONDITIONS": "an existential is a disjunction over the objects (see above)",
+    "UNIVERSAL_CONDITIONS": "negated, a universal is a disjunction (see above)",
+    "CONDITIONAL_EFFECTS": "ReCon's layers assume unconditional effects (Def. 3)",
+    "FORALL_EFFECTS": "compiled into conditional effects (see above)",
+}
 
-def supported_kind(metrics: bool = True) -> Any:
-    """The ProblemKind flexrr supports; ``metrics``: with the metrics a satisficing engine accepts."""
+
+def _features(metrics: bool, adl: bool) -> tuple[tuple[str, str], ...]:
+    return (*SUPPORTED, *(METRICS if metrics else ()), *(ADL if adl else ()))
+
+
+def supported_kind(metrics: bool = True, adl: bool = True) -> Any:
+    """The ProblemKind flexrr supports; ``metrics``: with the metrics a satisficing engine accepts;
+    ``adl``: with the :data:`ADL` constructs (the planner and the predictor; not ReCon)."""
     kind = ProblemKind(version=LATEST_PROBLEM_KIND_VERSION)
-    for category, feature in (*SUPPORTED, *(METRICS if metrics else ())):
+    for category, feature in _features(metrics, adl):
         getattr(kind, f"set_{category}")(feature)
     return kind
 
 
-def unsupported_features(kind: Any, metrics: bool = True) -> list[str]:
+def unsupported_features(kind: Any, metrics: bool = True, adl: bool = True) -> list[str]:
     """The features of ``kind`` that flexrr does not support (empty when it supports the kind)."""
-    allowed = {feature for _, feature in (*SUPPORTED, *(METRICS if metrics else ()))}
+    allowed = {feature for _, feature in _features(metrics, adl)}
     return sorted(f for f in kind.features if f not in allowed)
