@@ -90,13 +90,11 @@ def test_an_unsupported_kind_gets_unsupported_problem_not_an_exception(cases: li
         result = planner.solve(temporal, timeout=2)
     assert result.status is PlanGenerationResultStatus.UNSUPPORTED_PROBLEM
     assert result.log_messages and "CONTINUOUS_TIME" in result.log_messages[0].message
-    disjunctive = _case(
-        cases, "up_test_cases:builtin.numeric.simple_linear_conditions:negative_linear_conditions"
-    )
+    undefined = _case(cases, "examples:basic_undef_numeric")  # its kind says nothing flexrr lacks
     with PlanValidator(name="flexrr") as validator:
-        verdict = validator.validate(disjunctive.problem, disjunctive.valid_plans[0])
+        verdict = validator.validate(undefined.problem, undefined.valid_plans[0])
     assert verdict.status is ValidationResultStatus.UNKNOWN
-    assert verdict.log_messages and "disjunction" in verdict.log_messages[0].message
+    assert verdict.log_messages and "leaves undefined" in verdict.log_messages[0].message
     with PlanRepairer(name="flexrr-repair") as repairer:
         repairer.skip_checks = True
         assert (
