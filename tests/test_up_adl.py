@@ -58,7 +58,7 @@ from conftest import ROOT
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.plan.planner import PlanStatus, plan
 from flexrr.up import kind, suite
-from flexrr.up.convert import Unsupported, from_up, steps_to_up, to_up
+from flexrr.up.convert import Unsupported, from_up, regroup, steps_to_up, to_up
 from test_up import _same_task
 
 ADL = {feature for _, feature in kind.ADL}
@@ -188,7 +188,26 @@ def _tower() -> Any:
     return problem
 
 
-BUILT = {"carry": _carry, "lamps": _lamps, "lamps-1.5": lambda: _lamps(1.5), "tower": _tower}
+def _sum() -> Any:
+    """One step adds 1 for every object with ``p`` (forall + when on a numeric effect): UP sums them."""
+    thing = UserType("T")
+    p, c = Fluent("p", BoolType(), x=thing), Fluent("c", RealType())
+    count = InstantaneousAction("count")
+    x = Variable("x", thing)
+    count.add_increase_effect(c, 1, p(x), [x])
+    problem = Problem("sum")
+    problem.add_fluent(p, default_initial_value=False)
+    problem.add_fluent(c, default_initial_value=0)
+    problem.add_action(count)
+    objects = [Object(f"o{i}", thing) for i in range(3)]
+    problem.add_objects(objects)
+    problem.set_initial_value(p(objects[0]), True)
+    problem.set_initial_value(p(objects[2]), True)
+    problem.add_goal(Equals(c, 4))
+    return problem
+
+
+BUILT = {"carry": _carry, "lamps": _lamps, "lamps-1.5": lambda: _lamps(1.5), "sum": _sum, "tower": _tower}
 
 
 @pytest.mark.parametrize("name", sorted(BUILT))
@@ -288,6 +307,13 @@ def test_flexrr_and_ups_validator_agree_on_random_plans(name: str, walk: bool, p
     assert _flexrr_verdict(problem, plan_) is _reference(problem, plan_)
 
 
+def test_a_universal_conditional_increase_adds_once_per_object() -> None:
+    problem = _sum()
+    found = _solve(problem)
+    assert len(found.actions) == 2  # 2 objects with p: +2 a step, 4 wanted
+    assert _reference(problem, found) is ValidationResultStatus.VALID
+
+
 # ------------------------------------------------------------------ UP's own test cases
 
 
@@ -333,6 +359,16 @@ def test_hidden_disjunctions_are_solved_validated_and_repaired() -> None:
         outcomes = suite.run(hidden, engine, mode, timeout=5.0)
         assert outcomes and all(o.supported and not o.error for o in outcomes), outcomes
         assert all(o.valid is True for o in outcomes if mode == "validation" or o.solved)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_verdicts_on_random_plans_of_ups_adl_cases_are_ups(adl_cases: list[suite.Case], data: Any) -> None:
+    case = data.draw(st.sampled_from(adl_cases), label="case")
+    options = _groundings(case.problem)
+    picks = data.draw(st.lists(st.integers(0, len(options) - 1), max_size=6), label="steps")
+    plan_ = SequentialPlan([options[k] for k in picks])
+    assert _flexrr_verdict(case.problem, plan_) is _reference(case.problem, plan_)
 
 
 def test_the_repairer_declares_and_says_what_recon_cannot_take(adl_cases: list[suite.Case]) -> None:
@@ -398,3 +434,38 @@ def test_what_up_cannot_take_back_is_refused_with_the_construct() -> None:
     prob = problem_from_text("(define (problem x) (:domain d) (:objects o - a) (:init) (:goal (q)))", dom)
     with pytest.raises(Unsupported, match=r"variable \?y has the type \(either a b\)"):
         to_up(dom, prob)
+
+
+def test_modalities_share_compound_preconditions_or_are_not_grouped() -> None:
+    text = """(define (domain d) (:requirements :adl :fluents) (:types t)
+      (:predicates (p ?x - t) (q ?x - t)) (:functions (f))
+      (:action go_fast :parameters (?x - t) :precondition (or (p ?x) (q ?x)) :effect (increase (f) 2))
+      (:action go_slow :parameters (?x - t) :precondition (or (p ?x) (q ?x)) :effect (increase (f) 1))
+      (:action go_odd :parameters (?x - t) :precondition (exists (?y - t) (p ?y)) :effect (increase (f) 3)))"""
+    dom = domain_from_text(text, "d.pddl")
+    grouped = regroup(dom, {"go_fast": ("go", "fast"), "go_slow": ("go", "slow")})
+    go = grouped.action("go")
+    assert go is not None and [m.name for m in go.modalities] == ["fast", "slow"]
+    assert go.formulas == dom.actions[0].formulas  # kept on the MMA, not dropped
+    with pytest.raises(Unsupported, match="compound preconditions or conditional effects differ"):
+        regroup(dom, {"go_fast": ("go", "fast"), "go_odd": ("go", "odd")})
+
+
+def test_a_quantifier_over_integers_is_unsupported_with_the_reason() -> None:
+    """UP's kind shows nothing flexrr lacks (EXISTENTIAL_CONDITIONS): the converter says it."""
+    goal, level = Fluent("goal", BoolType()), Fluent("level", IntType(0, 5))
+    n = Variable("n", IntType(0, 3))
+    reach = InstantaneousAction("reach")
+    reach.add_precondition(Exists(Equals(level, n), n))
+    reach.add_effect(goal, True)
+    problem = Problem("integers")
+    problem.add_fluent(goal, default_initial_value=False)
+    problem.add_fluent(level, default_initial_value=2)
+    problem.add_action(reach)
+    problem.add_goal(goal)
+    with OneshotPlanner(name="flexrr") as planner:
+        assert planner.supports(problem.kind)
+        result = planner.solve(problem, timeout=5)
+    assert result.status is PlanGenerationResultStatus.UNSUPPORTED_PROBLEM
+    text = result.log_messages[0].message if result.log_messages else ""
+    assert "variable n ranges over integer[0, 3]" in text, text

@@ -273,7 +273,7 @@ def _effects(action: Any, taken: frozenset[str]) -> _Effects:
             params, names = _bind(e.forall, _NO_NAMES, taken)
             group = groups[(e.forall, condition)] = _Group(params, names, condition, _Effects())
         _effect(e, action, group.names, group.effects)
-    bounds = {f.name: _bounds(f) for f in {e.fluent.fluent() for e in action.effects}}
+    bounds = _effect_bounds(action)
     for g in groups.values():
         condition = () if g.condition is None else tuple(_conditions(g.condition, True, g.names, taken))
         sub = g.effects
@@ -297,6 +297,11 @@ def _bounds(fluent: Any) -> tuple[float | None, float | None]:
         return None, None
     lo, hi = t.lower_bound, t.upper_bound
     return (None if lo is None else float(Fraction(lo))), (None if hi is None else float(Fraction(hi)))
+
+
+def _effect_bounds(action: Any) -> dict[str, tuple[float | None, float | None]]:
+    """The bounds of the types of the fluents ``action`` changes (None: unbounded on that side)."""
+    return {f.name: _bounds(f) for f in {e.fluent.fluent() for e in action.effects}}
 
 
 def _bound_conditions(
@@ -333,8 +338,7 @@ def _action(action: Any) -> m.Action:
     taken = frozenset(p.name for p in params)
     conditions = [c for pre in action.preconditions for c in _conditions(pre, True, _NO_NAMES, taken)]
     effects = _effects(action, taken)
-    bounds = {f.name: _bounds(f) for f in {e.fluent.fluent() for e in action.effects}}
-    conditions.extend(_bound_conditions(bounds, effects.numeric))
+    conditions.extend(_bound_conditions(_effect_bounds(action), effects.numeric))
     literals, comparisons, compound = _split([*conditions, *effects.bounds])
     return m.Action(
         name=action.name,
