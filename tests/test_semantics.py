@@ -249,7 +249,10 @@ _UNDEF_DOMAIN = """(define (domain undef) (:requirements :typing :fluents)
  (:functions (a) (u) (b))
  (:action go :parameters () :precondition (and) :effect (done)
   :modalities ((bump :precondition (and) :effect ({bump}))
-               (plain :precondition (and) :effect (increase (a) 1)))))"""
+               (plain :precondition (and) :effect (increase (a) 1))))
+ (:action peek :parameters () :precondition (>= (u) 0) :effect (done)))"""
+# ``peek`` reads (u): an undefined fluent that nothing reads would be an accumulator, started at 0
+# (flexrr.lang.accumulators).
 
 
 def _undef_task(bump: str, init: str = "(= (a) 0) (= (b) 0)") -> object:

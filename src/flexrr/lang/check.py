@@ -9,12 +9,13 @@ an :class:`~flexrr.errors.InputError` at the offending node.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TypeVar
 
 from flexrr.errors import InputError
 from flexrr.lang import model as m
 from flexrr.lang import syntax as s
+from flexrr.lang.accumulators import undefined_accumulators
 
 KNOWN_REQUIREMENTS = frozenset(
     [
@@ -652,7 +653,7 @@ class _Checker:
         if node.metric is not None:
             direction, expr, _ = node.metric
             metric = m.Metric(direction, self.expr(expr, scope, allow_total_time=True))
-        return m.Problem(
+        problem = m.Problem(
             name=node.name,
             domain_name=node.domain_name,
             objects=tuple(declared),
@@ -662,8 +663,19 @@ class _Checker:
             metric=metric,
             path=self.path,
             goal_formulas=tuple(goal_formulas),
-            warnings=tuple(self.warnings),
         )
+        return self.start_accumulators(problem, domain, dict(node.sections).get("init", node.pos))
+
+    def start_accumulators(self, problem: m.Problem, domain: m.Domain, pos: s.Pos) -> m.Problem:
+        """The problem with its unread, undefined accumulators at 0 (:mod:`flexrr.lang.accumulators`)."""
+        names = undefined_accumulators(domain, problem)
+        for name in names:
+            self.warn(
+                pos,
+                f"({name}) is never initialised; no condition, goal or effect reads it, so it starts at 0",
+            )
+        started = tuple((m.FluentTerm(name, ()), 0.0) for name in names)
+        return replace(problem, init_values=problem.init_values + started, warnings=tuple(self.warnings))
 
 
 def check_domain(node: s.SDomain, path: str) -> m.Domain:
