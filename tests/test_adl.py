@@ -40,10 +40,11 @@ OWN = [
 
 def _pairs() -> list[tuple[Path, Path]]:
     pairs = [(DATA / f"{d}-domain.pddl", DATA / f"{p}.pddl") for d, p in OWN]
-    for name in ("block-grouping", "hydropower"):  # the IPC-2023 domains with or / forall-when, when present
-        domain = IPC2023 / name / "domain.pddl"
-        if domain.is_file():
-            pairs.append((domain, IPC2023 / name / "instances" / "pfile1.pddl"))
+    # The IPC-2023 domain with level-2 conditions (or goals), when the dataset is beside the checkout;
+    # hydropower's forall/when effects are commented out in the dataset's file, so it has none.
+    domain = IPC2023 / "block-grouping" / "domain.pddl"
+    if domain.is_file():
+        pairs.append((domain, IPC2023 / "block-grouping" / "instances" / "pfile1.pddl"))
     return pairs
 
 
