@@ -216,10 +216,7 @@ class NumericRelaxation:
         the union of several goals as ``goal``, :meth:`Exploration.reached` tells for
         each of them, in one exploration, whether it is relaxed-reachable.
         """
-        relaxed = self.relaxed
-        ops = relaxed.operators
-        group_of = relaxed.group_of
-        values = state.values
+        ops, group_of, values = self.relaxed.operators, self.relaxed.group_of, state.values
         atom_cost = [INF] * self.natoms
         for a in state.atoms:
             atom_cost[a] = 0.0
@@ -230,15 +227,17 @@ class NumericRelaxation:
         costs = self.costs
         heap = self._ready(remaining)  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
         seq = len(ops)
-        cost_sum = [0.0] * len(ops)
-        op_cost = [INF] * len(ops)
+        cost_sum, op_cost = [0.0] * len(ops), [INF] * len(ops)
         atom_by: dict[int, int] = {}
         form_by: dict[int, tuple[int, int]] = {}
         goal_atoms_left = sum(1 for a in self.goal.atoms if atom_cost[a] != 0.0)
         unresolved = {f for f in self.goal.forms if f in need}
-        raises, changes = self.raises, self.changes
+        raises, changes, goal_atoms = self.raises, self.changes, self.goal_atoms
+        atom_to_ops, form_to_ops = self.atom_to_ops, self.form_to_ops
+        push, pop, ceil = heapq.heappush, heapq.heappop, math.ceil
+        waiting: Sequence[int]
         while heap and (goal_atoms_left or unresolved):
-            cost, _, kind, ident = heapq.heappop(heap)
+            cost, _, kind, ident = pop(heap)
             if kind == 0:
                 if op_cost[ident] != INF:
                     continue
@@ -248,16 +247,17 @@ class NumericRelaxation:
                     if cost < atom_cost[a]:
                         atom_cost[a] = cost
                         atom_by[a] = ident
-                        heapq.heappush(heap, (cost, seq, 1, a))
+                        push(heap, (cost, seq, 1, a))
                         seq += 1
                 g = group_of[ident]
                 if g in fired:
                     continue
                 fired.add(g)  # the group's cheapest operator is the only one that matters
                 step = costs[ident]
-                # the failing forms its constant increments raise, ⌈need/Δ⌉ applications each (inline: hot)
+                # the failing forms its constant increments raise, ⌈need/Δ⌉ applications each; then those
+                # its other effects change
                 supports = [
-                    (f, max(1, math.ceil(n / delta - 1e-9)))
+                    (f, max(1, ceil(n / delta - 1e-9)))
                     for f, delta in raises.get(g, ())
                     if (n := need.get(f)) is not None and n != INF
                 ]
@@ -268,29 +268,26 @@ class NumericRelaxation:
                     if candidate < form_cost[f]:
                         form_cost[f] = candidate
                         form_by[f] = (ident, reps)
-                        heapq.heappush(heap, (candidate, seq, 2, f))
+                        push(heap, (candidate, seq, 2, f))
                         seq += 1
-            elif kind == 1:
+                continue
+            if kind == 1:
                 if cost > atom_cost[ident]:
                     continue
-                if ident in self.goal_atoms:
+                if ident in goal_atoms:
                     goal_atoms_left -= 1
-                for o in self.atom_to_ops[ident]:
-                    cost_sum[o] += cost
-                    remaining[o] -= 1
-                    if remaining[o] == 0:
-                        heapq.heappush(heap, (costs[o] + cost_sum[o], seq, 0, o))
-                        seq += 1
+                waiting = atom_to_ops[ident]
             else:
                 if cost > form_cost[ident]:
                     continue
                 unresolved.discard(ident)
-                for o in self.form_to_ops.get(ident, ()):
-                    cost_sum[o] += cost
-                    remaining[o] -= 1
-                    if remaining[o] == 0:
-                        heapq.heappush(heap, (costs[o] + cost_sum[o], seq, 0, o))
-                        seq += 1
+                waiting = form_to_ops.get(ident, ())
+            for o in waiting:  # the operators that needed it: ready once nothing else is missing
+                cost_sum[o] += cost
+                remaining[o] -= 1
+                if remaining[o] == 0:
+                    push(heap, (costs[o] + cost_sum[o], seq, 0, o))
+                    seq += 1
         return Exploration(atom_cost, form_cost, atom_by, form_by, op_cost)
 
     def _ready(self, remaining: Sequence[int]) -> list[tuple[float, int, int, int]]:

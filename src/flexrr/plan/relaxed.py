@@ -60,6 +60,14 @@ class Operator:
     effects: compiled.Effects = field(compare=False, repr=False)
 
 
+def _members(operators: Sequence[Operator], group_of: Sequence[int], groups: int) -> list[list[Operator]]:
+    """The operators of each group, by index."""
+    members: list[list[Operator]] = [[] for _ in range(groups)]
+    for op in operators:
+        members[group_of[op.index]].append(op)
+    return members
+
+
 class RelaxedTask:
     """Operators of a task and the static data its heuristics use, compiled once per task."""
 
@@ -68,10 +76,7 @@ class RelaxedTask:
         clock = deadline if deadline is not None else Deadline.none()
         self.task = task
         self.forms: list[Form] = []
-        self.form_values: list[compiled.Evaluator] = []  # each form's expression, compiled
-        self.form_needs: list[
-            compiled.Evaluator
-        ] = []  # how much each form must still rise (compiled form_need)
+        self.form_needs: list[compiled.Evaluator] = []  # how much each must still rise, compiled
         self.form_ids: dict[tuple[object, bool], int] = {}
         self.operators: list[Operator] = []
         for action in task.actions:
@@ -120,9 +125,7 @@ class RelaxedTask:
                 )
             )
         self.groups = len(groups)
-        self._members: list[list[Operator]] = [[] for _ in range(self.groups)]
-        for op in self.operators:
-            self._members[self.group_of[op.index]].append(op)
+        self._members = _members(self.operators, self.group_of, self.groups)
         # operators by the fluents they increment by a constant, or change otherwise
         self.increments_of: dict[int, list[tuple[Operator, float]]] = {}
         self.complex_of: dict[int, list[Operator]] = {}
@@ -154,7 +157,6 @@ class RelaxedTask:
         if fid is None:
             fid = self.form_ids[key] = len(self.forms)
             self.forms.append(form)
-            self.form_values.append(compiled.evaluator(form[0]))
             self.form_needs.append(compiled.need(form[0], form[1], self.task.tolerance))
         return fid
 
