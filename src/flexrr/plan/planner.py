@@ -285,9 +285,10 @@ PORTFOLIO: tuple[Config, ...] = (
 #: (:func:`flexrr.plan.lookahead.walk`: ext-plant-watering p01-p20 in 6-125 expansions, where the lookahead
 #: needed ~10,000 for p03 and plain h_FF does not solve p03; farmland, sailing and fo-sailing p01-p04 in 1-2),
 #: then the same two as above in the other order: the lookahead solves farmland and fo-farmland p01 in 1-4
-#: expansions, counters p04 as fast as plain h_FF.
+#: expansions, counters p04 as fast as plain h_FF. The walk gets a tenth of the time: where it does not help
+#: (drone p10 at 20 s) a share of 0.3 made the lookahead's answer come 5 s later.
 NUMERIC_PORTFOLIO: tuple[Config, ...] = (
-    Config("hff", True, 0.3, walk=True),
+    Config("hff", True, 0.1, walk=True),
     Config("hff", True, 0.55, lookahead=True),
     Config("hff", False, 1.0),
 )
