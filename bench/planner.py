@@ -9,6 +9,7 @@ a SQLite store (``--db``; a run on the same file resumes). Usage::
     .venv/bin/python bench/planner.py --planners builtin,enhsp,enhsp-ha --json
     .venv/bin/python bench/planner.py --domains ipc2023 --dataset ../ipc2023-dataset \
         --planners builtin,enhsp,enhsp-sat-hadd,enhsp-sat-hmrph --workers 1 --markdown /tmp/ipc2023.md
+    .venv/bin/python bench/planner.py ... --db store.sqlite --rerun builtin    # the built-in rows again
 
 The IPC-2023 numeric dataset is not shipped: ``git clone https://github.com/ipc2023-numeric/ipc2023-dataset``
 and pass the checkout as ``--dataset``. ``--domains ipc2023`` runs its PDDL 2.1 level-2 domains (no durative
@@ -66,6 +67,15 @@ OPTIONS: tuple[tuple[str, dict[str, object]], ...] = (
         {"type": Path, "help": "also write the per-domain coverage table as markdown to this file"},
     ),
     ("--db", {"type": Path, "help": "SQLite store of the runs (default: a temporary file); resumes"}),
+    (
+        "--rerun",
+        {
+            "default": "",
+            "metavar": "PLANNERS",
+            "help": "comma-separated planners whose stored rows of the selected problems are dropped and run "
+            "again (after a change to that planner; the others' rows are kept)",
+        },
+    ),
     ("--quiet", {"action": "store_true", "help": "no progress lines on stderr"}),
 )
 
@@ -90,6 +100,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(str(exc))
     if not planners:
         parser.error("no planner left to run")
+    rerun = [p.strip() for p in args.rerun.split(",") if p.strip()]
+    if [p for p in rerun if p not in planners]:
+        parser.error(
+            f"--rerun names a planner this run does not run: {', '.join(p for p in rerun if p not in planners)}"
+        )
     generated, why = pb.generated_cases(gen, args.gen_seeds, gen_budget, args.smoke)
     if why:
         print(f"bench/planner.py: {why}", file=sys.stderr)
@@ -106,6 +121,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp, Store(args.db or Path(tmp) / "planner.sqlite") as store:
         progress = None if args.quiet else pb.progress_line(cases)
         fresh = [c for c in cases if not c.meta.same_as]
+        forgotten = store.forget(pb.CAMPAIGN, args.smoke, [(pb.case_id(c), p) for c in fresh for p in rerun])
+        if forgotten and not args.quiet:
+            print(
+                f"bench/planner.py: {forgotten} stored row(s) of {', '.join(rerun)} to run again",
+                file=sys.stderr,
+            )
         runs = pb.run_planners(
             fresh, planners, args.grace, store, LocalRunner(max(1, args.workers)), args.smoke, progress
         )

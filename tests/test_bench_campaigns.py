@@ -160,3 +160,18 @@ def test_reserve_summary_counts_solved_cases_per_reserve() -> None:
         (3.0, 2, 2, 2),
     ]
     assert lines[0].failed == (jobs[1].case_id.split("@")[0],) and lines[1].stability == pytest.approx(0.9)
+
+
+def test_forgotten_planner_rows_run_again_and_the_others_are_kept(tmp_path: Path) -> None:
+    """``bench/planner.py --rerun builtin``: the built-in rows go, the other planners' rows stay."""
+    cases, _ = pb.generated_cases(["gen-zenotravel"], 1, 2.0, smoke=True)
+    other = "cmd-stub"
+    first = pb.planner_jobs(cases, ["builtin"], grace=1.0, smoke=True)[0].row(RowOutcome.SOLVED)
+    kept = replace(first, config=other)
+    with Store(tmp_path / "s.sqlite") as store:
+        assert store.write_run(first) and store.write_run(kept)
+        assert store.forget(pb.CAMPAIGN, True, [(first.case_id, "builtin"), ("no-such-case", "builtin")]) == 1
+        assert store.done(pb.CAMPAIGN, True) == {(kept.case_id, other)}
+        runs = pb.run_planners(cases, ["builtin"], 1.0, store, LocalRunner(1), smoke=True)
+        assert [r.planner for r in runs] == ["builtin"]  # run again, in a worker
+        assert store.done(pb.CAMPAIGN, True) == {(kept.case_id, other), (first.case_id, "builtin")}

@@ -400,6 +400,15 @@ class Store:
         )
         return {(str(c), str(k)) for c, k in cursor.fetchall()}
 
+    def forget(self, campaign: str, smoke: bool, keys: Iterable[Key]) -> int:
+        """Delete the rows of ``keys`` (one transaction), so that their jobs run again; how many went."""
+        with self.db:
+            cursor = self.db.executemany(
+                "DELETE FROM runs WHERE campaign = ? AND smoke = ? AND case_id = ? AND config = ?",
+                [(campaign, int(smoke), case_id, config) for case_id, config in keys],
+            )
+        return cursor.rowcount
+
     def write_run(self, row: RunRow) -> bool:
         """Insert one row in one transaction; ``False`` (and nothing written) when its key is already there."""
         encoded = encode_row(row)
