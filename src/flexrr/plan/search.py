@@ -166,7 +166,7 @@ class SearchOptions:
     good on each of them; :func:`sound_dominance` gives fluents for which
     that keeps the search complete. With ``lookahead`` every expanded state
     also gets the state its first heuristic's relaxed plan leads to, applied
-    as far as it goes (:func:`_lookahead`, YAHSP's idea), as one more
+    as far as it goes (:func:`flexrr.plan.lookahead.lookahead`, YAHSP's idea), as one more
     successor, evaluated at once and queued in every list; with
     ``repeat_lookahead`` each operator as often as the relaxed plan repeats
     it, and the walk stops on a repeated state rather than a repeated set of
