@@ -6,6 +6,7 @@ import math
 import random
 import sys
 import textwrap
+import time
 from collections import deque
 from pathlib import Path
 
@@ -20,7 +21,8 @@ from flexrr.plan import planner
 from flexrr.plan.external import CommandPlanner, EnhspPlanner, enhsp_available
 from flexrr.plan.heuristic import planning_goal
 from flexrr.plan.planner import PlanStatus, plan, relaxed_task
-from flexrr.plan.search import applicable, is_goal, successor
+from flexrr.plan.search import is_goal
+from flexrr.plan.step import applicable, successor
 from flexrr.simulate.predict import Status, predict
 from flexrr.task.ground import ground
 from flexrr.task.task import Task
@@ -150,13 +152,49 @@ def test_command_template_needs_domain_and_problem() -> None:
         CommandPlanner("planner --only-domain {domain}")
 
 
-@pytest.mark.skipif(enhsp_available() is not None, reason=str(enhsp_available()))
-def test_enhsp_through_unified_planning_gives_valid_mma_plans() -> None:
+needs_enhsp = pytest.mark.skipif(enhsp_available() is not None, reason=str(enhsp_available()))
+
+
+@needs_enhsp
+def test_enhsp_gives_valid_mma_plans() -> None:
     task = _shipped("zenotravel", "fig6-7")
     result = EnhspPlanner().solve(task, task.init, task.goal, 60)
     assert result.status is PlanStatus.SOLVED
     assert predict(task, result.plan).status is Status.VALID
     assert any(s.modality.name in ("cruise", "zoom") for s in result.plan)
+
+
+@needs_enhsp
+def test_enhsp_keeps_its_budget_jvm_start_included() -> None:
+    task = _shipped("zenotravel", "fig6-7")
+    t0 = time.perf_counter()
+    result = EnhspPlanner(params="-planner sat-hmrph").solve(task, task.init, task.goal, 0.05)
+    assert result.status is PlanStatus.TIMEOUT
+    assert time.perf_counter() - t0 < 0.05 + 0.5
+
+
+SAME_NAME = """
+(define (domain same-name) (:requirements :typing :fluents)
+ (:predicates (stock) (done))
+ (:functions (stock))
+ (:action make :parameters () :precondition (and (stock) (>= (stock) 1))
+  :effect (and (done) (decrease (stock) 1))))
+"""
+
+
+@needs_enhsp
+@pytest.mark.parametrize(("amount", "status"), [(2, PlanStatus.SOLVED), (0, PlanStatus.UNSOLVABLE)])
+def test_enhsp_reads_a_predicate_and_a_function_of_one_name(amount: int, status: PlanStatus) -> None:
+    """Unified Planning's reader refuses such a domain; ENHSP's jar, run directly, does not."""
+    domain = domain_from_text(SAME_NAME, "same.pddl")
+    problem = f"(define (problem p) (:domain same-name) (:init (stock) (= (stock) {amount})) (:goal (done)))"
+    task = ground(domain, problem_from_text(problem, domain, "p.pddl"))
+    result = EnhspPlanner().solve(task, task.init, task.goal, 30)
+    assert result.status is status, result.detail
+    if status is PlanStatus.SOLVED:
+        assert predict(task, result.plan).status is Status.VALID
+    else:
+        assert "unsolvable" in result.detail
 
 
 # ------------------------------------------------------------------ exactness on finite tasks
@@ -459,6 +497,40 @@ def test_the_repeating_lookahead_walks_tasks_without_atoms() -> None:
     # the atoms never change, so a walk that stops on repeated atoms stops at once
     assert expanded["by atoms"] == expanded["none"]
     assert expanded["repeating"] < expanded["none"]
+
+
+def test_the_numeric_walk_carries_loads_in_trips_to_the_goal() -> None:
+    # two units at most are carried: six pours need three trips between the tap (x = 0) and the plant (x = 8),
+    # which the walk takes from the first state (load twice, go, pour twice, come back for more)
+    from flexrr.deadline import Deadline
+    from flexrr.plan.heuristic import NumericRelaxation
+    from flexrr.plan.lookahead import walk
+    from flexrr.plan.search import SearchOptions, SearchStatus, best_first
+
+    task = _text_task(
+        WATER,
+        "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
+        " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
+    )
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    first = NumericRelaxation(relaxed, goal, consumption=True)(task.init)
+    steps, far = walk(
+        relaxed, task.init, goal, first.plan, first.repetitions, task.tolerance, Deadline.none()
+    )
+    assert is_goal(goal, far, task.tolerance)
+    walked = tuple(planner.Step(op.action, op.modality) for op in steps)
+    assert predict(task, walked).status is Status.VALID
+    assert [op.action.name for op in steps].count("(load)") == 6
+    result = best_first(
+        relaxed,
+        task.init,
+        goal,
+        NumericRelaxation(relaxed, goal, consumption=True),
+        SearchOptions(walk=True),
+    )
+    assert result.status is SearchStatus.SOLVED
+    assert result.expanded == 1
 
 
 def test_the_portfolio_runs_its_configurations_in_turn() -> None:

@@ -221,7 +221,7 @@ def test_scaling_down_by_zero_makes_the_action_inapplicable_everywhere() -> None
     from flexrr.kernel.regress import compute_kernels
     from flexrr.lang.planfile import parse_plan_text
     from flexrr.plan.planner import relaxed_task
-    from flexrr.plan.search import applicable
+    from flexrr.plan.step import applicable
     from flexrr.task.plan import bind_plan
 
     for b, runs in ((0.0, False), (2.0, True)):
@@ -249,7 +249,10 @@ _UNDEF_DOMAIN = """(define (domain undef) (:requirements :typing :fluents)
  (:functions (a) (u) (b))
  (:action go :parameters () :precondition (and) :effect (done)
   :modalities ((bump :precondition (and) :effect ({bump}))
-               (plain :precondition (and) :effect (increase (a) 1)))))"""
+               (plain :precondition (and) :effect (increase (a) 1))))
+ (:action peek :parameters () :precondition (>= (u) 0) :effect (done)))"""
+# ``peek`` reads (u): an undefined fluent that nothing reads would be an accumulator, started at 0
+# (flexrr.lang.accumulators).
 
 
 def _undef_task(bump: str, init: str = "(= (a) 0) (= (b) 0)") -> object:
@@ -288,7 +291,7 @@ def test_the_simulator_the_planner_the_kernels_and_recon_agree_on_what_cannot_ru
     from flexrr.lang.planfile import parse_plan_text
     from flexrr.plan.planner import plan as find_plan
     from flexrr.plan.planner import relaxed_task
-    from flexrr.plan.search import applicable
+    from flexrr.plan.step import applicable
     from flexrr.recon.backends import BACKEND_NAMES
     from flexrr.recon.reconfigure import reconfigure
     from flexrr.recon.result import Answer

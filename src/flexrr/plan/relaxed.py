@@ -16,9 +16,10 @@ violated.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from flexrr.deadline import Deadline
+from flexrr.plan import compiled
 from flexrr.task import expr as x
 from flexrr.task.expr import EffectOp
 from flexrr.task.task import GroundAction, GroundModality, Task
@@ -54,6 +55,17 @@ class Operator:
     # effects on fluents: constant increments, and the rest (assign / state-dependent)
     increments: tuple[tuple[int, float], ...]
     complex_targets: tuple[int, ...]
+    # the modality's numeric preconditions (with the task's tolerance) and effects, compiled for search
+    holds: compiled.Predicate = field(compare=False, repr=False)
+    effects: compiled.Effects = field(compare=False, repr=False)
+
+
+def _members(operators: Sequence[Operator], group_of: Sequence[int], groups: int) -> list[list[Operator]]:
+    """The operators of each group, by index."""
+    members: list[list[Operator]] = [[] for _ in range(groups)]
+    for op in operators:
+        members[group_of[op.index]].append(op)
+    return members
 
 
 class RelaxedTask:
@@ -64,6 +76,7 @@ class RelaxedTask:
         clock = deadline if deadline is not None else Deadline.none()
         self.task = task
         self.forms: list[Form] = []
+        self.form_needs: list[compiled.Evaluator] = []  # how much each must still rise, compiled
         self.form_ids: dict[tuple[object, bool], int] = {}
         self.operators: list[Operator] = []
         for action in task.actions:
@@ -112,6 +125,7 @@ class RelaxedTask:
                 )
             )
         self.groups = len(groups)
+        self._members = _members(self.operators, self.group_of, self.groups)
         # operators by the fluents they increment by a constant, or change otherwise
         self.increments_of: dict[int, list[tuple[Operator, float]]] = {}
         self.complex_of: dict[int, list[Operator]] = {}
@@ -143,6 +157,7 @@ class RelaxedTask:
         if fid is None:
             fid = self.form_ids[key] = len(self.forms)
             self.forms.append(form)
+            self.form_needs.append(compiled.need(form[0], form[1], self.task.tolerance))
         return fid
 
     def _operator(self, index: int, action: GroundAction, modality: GroundModality) -> Operator:
@@ -173,7 +188,13 @@ class RelaxedTask:
             tuple(sorted(add)),
             tuple(sorted(increments.items())),
             tuple(sorted(complex_targets)),
+            compiled.conjunction(modality.preconditions, self.task.tolerance),
+            compiled.effects(modality.effects),
         )
+
+    def members_of(self, group: int) -> Sequence[Operator]:
+        """The operators of a group (identical numeric effects), by index."""
+        return self._members[group]
 
     def achievers(self, form: int) -> list[tuple[int, float]]:
         """Groups of operators whose constant increments move form ``form`` up, with the amount per application."""

@@ -16,17 +16,18 @@ import heapq
 import math
 import operator
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
 from flexrr.deadline import Deadline, OutOfTime
-from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal, form_need
+from flexrr.plan.heuristic import Evaluation, Heuristic, PlanningGoal
+from flexrr.plan.lookahead import lookahead, walk
 from flexrr.plan.relaxed import Operator, RelaxedTask
-from flexrr.simulate.apply import apply, fired
+from flexrr.plan.step import applicable, successor
 from flexrr.task import expr as x
-from flexrr.task.expr import EffectOp, apply_effects
-from flexrr.task.task import DEFAULT_TOLERANCE, GroundAction, State
+from flexrr.task.expr import EffectOp
+from flexrr.task.task import State
 
 
 class SearchStatus(Enum):
@@ -58,57 +59,6 @@ def weighted(w: float) -> Key:
         return g + w * h
 
     return key
-
-
-def applicable(relaxed: RelaxedTask, state: State) -> Iterator[Operator]:
-    """The operators applicable in ``state`` (propositional and numeric preconditions)."""
-    atoms = state.atoms
-    values = state.values
-    tol = relaxed.task.tolerance
-    defined = not any(v != v for v in values)  # v != v: nan
-    total = relaxed.total_effects
-    candidates: list[Operator] = list(relaxed.no_atom_pre)
-    for a in atoms:
-        bucket = relaxed.by_atom.get(a)
-        if bucket:
-            candidates.extend(bucket)
-    for op in candidates:
-        action = op.action
-        if not action.pre_pos <= atoms or action.pre_neg & atoms:
-            continue
-        ok = True
-        for cond in op.modality.preconditions:
-            if not cond.holds(values, tol):
-                ok = False
-                break
-        if not ok:
-            continue
-        if action.conditional and _conditional_undefined(relaxed, state, action):
-            continue
-        if defined and total[op.index]:
-            yield op
-            continue
-        if op.modality.effects and any(x.effect_undefined(e, values) for e in op.modality.effects):
-            continue
-        yield op
-
-
-def _conditional_undefined(relaxed: RelaxedTask, state: State, action: GroundAction) -> bool:
-    """A conditional effect that fires in ``state`` cannot be applied (PDDL 2.1: the action cannot run)."""
-    for effect in fired(relaxed.task, state, action):
-        if effect.undefined or any(x.effect_undefined(e, state.values) for e in effect.effects):
-            return True
-    return False
-
-
-def successor(state: State, op: Operator, tol: float = DEFAULT_TOLERANCE) -> State:
-    """The state after ``op`` (conditional effects fire by their condition compared with ``tol``)."""
-    if op.action.conditional:
-        return apply(state, op.action, op.modality, tol)
-    atoms = (state.atoms - op.action.delete) | op.action.add
-    if not op.modality.effects:
-        return State(atoms, state.values)
-    return State(atoms, tuple(apply_effects(state.values, op.modality.effects)))
 
 
 def relevant_fluents(relaxed: RelaxedTask, goal: PlanningGoal) -> tuple[int, ...]:
@@ -194,81 +144,6 @@ class _Budget(Exception):
     pass
 
 
-def _variant(relaxed: RelaxedTask, op: Operator, state: State, tol: float) -> Operator | None:
-    """``op`` if it is applicable in ``state``, else another applicable modality of its action, else None."""
-    action = op.action
-    if not action.pre_pos <= state.atoms or action.pre_neg & state.atoms:
-        return None
-    for candidate in (op, *relaxed.modalities_of[id(action)]):
-        if all(c.holds(state.values, tol) for c in candidate.modality.preconditions):
-            return candidate
-    return None
-
-
-def _lookahead(
-    relaxed: RelaxedTask,
-    state: State,
-    plan: Sequence[Operator],
-    costs: Sequence[float] | None,
-    tol: float,
-    by_state: bool = False,
-) -> tuple[list[Operator], State]:
-    """Apply the relaxed plan as far as it goes (YAHSP's lookahead, Vidal 2004).
-
-    Repeatedly the first operator of the relaxed plan that is applicable
-    (in some modality) is applied and struck off; when none is, an
-    applicable operator that adds a missing precondition of the first
-    blocked one is applied instead (the cheapest); the walk stops when
-    neither helps, or when it would revisit a set of atoms (``by_state``: a
-    state, for the numeric tasks whose atoms seldom change; ``plan`` then
-    lists an operator once per repetition the relaxed plan counts).
-    """
-    todo = list(plan)
-    current = state
-    steps: list[Operator] = []
-    seen: set[object] = {state if by_state else state.atoms}
-    limit = 2 * len(todo) + 4
-    while todo and len(steps) < limit:
-        chosen: Operator | None = None
-        for k, op in enumerate(todo):
-            chosen = _variant(relaxed, op, current, tol)
-            if chosen is not None:
-                del todo[k]
-                break
-        if chosen is None:
-            chosen = _repair(relaxed, todo, current, costs)
-            if chosen is None:
-                break
-        nxt = successor(current, chosen, tol)
-        mark = nxt if by_state else nxt.atoms
-        if mark in seen:
-            break
-        seen.add(mark)
-        steps.append(chosen)
-        current = nxt
-    return steps, current
-
-
-def _repair(
-    relaxed: RelaxedTask, todo: Sequence[Operator], state: State, costs: Sequence[float] | None
-) -> Operator | None:
-    """The cheapest applicable operator adding a missing atom precondition of the first blocked operator."""
-    for op in todo:
-        missing = op.action.pre_pos - state.atoms
-        if not missing:
-            continue
-        best: Operator | None = None
-        for candidate in applicable(relaxed, state):
-            action = candidate.action
-            if not action.add & missing or action.delete & state.atoms & op.action.pre_pos:
-                continue  # adds none of them, or undoes a precondition already there
-            if best is None or (costs is not None and costs[candidate.index] < costs[best.index]):
-                best = candidate
-        if best is not None:
-            return best
-    return None
-
-
 @dataclass(frozen=True, slots=True)
 class SearchOptions:
     """How :func:`best_first` searches; the defaults are lazy greedy best-first with helpful operators.
@@ -291,11 +166,12 @@ class SearchOptions:
     good on each of them; :func:`sound_dominance` gives fluents for which
     that keeps the search complete. With ``lookahead`` every expanded state
     also gets the state its first heuristic's relaxed plan leads to, applied
-    as far as it goes (:func:`_lookahead`, YAHSP's idea), as one more
+    as far as it goes (:func:`flexrr.plan.lookahead.lookahead`, YAHSP's idea), as one more
     successor, evaluated at once and queued in every list; with
     ``repeat_lookahead`` each operator as often as the relaxed plan repeats
     it, and the walk stops on a repeated state rather than a repeated set of
     atoms.
+    With ``walk`` the state :func:`flexrr.plan.lookahead.walk` reaches is one more such successor.
     ``step_cost(before, after, steps)``, when given, replaces ``costs`` in g
     with what the steps really spent (costs then only order the successors).
     """
@@ -310,6 +186,7 @@ class SearchOptions:
     dominance: Sequence[tuple[int, float]] = ()
     lookahead: bool = False
     repeat_lookahead: bool = False
+    walk: bool = False
     step_cost: Callable[[State, State, int], float] | None = None
 
 
@@ -354,6 +231,17 @@ class _OpenLists:
         return heapq.heappop(self.lists[which])
 
 
+def picker(indices: Sequence[int]) -> Callable[[Sequence[float]], tuple[float, ...]]:
+    """``values ↦ tuple(values[i] for i in indices)``, by :func:`operator.itemgetter` (which returns a bare
+    value for one index and cannot take none)."""
+    if not indices:
+        return lambda values: ()
+    if len(indices) == 1:
+        (i,) = indices
+        return lambda values: (values[i],)
+    return operator.itemgetter(*indices)
+
+
 #: How many of the states reached with the same atoms and plain fluents a new state is compared with.
 DOMINANCE_WINDOW = 32
 
@@ -364,6 +252,7 @@ class _Dominance:
     def __init__(self, relevant: Sequence[int], dominance: Sequence[tuple[int, float]], blind: bool) -> None:
         self.ranked = [f for f, _ in dominance]
         self.plain = tuple(f for f in relevant if f not in set(self.ranked))
+        self.pick_plain = picker(self.plain)
         self.signs = [d for _, d in dominance]
         self.blind = blind  # greedy search does not care how dear a path was: dominance alone decides
         self.reached: dict[object, list[tuple[tuple[float, ...], float, float]]] = {}
@@ -371,7 +260,7 @@ class _Dominance:
     def dominated(self, state: State, g: float) -> bool:
         """True when a state reached no dearer is at least as good on every ranked fluent (then recorded)."""
         values = state.values
-        base = (state.atoms, tuple(values[f] for f in self.plain))
+        base = (state.atoms, self.pick_plain(values))
         mine = tuple(values[f] * d for f, d in zip(self.ranked, self.signs, strict=True))
         total = sum(mine)
         seen = self.reached.setdefault(base, [])
@@ -407,6 +296,7 @@ class _Search:
         self.relevant = (
             relevant_fluents(relaxed, goal) if options.key_fluents is None else tuple(options.key_fluents)
         )
+        self.pick = picker(self.relevant)
         self.goal_atoms = frozenset(goal.atoms)
         # with a coarser key, modalities that change no key fluent lead to one state: the first applicable
         # (the cheapest, with costs) stands for them all
@@ -429,8 +319,7 @@ class _Search:
         self.expanded = self.generated = self.evaluated = 0
 
     def key_of(self, state: State) -> StateKey:
-        values = state.values
-        return state.atoms, tuple(values[f] for f in self.relevant)
+        return state.atoms, self.pick(state.values)
 
     def evaluate(self, state: State) -> list[Evaluation]:
         self.evaluated += 1
@@ -438,8 +327,10 @@ class _Search:
 
     def doomed(self, state: State) -> bool:
         """A goal condition that can only get worse is already violated."""
-        forms = self.relaxed.forms
-        return any(form_need(forms[f], state.values, self.tol) > 0 for f in self.dead_forms)
+        if not self.dead_forms:
+            return False
+        needs, values = self.relaxed.form_needs, state.values
+        return any(needs[f](values) > 0 for f in self.dead_forms)
 
     def path_g(self, g: float, before: State, after: State, steps: Sequence[Operator]) -> float:
         """g after ``steps`` from ``before`` to ``after``: what they spent, else their costs (1 each)."""
@@ -500,6 +391,13 @@ class _Search:
                     op for op, k in zip(plan, evaluations[0].repetitions, strict=True) for _ in range(k)
                 )
             self.look_ahead(state, g, plan)
+        if self.options.walk and evaluations[0].plan:
+            first = evaluations[0]
+            self.queue_far(
+                state,
+                g,
+                *walk(self.relaxed, state, self.goal, first.plan, first.repetitions, self.tol, self.clock),
+            )
         self.note_progress(evaluations)
         return None
 
@@ -564,9 +462,13 @@ class _Search:
 
     def look_ahead(self, state: State, g: float, plan: Sequence[Operator]) -> None:
         """Queue the state the relaxed plan leads to (in every list), if it is new and alive."""
-        steps, far = _lookahead(
+        steps, far = lookahead(
             self.relaxed, state, plan, self.options.costs, self.tol, self.options.repeat_lookahead
         )
+        self.queue_far(state, g, steps, far)
+
+    def queue_far(self, state: State, g: float, steps: Sequence[Operator], far: State) -> None:
+        """Queue ``far``, reached from ``state`` by ``steps`` (in every list, first), if it is new and alive."""
         far_key = self.key_of(far)
         if len(steps) < 2 or far_key in self.closed or far_key in self.parents or self.doomed(far):
             return
