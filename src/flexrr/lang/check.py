@@ -351,10 +351,10 @@ class _Checker:
             return self.formula(c.item, scope, not positive)
         if isinstance(c, (s.SAnd, s.SOr)):
             items = tuple(self.formula(i, scope, positive) for i in c.items)
-            return _junction(isinstance(c, s.SAnd) == positive, items)
+            return m.junction(isinstance(c, s.SAnd) == positive, items)
         if isinstance(c, s.SImply):  # a → b is ¬a ∨ b
             parts = (self.formula(c.left, scope, not positive), self.formula(c.right, scope, positive))
-            return _junction(not positive, parts)
+            return m.junction(not positive, parts)
         if isinstance(c, s.SQuantified):
             params, inner = self.bound_scope(c.params, scope, "forall" if c.universal else "exists")
             body = self.formula(c.body, inner, positive)
@@ -686,15 +686,6 @@ def check_domain(node: s.SDomain, path: str) -> m.Domain:
 def check_problem(node: s.SProblem, domain: m.Domain, path: str) -> m.Problem:
     """Resolve a parsed problem against ``domain``."""
     return _Checker(path).problem(node, domain)
-
-
-def _junction(conjunction: bool, items: tuple[m.Formula, ...]) -> m.Formula:
-    """``and``/``or`` of ``items``, nested ones of the same kind merged, a single item unwrapped."""
-    kind = m.And if conjunction else m.Or
-    flat: list[m.Formula] = []
-    for item in items:
-        flat.extend(item.items if isinstance(item, kind) else (item,))
-    return flat[0] if len(flat) == 1 else kind(tuple(flat))
 
 
 _F = TypeVar("_F", bound=s.SField)

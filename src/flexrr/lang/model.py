@@ -132,6 +132,15 @@ class Quantified:
 Formula = Union[Literal, Equality, Comparison, And, Or, Quantified]
 
 
+def junction(conjunction: bool, items: tuple[Formula, ...]) -> Formula:
+    """``and``/``or`` of ``items``, nested ones of the same kind merged, a single item unwrapped."""
+    kind = And if conjunction else Or
+    flat: list[Formula] = []
+    for item in items:
+        flat.extend(item.items if isinstance(item, kind) else (item,))
+    return flat[0] if len(flat) == 1 else kind(tuple(flat))
+
+
 @dataclass(frozen=True, slots=True)
 class ConditionalEffect:
     """``(forall (params) (when (and condition...) effects))``: nested ``forall``/``when`` flattened.

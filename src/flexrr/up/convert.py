@@ -137,15 +137,6 @@ def _bind(variables: Any, names: Names, taken: frozenset[str]) -> tuple[tuple[m.
     return tuple(params), inner
 
 
-def _junction(conjunction: bool, items: tuple[m.Formula, ...]) -> m.Formula:
-    """``and``/``or`` of ``items``, nested ones of the same kind merged, a single item unwrapped."""
-    kind = m.And if conjunction else m.Or
-    flat: list[m.Formula] = []
-    for item in items:
-        flat.extend(item.items if isinstance(item, kind) else (item,))
-    return flat[0] if len(flat) == 1 else kind(tuple(flat))
-
-
 def _formula(node: Any, positive: bool, names: Names, taken: frozenset[str]) -> m.Formula:
     """``node`` (negated unless ``positive``) in negation normal form, as the PDDL checker builds it.
 
@@ -158,15 +149,15 @@ def _formula(node: Any, positive: bool, names: Names, taken: frozenset[str]) -> 
     if node.is_not():
         return sub(node.arg(0), not positive)
     if node.is_and() or node.is_or():
-        return _junction(node.is_and() == positive, tuple(sub(a) for a in node.args))
+        return m.junction(node.is_and() == positive, tuple(sub(a) for a in node.args))
     if node.is_implies():  # a → b is ¬a ∨ b
-        return _junction(not positive, (sub(node.arg(0), not positive), sub(node.arg(1))))
+        return m.junction(not positive, (sub(node.arg(0), not positive), sub(node.arg(1))))
     if node.is_iff():  # a ↔ b is (a ∧ b) ∨ (¬a ∧ ¬b); ¬(a ↔ b) is (a ∧ ¬b) ∨ (¬a ∧ b)
         a, b = node.arg(0), node.arg(1)
         return m.Or(
             (
-                _junction(True, (sub(a, True), sub(b, positive))),
-                _junction(True, (sub(a, False), sub(b, not positive))),
+                m.junction(True, (sub(a, True), sub(b, positive))),
+                m.junction(True, (sub(a, False), sub(b, not positive))),
             )
         )
     if node.is_exists() or node.is_forall():
@@ -284,9 +275,9 @@ def _effects(action: Any, taken: frozenset[str]) -> _Effects:
         )
         within = _bound_conditions(bounds, sub.numeric)
         if within:  # forall vars: if condition then within bounds
-            guarded = _junction(True, tuple(within))
+            guarded = m.junction(True, tuple(within))
             if g.condition is not None:
-                guarded = _junction(False, (_formula(g.condition, False, g.names, taken), guarded))
+                guarded = m.junction(False, (_formula(g.condition, False, g.names, taken), guarded))
             out.bounds.append(m.Quantified(True, g.parameters, guarded) if g.parameters else guarded)
     return out
 
