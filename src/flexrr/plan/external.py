@@ -159,9 +159,13 @@ def enhsp_jar() -> Path | None:
 
 def enhsp_available() -> str | None:
     """None when ENHSP can run (up-enhsp's jar installed, java on PATH); otherwise why not."""
+    return _enhsp_missing(enhsp_jar())
+
+
+def _enhsp_missing(jar: Path | None) -> str | None:
     from shutil import which
 
-    if enhsp_jar() is None:
+    if jar is None:
         return "ENHSP needs the 'up-enhsp' package, which ships its jar (pip install 'flexrr[enhsp]')"
     if which("java") is None:
         return "ENHSP needs Java: no 'java' on PATH"
@@ -184,8 +188,8 @@ class EnhspPlanner:
 
     def solve(self, task: Task, state: State, goal: Goal, timeout_s: float | Deadline) -> PlanResult:
         deadline = deadline_of(timeout_s)
-        missing = enhsp_available()
         jar = enhsp_jar()
+        missing = _enhsp_missing(jar)
         if missing is not None or jar is None:
             return PlanResult(PlanStatus.UNSOLVABLE, (), self.name, detail=missing or "no ENHSP jar")
         params = shlex.split(self.params if self.params is not None else ENHSP_DEFAULT_PARAMS)
