@@ -19,8 +19,9 @@ from flexrr import domains
 from flexrr.lang.load import domain_from_text, load_domain, load_problem, problem_from_text
 from flexrr.plan import planner
 from flexrr.plan.external import CommandPlanner, EnhspPlanner, enhsp_available
-from flexrr.plan.heuristic import planning_goal
+from flexrr.plan.heuristic import PlanningGoal, planning_goal
 from flexrr.plan.planner import PlanStatus, plan, relaxed_task
+from flexrr.plan.relaxed import RelaxedTask
 from flexrr.plan.search import is_goal
 from flexrr.plan.step import applicable, successor
 from flexrr.simulate.predict import Status, predict
@@ -470,17 +471,22 @@ WATER = """
 """
 
 
-def test_the_repeating_lookahead_walks_tasks_without_atoms() -> None:
-    from flexrr.plan.heuristic import NumericRelaxation
-    from flexrr.plan.search import SearchOptions, SearchStatus, best_first
-
+def _water_task() -> tuple[Task, RelaxedTask, PlanningGoal]:
+    """Six units to pour at x = 8, two carried at most from the tap at x = 0: its task, relaxation and goal."""
     task = _text_task(
         WATER,
         "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
         " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
     )
     relaxed = relaxed_task(task)
-    goal = planning_goal(relaxed, task.goal)
+    return task, relaxed, planning_goal(relaxed, task.goal)
+
+
+def test_the_repeating_lookahead_walks_tasks_without_atoms() -> None:
+    from flexrr.plan.heuristic import NumericRelaxation
+    from flexrr.plan.search import SearchOptions, SearchStatus, best_first
+
+    task, relaxed, goal = _water_task()
     expanded = {}
     for name, options in {
         "none": SearchOptions(),
@@ -507,13 +513,7 @@ def test_the_numeric_walk_carries_loads_in_trips_to_the_goal() -> None:
     from flexrr.plan.lookahead import walk
     from flexrr.plan.search import SearchOptions, SearchStatus, best_first
 
-    task = _text_task(
-        WATER,
-        "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
-        " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
-    )
-    relaxed = relaxed_task(task)
-    goal = planning_goal(relaxed, task.goal)
+    task, relaxed, goal = _water_task()
     first = NumericRelaxation(relaxed, goal, consumption=True)(task.init)
     steps, far = walk(
         relaxed, task.init, goal, first.plan, first.repetitions, task.tolerance, Deadline.none()
@@ -534,13 +534,7 @@ def test_the_numeric_walk_carries_loads_in_trips_to_the_goal() -> None:
 
 
 def test_the_portfolio_runs_its_configurations_in_turn() -> None:
-    task = _text_task(
-        WATER,
-        "(define (problem p) (:domain water) (:init (= (x) 3) (= (carry) 0) (= (poured) 0) (= (loaded) 0))"
-        " (:goal (and (= (poured) 6) (= (loaded) (poured)))))",
-    )
-    relaxed = relaxed_task(task)
-    goal = planning_goal(relaxed, task.goal)
+    task, relaxed, goal = _water_task()
     from flexrr.deadline import Deadline
 
     complete = planner._Complete(relaxed, goal, [], None, Deadline.none())
