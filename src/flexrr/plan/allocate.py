@@ -96,6 +96,7 @@ from flexrr.plan.search import (
     relevant_fluents,
     weighted,
 )
+from flexrr.plan.serialise import serialised
 from flexrr.plan.step import successor
 from flexrr.recon.reconfigure import reconfigure
 from flexrr.recon.result import Answer
@@ -107,6 +108,7 @@ from flexrr.task.task import Goal, State, Task
 
 #: Skeleton configurations in the order tried in each round, with the share of the remaining time each may use.
 CONFIGS: tuple[tuple[str, float], ...] = (
+    ("ser", 0.5),
     ("gc", 0.2),
     ("lac", 0.2),
     ("ff2", 0.35),
@@ -116,6 +118,8 @@ CONFIGS: tuple[tuple[str, float], ...] = (
 )
 #: The weight of h in each weighted configuration (lazy weighted A*).
 WEIGHTS = {"wa5": 5.0, "wa2": 2.0}
+#: Configurations that reach the goal one goal atom at a time (:mod:`flexrr.plan.serialise`).
+SERIAL = frozenset({"ser"})
 #: Configurations whose search looks ahead along the relaxed plan.
 LOOKAHEAD = frozenset({"la", "lac"})
 #: Rounds of configurations, at most (the first with unit weights, the others perturbed); time ends them first.
@@ -216,7 +220,7 @@ def _heuristics(
         return [GoalCount(relaxed, goal)]
     if name in ("ff2", "la"):  # unit costs and budget costs, alternating
         return [NumericRelaxation(relaxed, goal, "hff"), NumericRelaxation(relaxed, goal, "hff", costs=costs)]
-    if name == "lac" or name in WEIGHTS:
+    if name == "lac" or name in WEIGHTS or name in SERIAL:
         return [NumericRelaxation(relaxed, goal, "hff", costs=costs)]
     raise ValueError(f"unknown skeleton configuration {name!r}")
 
@@ -325,24 +329,8 @@ class _Allocator:
             if left <= 0.05 or (self.max_nodes is not None and self.expanded >= self.max_nodes):
                 return self.outcome(None, self.summary())
             t0 = self.deadline.clock()
-            found = best_first(
-                problem.relaxed,
-                problem.start,
-                self.skeleton,
-                _heuristics(name, problem.relaxed, self.skeleton, costs),
-                SearchOptions(
-                    key=weighted(WEIGHTS[name]) if name in WEIGHTS else greedy,
-                    lazy=True,
-                    preferred=True,
-                    max_nodes=nodes_left(self.max_nodes, self.expanded),
-                    progress=self.progress,
-                    costs=costs,
-                    key_fluents=self.key,
-                    dominance=self.dominance,
-                    lookahead=name in LOOKAHEAD,
-                    step_cost=spent,
-                ),
-                self.deadline.within(self.allowed(name, round_, left * share)),
+            found = self.search(
+                name, costs, spent, self.deadline.within(self.allowed(name, round_, left * share))
             )
             if found.status is SearchStatus.SOLVED:
                 self.took[name] = max(self.took.get(name, 0.0), self.deadline.clock() - t0)
@@ -357,6 +345,30 @@ class _Allocator:
             if allocated is not None:
                 return allocated
         return None
+
+    def search(
+        self, name: str, costs: list[float], spent: Callable[[State, State, int], float], deadline: Deadline
+    ) -> SearchResult:
+        """One skeleton search of configuration ``name`` with these operator costs and step costs."""
+        problem = self.problem
+        heuristics = _heuristics(name, problem.relaxed, self.skeleton, costs)
+        options = SearchOptions(
+            key=weighted(WEIGHTS[name]) if name in WEIGHTS else greedy,
+            lazy=True,
+            preferred=True,
+            max_nodes=nodes_left(self.max_nodes, self.expanded),
+            progress=self.progress,
+            costs=costs,
+            key_fluents=self.key,
+            dominance=self.dominance,
+            lookahead=name in LOOKAHEAD,
+            step_cost=spent,
+        )
+        if name in SERIAL:
+            (heuristic,) = heuristics
+            assert isinstance(heuristic, NumericRelaxation)
+            return serialised(problem.relaxed, problem.start, self.skeleton, heuristic, options, deadline)
+        return best_first(problem.relaxed, problem.start, self.skeleton, heuristics, options, deadline)
 
     def schedule(self, round_: int, configs: Sequence[tuple[str, float]]) -> Sequence[tuple[str, float]]:
         """The configurations of this round: after the first, those that found a skeleton before (if any did)."""

@@ -23,6 +23,7 @@ condition or add a missing atom, so a dead end reported here is a real one.
 
 from __future__ import annotations
 
+import copy
 import heapq
 import math
 from bisect import bisect_left, bisect_right
@@ -142,6 +143,7 @@ class NumericRelaxation:
                 self.form_to_ops.setdefault(f, []).append(op.index)
         self.atom_pre_count = [len(op.pre_atoms) for op in relaxed.operators]
         watched = sorted({*self.form_to_ops, *goal.forms})
+        self.watched = frozenset(watched)
         # single-fluent forms c·x + c0 ≥ 0 are found failing by a threshold search on x
         self.thresholds: dict[tuple[int, bool], tuple[list[float], list[int]]] = {}
         self.general: list[int] = []
@@ -176,6 +178,20 @@ class NumericRelaxation:
                 self.raises.setdefault(g, []).append((f, delta))
             for g, _ in relaxed.complex_achievers(f):
                 self.changes.setdefault(g, []).append(f)
+
+    def for_goal(self, goal: PlanningGoal) -> NumericRelaxation:
+        """This heuristic for another ``goal``, sharing the tables built once (tens of ms on a large task).
+
+        Only the goal differs; its forms must be among those watched here
+        (the goal's sub-goals: :mod:`flexrr.plan.serialise` asks for one per
+        goal atom).
+        """
+        if not self.watched.issuperset(goal.forms):
+            raise ValueError("the goal has forms this heuristic does not watch")
+        other = copy.copy(self)
+        other.goal = goal
+        other.goal_atoms = frozenset(goal.atoms)
+        return other
 
     def failing(self, values: Sequence[float]) -> dict[int, float]:
         """The watched forms that fail in ``values``, with how much they must still rise."""

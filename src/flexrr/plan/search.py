@@ -496,6 +496,18 @@ class _Search:
             progress(self.expanded, self.best[0])
 
 
+def _dead_forms(relaxed: RelaxedTask, start: State, goal: PlanningGoal, clock: Deadline) -> list[int]:
+    """The goal's forms that can only get worse from ``start``: violated once, a dead end.
+
+    A goal without forms needs no direction analysis (0.2 s on DriverLog n30,
+    once per stage of a serialised search, each from another state).
+    """
+    if not goal.forms:
+        return []
+    up, down = relaxed.directions(start.values, clock)
+    return [f for f in goal.forms if relaxed.can_only_decrease(f, up, down)]
+
+
 def best_first(
     relaxed: RelaxedTask,
     start: State,
@@ -517,10 +529,9 @@ def best_first(
         return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
     hs: list[Heuristic] = list(heuristics) if isinstance(heuristics, Sequence) else [heuristics]
     try:
-        up, down = relaxed.directions(start.values, clock)
+        dead_forms = _dead_forms(relaxed, start, goal, clock)
     except OutOfTime:
         return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, time.perf_counter() - t0, math.inf)
-    dead_forms = [f for f in goal.forms if relaxed.can_only_decrease(f, up, down)]
     search = _Search(relaxed, goal, hs, options, clock, dead_forms)
     first = search.evaluate(start)
     h_init = first[0].h
