@@ -372,7 +372,7 @@ def test_perturbed_skeleton_costs_keep_achiever_groups_equal_and_repeat() -> Non
 
 def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -> None:
     from flexrr.deadline import Deadline
-    from flexrr.plan.allocate import CONFIGS, RERUN_MIN_S, Budgeted, _Allocator
+    from flexrr.plan.allocate import CONFIGS, RERUN_MIN_S, SERIAL, Budgeted, _Allocator
     from flexrr.plan.costs import budgets
 
     task = _generated("zenotravel", 8, 0)
@@ -382,16 +382,44 @@ def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -
     run = _Allocator(
         Budgeted(task, relaxed, task.init, task.goal, target, spend), Deadline.after(5), None, None
     )
-    assert run.schedule(1, CONFIGS) == CONFIGS  # no configuration has found a skeleton yet: all of them again
+    others = [c for c in CONFIGS if c[0] not in SERIAL]
+    assert run.schedule(CONFIGS) == [("ser", 0.5)]  # the serial configuration alone first
+    run.ran = {"ser"}
+    assert run.schedule(CONFIGS) == others  # then every configuration not tried yet, with the plain costs
+    run.ran = {name for name, _ in CONFIGS}
+    assert run.schedule(CONFIGS) == CONFIGS  # no configuration has found a skeleton yet: all of them again
     run.took = {"ff2": 0.1, "wa2": 0.5, "wa5": 0.2}
     run.stale = {"wa5"}  # it found a skeleton another configuration had found
     run.closest = {"ff2": 1.08, "wa2": 1.05}
-    assert [name for name, _ in run.schedule(1, CONFIGS)] == ["wa2", "ff2"]
-    assert [name for name, _ in run.schedule(0, CONFIGS)] == [name for name, _ in CONFIGS]
-    assert run.allowed("ff2", 1, 9.0) == pytest.approx(max(RERUN_MIN_S, 0.4))
-    assert run.allowed("gc", 1, 9.0) == 9.0 and run.allowed("ff2", 0, 9.0) == 9.0
+    assert [name for name, _ in run.schedule(CONFIGS)] == ["wa2", "ff2"]
+    assert run.allowed("ff2", 9.0) == pytest.approx(max(RERUN_MIN_S, 0.4))
+    assert run.allowed("gc", 9.0) == 9.0
     run.stale = {"ff2", "wa2", "wa5"}  # every one stale: they all run again rather than none
-    assert {name for name, _ in run.schedule(2, CONFIGS)} == {"ff2", "wa2", "wa5"}
+    assert {name for name, _ in run.schedule(CONFIGS)} == {"ff2", "wa2", "wa5"}
+
+
+def test_serial_skeletons_that_come_close_run_again_before_the_others() -> None:
+    from flexrr.deadline import Deadline
+    from flexrr.plan.allocate import CONFIGS, SERIAL_CLOSE, SERIAL_SHARE, Budgeted, _Allocator
+    from flexrr.plan.costs import budgets
+
+    task = _generated("zenotravel", 8, 0)
+    relaxed = relaxed_task(task)
+    target = planning_goal(relaxed, task.goal)
+    spend = budgets(relaxed, target, task.init.values)
+    run = _Allocator(
+        Budgeted(task, relaxed, task.init, task.goal, target, spend), Deadline.after(5), None, None
+    )
+    run.ran, run.took, run.spent = {"ser"}, {"ser": 0.2}, {"ser": 0.2}
+    run.closest = {"ser": SERIAL_CLOSE - 0.1}  # close: the serial configuration again, alone
+    assert run.schedule(CONFIGS) == [("ser", 0.5)]
+    run.closest = {"ser": SERIAL_CLOSE + 0.1}  # far: the others' turn
+    assert "ser" not in {name for name, _ in run.schedule(CONFIGS)}
+    run.closest = {"ser": 1.0}
+    run.spent = {"ser": SERIAL_SHARE * run.total + 0.01}  # close, but its share of the time is used up
+    assert "ser" not in {name for name, _ in run.schedule(CONFIGS)}
+    run.spent, run.stale = {"ser": 0.2}, {"ser"}  # close, but it found the same skeleton again
+    assert "ser" not in {name for name, _ in run.schedule(CONFIGS)}
 
 
 def test_a_generated_rover_case_without_a_reconfiguration_is_proved_unsolvable() -> None:

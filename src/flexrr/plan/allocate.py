@@ -120,6 +120,11 @@ CONFIGS: tuple[tuple[str, float], ...] = (
 WEIGHTS = {"wa5": 5.0, "wa2": 2.0}
 #: Configurations that reach the goal one goal atom at a time (:mod:`flexrr.plan.serialise`).
 SERIAL = frozenset({"ser"})
+#: The serial configurations run again, perturbed, before the others while their skeletons spend at most this
+#: many times a budget (the greatest fraction) ...
+SERIAL_CLOSE = 1.4
+#: ... for at most this share of plan-then-allocate's time.
+SERIAL_SHARE = 0.5
 #: Configurations whose search looks ahead along the relaxed plan.
 LOOKAHEAD = frozenset({"la", "lac"})
 #: Rounds of configurations, at most (the first with unit weights, the others perturbed); time ends them first.
@@ -261,16 +266,22 @@ def plan_then_allocate(
         return Outcome(None, 0, 0, 0, "no time left for a skeleton")
     run = _Allocator(problem, deadline, progress, max_nodes)
     weights: list[float] | None = None
-    for round_ in range(rounds):
-        # odd rounds: seeded random weights; even rounds: moved toward what the last skeleton overspent
-        usage = run.usage
-        weights = (
-            _reweighted(weights, usage)
-            if usage and round_ % 2 == 0
-            else _weights(round_, len(problem.spend.forms))
-        )
-        run.usage = None
-        outcome = run.round(round_, weights, configs)
+    perturbed = 0  # the rounds with perturbed costs so far
+    for _ in range(rounds):
+        chosen = run.schedule(configs)
+        if not run.ran.isdisjoint(name for name, _ in chosen):
+            # odd rounds: seeded random weights; even rounds: moved toward what the last skeleton overspent
+            perturbed += 1
+            usage = run.usage
+            weights = (
+                _reweighted(weights, usage)
+                if usage and perturbed % 2 == 0
+                else _weights(perturbed, len(problem.spend.forms))
+            )
+            run.usage = None
+            outcome = run.round(perturbed, weights, chosen)
+        else:  # every configuration's first search has the plain costs
+            outcome = run.round(0, None, chosen)
         if outcome is not None:
             return outcome
     return run.outcome(None, run.summary())
@@ -305,6 +316,9 @@ class _Allocator:
         self.seen: set[tuple[int, ...]] = set()  # the skeletons found so far, as operator indices
         self.stale: set[str] = set()  # configurations that found a skeleton found before
         self.closest: dict[str, float] = {}  # per configuration: the least overspending of its skeletons
+        self.ran: set[str] = set()  # the configurations that have searched at least once
+        self.spent: dict[str, float] = {}  # per configuration: the seconds its searches took in all
+        self.total = deadline.left()  # the seconds plan-then-allocate had at the start
 
     def summary(self) -> str:
         """The notes of the searches that did not allocate: the first :data:`NOTES` of them, then a count."""
@@ -324,16 +338,17 @@ class _Allocator:
         if round_ > 0:
             costs = _noise(problem.relaxed, costs, round_)
         spent = spending(problem.relaxed, problem.spend, weights=weights)
-        for name, share in self.schedule(round_, configs):
+        for name, share in configs:
             left = self.deadline.left()
             if left <= 0.05 or (self.max_nodes is not None and self.expanded >= self.max_nodes):
                 return self.outcome(None, self.summary())
             t0 = self.deadline.clock()
-            found = self.search(
-                name, costs, spent, self.deadline.within(self.allowed(name, round_, left * share))
-            )
+            found = self.search(name, costs, spent, self.deadline.within(self.allowed(name, left * share)))
+            took = self.deadline.clock() - t0
+            self.ran.add(name)
+            self.spent[name] = self.spent.get(name, 0.0) + took
             if found.status is SearchStatus.SOLVED:
-                self.took[name] = max(self.took.get(name, 0.0), self.deadline.clock() - t0)
+                self.took[name] = max(self.took.get(name, 0.0), took)
                 route = tuple(op.index for op in found.operators)
                 if route in self.seen:
                     self.stale.add(name)
@@ -370,18 +385,38 @@ class _Allocator:
             return serialised(problem.relaxed, problem.start, self.skeleton, heuristic, options, deadline)
         return best_first(problem.relaxed, problem.start, self.skeleton, heuristics, options, deadline)
 
-    def schedule(self, round_: int, configs: Sequence[tuple[str, float]]) -> Sequence[tuple[str, float]]:
-        """The configurations of this round: after the first, those that found a skeleton before (if any did)."""
-        if round_ == 0 or not self.took:
-            return configs
+    def schedule(self, configs: Sequence[tuple[str, float]]) -> Sequence[tuple[str, float]]:
+        """The configurations of the next round (module docstring).
+
+        First the serial ones alone, then, while their skeletons come close
+        (:meth:`serial_pays`), they again; then every configuration not yet
+        tried; then those that found a skeleton (all of them while none has),
+        fresh ones first, closest first.
+        """
+        untried = [c for c in configs if c[0] not in self.ran]
+        serial = [c for c in configs if c[0] in SERIAL]
+        if any(c in untried for c in serial):
+            return [c for c in serial if c in untried]
+        if serial and self.serial_pays():
+            return serial
+        if untried or not self.took:
+            return untried or configs
         fresh = [(name, share) for name, share in configs if name in self.took and name not in self.stale]
         chosen = fresh or [(name, share) for name, share in configs if name in self.took]
         return sorted(chosen, key=lambda c: self.closest.get(c[0], math.inf))
 
-    def allowed(self, name: str, round_: int, share_s: float) -> float:
-        """Seconds for a search of ``name``: its share in the first round, later a few times its longest one."""
+    def serial_pays(self) -> bool:
+        """Whether the serial configurations run again before the others: their skeletons came within
+        :data:`SERIAL_CLOSE` of the budgets, they have not yet used :data:`SERIAL_SHARE` of the time,
+        and none of them returned a skeleton found before."""
+        close = min((self.closest.get(name, math.inf) for name in SERIAL), default=math.inf)
+        used = sum(self.spent.get(name, 0.0) for name in SERIAL)
+        return close <= SERIAL_CLOSE and used < SERIAL_SHARE * self.total and not self.stale & SERIAL
+
+    def allowed(self, name: str, share_s: float) -> float:
+        """Seconds for a search of ``name``: its share at first, later a few times its longest one."""
         took = self.took.get(name)
-        if took is None or round_ == 0:
+        if took is None:
             return share_s
         return max(RERUN_MIN_S, RERUN_FACTOR * took)
 

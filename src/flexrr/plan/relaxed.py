@@ -15,7 +15,9 @@ violated.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import gc
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from flexrr.deadline import Deadline
@@ -24,7 +26,25 @@ from flexrr.task import expr as x
 from flexrr.task.expr import EffectOp
 from flexrr.task.task import GroundAction, GroundModality, Task
 
-Form = tuple[x.NumExpr, bool]  # (expr, strict): expr ≥ 0, or expr > 0 when strict
+Form = tuple[x.NumExpr, bool]
+
+
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """The cyclic garbage collector off while the block runs (and back on after, if it was on).
+
+    Compiling a large task allocates hundreds of thousands of small objects
+    and no garbage cycles; each allocation burst triggers collections that
+    scan every object alive: on DriverLog n30 (9,096 operators) 1.17 s
+    with them, 0.41 s without.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()  # (expr, strict): expr ≥ 0, or expr > 0 when strict
 
 
 def ge_forms(cond: x.NumCondition) -> list[Form]:
@@ -73,7 +93,10 @@ class RelaxedTask:
 
     def __init__(self, task: Task, deadline: Deadline | None = None) -> None:
         """Compile ``task``; with a ``deadline``, :class:`~flexrr.deadline.OutOfTime` once it has passed."""
-        clock = deadline if deadline is not None else Deadline.none()
+        with gc_paused():
+            self._compile(task, deadline if deadline is not None else Deadline.none())
+
+    def _compile(self, task: Task, clock: Deadline) -> None:
         self.task = task
         self.forms: list[Form] = []
         self.form_needs: list[compiled.Evaluator] = []  # how much each must still rise, compiled
@@ -150,6 +173,7 @@ class RelaxedTask:
         self._contrib_cache: dict[int, list[tuple[int, float]]] = {}
         self._directions: tuple[tuple[float, ...], tuple[bool, ...], tuple[bool, ...]] | None = None
         self._complex_cache: dict[int, list[tuple[int, Operator]]] = {}
+        self._keyless: tuple[tuple[int, ...], tuple[bool, ...]] | None = None
 
     def form_id(self, form: Form) -> int:
         key = (form[0], form[1])
@@ -191,6 +215,23 @@ class RelaxedTask:
             compiled.conjunction(modality.preconditions, self.task.tolerance),
             compiled.effects(modality.effects),
         )
+
+    def keyless(self, key: Sequence[int]) -> Sequence[bool]:
+        """Per operator: whether it changes no fluent of ``key`` (and has no conditional effect).
+
+        Searches on a coarser state key ask for it once each; a serialised
+        skeleton search runs one search per goal atom (0.04 s each on
+        DriverLog n30), so the last answer is remembered.
+        """
+        wanted = tuple(key)
+        if self._keyless is None or self._keyless[0] != wanted:
+            keyed = set(wanted)
+            flags = tuple(
+                not op.action.conditional and not any(e.target in keyed for e in op.modality.effects)
+                for op in self.operators
+            )
+            self._keyless = (wanted, flags)
+        return self._keyless[1]
 
     def members_of(self, group: int) -> Sequence[Operator]:
         """The operators of a group (identical numeric effects), by index."""

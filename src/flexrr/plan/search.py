@@ -300,15 +300,7 @@ class _Search:
         self.goal_atoms = frozenset(goal.atoms)
         # with a coarser key, modalities that change no key fluent lead to one state: the first applicable
         # (the cheapest, with costs) stands for them all
-        keyed = set(self.relevant)
-        self.keyless = (
-            [
-                not op.action.conditional and not any(e.target in keyed for e in op.modality.effects)
-                for op in relaxed.operators
-            ]
-            if options.key_fluents is not None
-            else None
-        )
+        self.keyless = relaxed.keyless(self.relevant) if options.key_fluents is not None else None
         self.dominance = _Dominance(self.relevant, options.dominance, options.key is greedy)
         self.parents: dict[object, tuple[State | None, tuple[Operator, ...], float]] = {}
         self.closed: set[object] = set()
