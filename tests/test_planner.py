@@ -573,3 +573,122 @@ def test_the_portfolio_runs_its_configurations_in_turn() -> None:
     assert two.expanded <= 5
     whole = complete.search(task.init, Deadline.none(), None, planner.PORTFOLIO)
     assert whole.status is planner.SearchStatus.SOLVED
+
+
+LINE = """
+(define (domain line)
+  (:types place package)
+  (:predicates (next ?a ?b - place) (truck ?p - place) (at ?k - package ?p - place) (carried ?k - package))
+  (:functions (time))
+  (:action drive :parameters (?a ?b - place) :precondition (and (truck ?a) (next ?a ?b))
+    :effect (and (not (truck ?a)) (truck ?b) (increase (time) 1)))
+  (:action load :parameters (?k - package ?p - place) :precondition (and (truck ?p) (at ?k ?p))
+    :effect (and (not (at ?k ?p)) (carried ?k) (increase (time) 1)))
+  (:action unload :parameters (?k - package ?p - place) :precondition (and (truck ?p) (carried ?k))
+    :effect (and (not (carried ?k)) (at ?k ?p) (increase (time) 1))))
+"""
+
+
+def _line_task() -> Task:
+    """A truck at l0 on the line l0 - l5; far goes from l4 to l5, near from l1 to l0 (with a time budget)."""
+    places = " ".join(f"l{i}" for i in range(6))
+    links = " ".join(f"(next l{i} l{i + 1}) (next l{i + 1} l{i})" for i in range(5))
+    return _text_task(
+        LINE,
+        f"(define (problem p) (:domain line) (:objects {places} - place far near - package)"
+        f" (:init (truck l0) (at far l4) (at near l1) {links} (= (time) 0))"
+        " (:goal (and (at far l5) (at near l0) (<= (time) 40))))",
+    )
+
+
+def test_the_serialised_skeleton_reaches_the_nearest_goal_atom_first() -> None:
+    from dataclasses import replace
+
+    from flexrr.deadline import Deadline
+    from flexrr.plan.heuristic import NumericRelaxation
+    from flexrr.plan.search import SearchOptions, SearchStatus
+    from flexrr.plan.serialise import nearest_atom, serialised
+
+    task = _line_task()
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, replace(task.goal, numeric=()))  # the skeleton goal: no budget
+    heuristic = NumericRelaxation(relaxed, goal)
+    near, far = task.atom_ids["(at near l0)"], task.atom_ids["(at far l5)"]
+    assert nearest_atom(heuristic, task.init) == near
+    result = serialised(relaxed, task.init, goal, heuristic, SearchOptions(), Deadline.none())
+    assert result.status is SearchStatus.SOLVED
+    state, reached = task.init, list[int]()
+    for op in result.operators:
+        state = successor(state, op, task.tolerance)
+        reached += [a for a in (near, far) if a in state.atoms and a not in reached]
+    assert reached == [near, far] and is_goal(goal, state, task.tolerance)
+    assert nearest_atom(heuristic, state) is None  # every goal atom holds
+    steps = tuple(planner.Step(op.action, op.modality) for op in result.operators)
+    assert predict(task, steps).status is Status.VALID  # 13 steps: within the time budget too
+
+
+def test_a_heuristic_for_a_sub_goal_shares_the_tables_and_answers_as_a_new_one() -> None:
+    from flexrr.plan.heuristic import NumericRelaxation
+
+    task = _line_task()
+    relaxed = relaxed_task(task)
+    whole = planning_goal(relaxed, task.goal)
+    sub = PlanningGoal((task.atom_ids["(at far l5)"],), (), (), ())
+    base = NumericRelaxation(relaxed, whole)
+    shared = base.for_goal(sub)
+    assert shared(task.init) == NumericRelaxation(relaxed, sub)(task.init) != base(task.init)
+    assert shared.atom_to_ops is base.atom_to_ops and base.goal == whole  # shared, the original unchanged
+    bare = NumericRelaxation(relaxed, sub)  # watches no goal form: the budget is foreign to it
+    with pytest.raises(ValueError, match="does not watch"):
+        bare.for_goal(whole)
+
+
+def test_a_goal_without_numeric_conditions_needs_no_direction_analysis(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from flexrr.plan.heuristic import NumericRelaxation
+    from flexrr.plan.search import SearchStatus, best_first
+
+    task = _line_task()
+    relaxed = RelaxedTask(task)
+    sub = PlanningGoal((task.atom_ids["(at near l0)"],), (), (), ())
+
+    def refuse(*args: object) -> None:
+        raise AssertionError("directions analysed for a goal without forms")
+
+    monkeypatch.setattr(relaxed, "directions", refuse)
+    assert best_first(relaxed, task.init, sub, NumericRelaxation(relaxed, sub)).status is SearchStatus.SOLVED
+    with pytest.raises(AssertionError, match="directions"):  # a goal with forms still asks
+        whole = planning_goal(relaxed, task.goal)
+        best_first(relaxed, task.init, whole, NumericRelaxation(relaxed, whole))
+
+
+def test_the_operators_ready_at_once_are_those_missing_no_precondition() -> None:
+    from flexrr.plan.heuristic import NumericRelaxation
+
+    task = _generated("driverlog", 5, 0)
+    relaxed = relaxed_task(task)
+    heuristic = NumericRelaxation(relaxed, planning_goal(relaxed, task.goal))
+    state = task.init
+    for _ in range(12):
+        remaining, ready = heuristic._missing(state, heuristic.failing(state.values))
+        assert sorted(ready) == [o for o, r in enumerate(remaining) if r == 0]
+        state = successor(state, next(iter(applicable(relaxed, state))), task.tolerance)
+
+
+def test_the_relaxed_task_is_compiled_with_the_collector_paused() -> None:
+    import gc
+
+    from flexrr.plan.relaxed import gc_paused
+
+    assert gc.isenabled()
+    with gc_paused():
+        assert not gc.isenabled()
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        with gc_paused():
+            pass
+        assert not gc.isenabled()  # off before: left off
+    finally:
+        gc.enable()

@@ -142,6 +142,7 @@ class NumericRelaxation:
             for f in op.pre_conds:
                 self.form_to_ops.setdefault(f, []).append(op.index)
         self.atom_pre_count = [len(op.pre_atoms) for op in relaxed.operators]
+        self.no_atom_pre = [op.index for op in relaxed.operators if not op.pre_atoms]
         watched = sorted({*self.form_to_ops, *goal.forms})
         self.watched = frozenset(watched)
         # single-fluent forms c·x + c0 ≥ 0 are found failing by a threshold search on x
@@ -238,10 +239,10 @@ class NumericRelaxation:
             atom_cost[a] = 0.0
         need = self.failing(values)
         form_cost: dict[int, float] = dict.fromkeys(need, INF)
-        remaining = self._missing(state, need)
+        remaining, ready = self._missing(state, need)
         fired: set[int] = set()
         costs = self.costs
-        heap = self._ready(remaining)  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
+        heap = self._ready(ready)  # (cost, seq, kind 0 op / 1 atom / 2 form, id)
         seq = len(ops)
         cost_sum, op_cost = [0.0] * len(ops), [INF] * len(ops)
         atom_by: dict[int, int] = {}
@@ -306,10 +307,11 @@ class NumericRelaxation:
                     seq += 1
         return Exploration(atom_cost, form_cost, atom_by, form_by, op_cost)
 
-    def _ready(self, remaining: Sequence[int]) -> list[tuple[float, int, int, int]]:
-        """The heap of the operators applicable at once, by cost (their index is their sequence number)."""
+    def _ready(self, ready: Sequence[int]) -> list[tuple[float, int, int, int]]:
+        """The heap of the operators ``ready`` (applicable at once), by cost (their index is their sequence
+        number, so the heap pops them in the same order whatever the order of ``ready``)."""
         costs = self.costs
-        heap = [(costs[o], o, 0, o) for o, r in enumerate(remaining) if r == 0]
+        heap = [(costs[o], o, 0, o) for o in ready]
         heapq.heapify(heap)
         return heap
 
@@ -321,16 +323,24 @@ class NumericRelaxation:
             h_add += form_cost.get(f, 0.0)
         return h_add
 
-    def _missing(self, state: State, need: dict[int, float]) -> list[int]:
-        """Missing preconditions per operator: atoms not true, forms failing."""
+    def _missing(self, state: State, need: dict[int, float]) -> tuple[list[int], list[int]]:
+        """Missing preconditions per operator (atoms not true, forms failing), and the operators missing none.
+
+        The operators missing none are collected as their count drops to zero
+        rather than by a scan of every operator (2.7 ms an evaluation on
+        DriverLog n30, where a serialised stage's exploration takes a few ms).
+        """
         remaining = list(self.atom_pre_count)
+        candidates = list(self.no_atom_pre)
         for a in state.atoms:
             for o in self.atom_to_ops[a]:
                 remaining[o] -= 1
+                if not remaining[o]:
+                    candidates.append(o)
         for f in need:
             for o in self.form_to_ops.get(f, ()):
                 remaining[o] += 1
-        return remaining
+        return remaining, [o for o in candidates if not remaining[o]]
 
     def _complex_supports(
         self, group: int, op: Operator, values: Sequence[float], need: dict[int, float]
