@@ -383,7 +383,9 @@ def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -
         Budgeted(task, relaxed, task.init, task.goal, target, spend), Deadline.after(5), None, None
     )
     others = [c for c in CONFIGS if c[0] not in SERIAL]
-    assert run.schedule(CONFIGS) == [("ser", 0.5)]  # the serial configuration alone first
+    serial = [c for c in CONFIGS if c[0] in SERIAL]
+    assert [name for name, _ in serial] == ["ser"]
+    assert run.schedule(CONFIGS) == serial  # the serial configuration alone first
     run.ran = {"ser"}
     assert run.schedule(CONFIGS) == others  # then every configuration not tried yet, with the plain costs
     run.ran = {name for name, _ in CONFIGS}
@@ -412,7 +414,7 @@ def test_serial_skeletons_that_come_close_run_again_before_the_others() -> None:
     )
     run.ran, run.took, run.spent = {"ser"}, {"ser": 0.2}, {"ser": 0.2}
     run.closest = {"ser": SERIAL_CLOSE - 0.1}  # close: the serial configuration again, alone
-    assert run.schedule(CONFIGS) == [("ser", 0.5)]
+    assert [name for name, _ in run.schedule(CONFIGS)] == ["ser"]
     run.closest = {"ser": SERIAL_CLOSE + 0.1}  # far: the others' turn
     assert "ser" not in {name for name, _ in run.schedule(CONFIGS)}
     run.closest = {"ser": 1.0}

@@ -18,6 +18,12 @@ exactly and quickly. So:
    configurations are tried in turn, since which skeleton a heuristic
    yields matters more than how fast:
 
+   * ``ser`` — goal serialisation (:mod:`flexrr.plan.serialise`): h_FF with
+     budget costs for one goal atom at a time, the nearest first, as the
+     generated DriverLog plans are built; short searches with cheap
+     evaluations, so the large transport tasks get a skeleton (DriverLog
+     n15-n30: 0.3-5 s where the others find none in 10 s), and a frugal one
+     (n15 s0: 0.78 of the fuel budget where ``ff2``'s needs 1.42);
    * ``gc`` — goal count: with cost tie-breaking, a uniform-cost search from
      one goal reached to the next (on routing tasks, nearest goal first);
    * ``ff2`` — h_FF with unit costs and with budget costs, alternating;
@@ -32,8 +38,14 @@ exactly and quickly. So:
      cheapest skeletons where it finishes (a ZenoTravel skeleton at 1.84
      budget units where the greedy ones spend 3.0–3.9).
 
-   The configurations run one after the other in this order: ``gc``, ``lac``,
-   ``ff2``, ``wa2``, ``la``, ``wa5``, each with a share of the time left.
+   The configurations run one after the other in this order: ``ser``, ``gc``,
+   ``lac``, ``ff2``, ``wa2``, ``la``, ``wa5``, each with a share of the time
+   left, each with the plain costs. ``ser`` comes first and alone: while its
+   skeletons spend at most :data:`SERIAL_CLOSE` times a budget and it has
+   used less than :data:`SERIAL_SHARE` of the time, it runs again with
+   perturbed costs (below) before the others have their first turn; on
+   DriverLog its skeletons are near the budgets and the others' are far
+   (n20 s0: the sixth perturbed ``ser`` skeleton allocates).
 
    Then the same again with each budget's weight in the costs changed,
    until the time is up: which budget binds is not known in advance, and
@@ -108,7 +120,7 @@ from flexrr.task.task import Goal, State, Task
 
 #: Skeleton configurations in the order tried in each round, with the share of the remaining time each may use.
 CONFIGS: tuple[tuple[str, float], ...] = (
-    ("ser", 0.5),
+    ("ser", 0.75),
     ("gc", 0.2),
     ("lac", 0.2),
     ("ff2", 0.35),

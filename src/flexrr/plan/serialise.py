@@ -41,16 +41,16 @@ from flexrr.task.task import State
 def nearest_atom(heuristic: NumericRelaxation, state: State) -> int | None:
     """The goal atom false in ``state`` with the least h_add cost from it (the lowest id of equals).
 
-    None when every goal atom holds, or when some cannot be reached at all
-    (a dead end for the whole goal).
+    One exploration that stops at the first such atom it reaches (a full
+    one takes 40 ms on DriverLog n30). None when every goal atom holds, or
+    when none can be reached.
     """
-    pending = [a for a in heuristic.goal.atoms if a not in state.atoms]
+    pending = tuple(a for a in heuristic.goal.atoms if a not in state.atoms)
     if not pending:
         return None
-    cost = heuristic.explore(state).atom_cost
-    if any(cost[a] == math.inf for a in pending):
-        return None
-    return min(pending, key=lambda a: (cost[a], a))
+    cost = heuristic.for_goal(PlanningGoal(pending, (), (), ())).explore(state, first=True).atom_cost
+    nearest = min(pending, key=lambda a: (cost[a], a))
+    return nearest if cost[nearest] < math.inf else None
 
 
 def serialised(
