@@ -384,9 +384,9 @@ def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -
     )
     others = [c for c in CONFIGS if c[0] not in SERIAL]
     serial = [c for c in CONFIGS if c[0] in SERIAL]
-    assert [name for name, _ in serial] == ["ser"]
-    assert run.schedule(CONFIGS) == serial  # the serial configuration alone first
-    run.ran = {"ser"}
+    assert [name for name, _ in serial] == ["ser", "ser2"]
+    assert run.schedule(CONFIGS) == serial  # the serial configurations alone first
+    run.ran = {"ser", "ser2"}
     assert run.schedule(CONFIGS) == others  # then every configuration not tried yet, with the plain costs
     run.ran = {name for name, _ in CONFIGS}
     assert run.schedule(CONFIGS) == CONFIGS  # no configuration has found a skeleton yet: all of them again
@@ -412,7 +412,7 @@ def test_serial_skeletons_that_come_close_run_again_before_the_others() -> None:
     run = _Allocator(
         Budgeted(task, relaxed, task.init, task.goal, target, spend), Deadline.after(5), None, None
     )
-    run.ran, run.took, run.spent = {"ser"}, {"ser": 0.2}, {"ser": 0.2}
+    run.ran, run.took, run.spent = {"ser", "ser2"}, {"ser": 0.2}, {"ser": 0.2}
     run.closest = {"ser": SERIAL_CLOSE - 0.1}  # close: the serial configuration again, alone
     assert [name for name, _ in run.schedule(CONFIGS)] == ["ser"]
     run.closest = {"ser": SERIAL_CLOSE + 0.1}  # far: the others' turn
@@ -609,14 +609,15 @@ def test_the_serialised_skeleton_reaches_the_nearest_goal_atom_first() -> None:
     from flexrr.deadline import Deadline
     from flexrr.plan.heuristic import NumericRelaxation
     from flexrr.plan.search import SearchOptions, SearchStatus
-    from flexrr.plan.serialise import nearest_atom, serialised
+    from flexrr.plan.serialise import nearest_atoms, serialised
 
     task = _line_task()
     relaxed = relaxed_task(task)
     goal = planning_goal(relaxed, replace(task.goal, numeric=()))  # the skeleton goal: no budget
     heuristic = NumericRelaxation(relaxed, goal)
     near, far = task.atom_ids["(at near l0)"], task.atom_ids["(at far l5)"]
-    assert nearest_atom(heuristic, task.init) == near
+    assert nearest_atoms(heuristic, task.init) == (near,)
+    assert nearest_atoms(heuristic, task.init, 2) == (near, far)
     result = serialised(relaxed, task.init, goal, heuristic, SearchOptions(), Deadline.none())
     assert result.status is SearchStatus.SOLVED
     state, reached = task.init, list[int]()
@@ -624,7 +625,7 @@ def test_the_serialised_skeleton_reaches_the_nearest_goal_atom_first() -> None:
         state = successor(state, op, task.tolerance)
         reached += [a for a in (near, far) if a in state.atoms and a not in reached]
     assert reached == [near, far] and is_goal(goal, state, task.tolerance)
-    assert nearest_atom(heuristic, state) is None  # every goal atom holds
+    assert nearest_atoms(heuristic, state) == ()  # every goal atom holds
     steps = tuple(planner.Step(op.action, op.modality) for op in result.operators)
     assert predict(task, steps).status is Status.VALID  # 13 steps: within the time budget too
 

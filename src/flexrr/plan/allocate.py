@@ -121,6 +121,7 @@ from flexrr.task.task import Goal, State, Task
 #: Skeleton configurations in the order tried in each round, with the share of the remaining time each may use.
 CONFIGS: tuple[tuple[str, float], ...] = (
     ("ser", 0.75),
+    ("ser2", 0.5),
     ("gc", 0.2),
     ("lac", 0.2),
     ("ff2", 0.35),
@@ -130,8 +131,8 @@ CONFIGS: tuple[tuple[str, float], ...] = (
 )
 #: The weight of h in each weighted configuration (lazy weighted A*).
 WEIGHTS = {"wa5": 5.0, "wa2": 2.0}
-#: Configurations that reach the goal one goal atom at a time (:mod:`flexrr.plan.serialise`).
-SERIAL = frozenset({"ser"})
+#: Configurations that reach the goal a few goal atoms at a time (:mod:`flexrr.plan.serialise`): how many.
+SERIAL: dict[str, int] = {"ser": 1, "ser2": 2}
 #: The serial configurations run again, perturbed, before the others while their skeletons spend at most this
 #: many times a budget (the greatest fraction) ...
 SERIAL_CLOSE = 1.4
@@ -394,14 +395,16 @@ class _Allocator:
         if name in SERIAL:
             (heuristic,) = heuristics
             assert isinstance(heuristic, NumericRelaxation)
-            return serialised(problem.relaxed, problem.start, self.skeleton, heuristic, options, deadline)
+            return serialised(
+                problem.relaxed, problem.start, self.skeleton, heuristic, options, deadline, SERIAL[name]
+            )
         return best_first(problem.relaxed, problem.start, self.skeleton, heuristics, options, deadline)
 
     def schedule(self, configs: Sequence[tuple[str, float]]) -> Sequence[tuple[str, float]]:
         """The configurations of the next round (module docstring).
 
         First the serial ones alone, then, while their skeletons come close
-        (:meth:`serial_pays`), they again; then every configuration not yet
+        (:meth:`serial_close`), those again; then every configuration not yet
         tried; then those that found a skeleton (all of them while none has),
         fresh ones first, closest first.
         """
@@ -409,21 +412,26 @@ class _Allocator:
         serial = [c for c in configs if c[0] in SERIAL]
         if any(c in untried for c in serial):
             return [c for c in serial if c in untried]
-        if serial and self.serial_pays():
-            return serial
+        close = self.serial_close(configs)
+        if close:
+            return close
         if untried or not self.took:
             return untried or configs
         fresh = [(name, share) for name, share in configs if name in self.took and name not in self.stale]
         chosen = fresh or [(name, share) for name, share in configs if name in self.took]
         return sorted(chosen, key=lambda c: self.closest.get(c[0], math.inf))
 
-    def serial_pays(self) -> bool:
-        """Whether the serial configurations run again before the others: their skeletons came within
-        :data:`SERIAL_CLOSE` of the budgets, they have not yet used :data:`SERIAL_SHARE` of the time,
-        and none of them returned a skeleton found before."""
-        close = min((self.closest.get(name, math.inf) for name in SERIAL), default=math.inf)
-        used = sum(self.spent.get(name, 0.0) for name in SERIAL)
-        return close <= SERIAL_CLOSE and used < SERIAL_SHARE * self.total and not self.stale & SERIAL
+    def serial_close(self, configs: Sequence[tuple[str, float]]) -> list[tuple[str, float]]:
+        """The serial configurations that run again before the others: those whose skeletons came within
+        :data:`SERIAL_CLOSE` of the budgets and that have not returned a skeleton found before, while
+        together they have used less than :data:`SERIAL_SHARE` of the time."""
+        if sum(self.spent.get(name, 0.0) for name in SERIAL) >= SERIAL_SHARE * self.total:
+            return []
+        return [
+            (name, share)
+            for name, share in configs
+            if name in SERIAL and self.closest.get(name, math.inf) <= SERIAL_CLOSE and name not in self.stale
+        ]
 
     def allowed(self, name: str, share_s: float) -> float:
         """Seconds for a search of ``name``: its share at first, later a few times its longest one."""

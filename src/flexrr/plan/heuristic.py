@@ -226,14 +226,14 @@ class NumericRelaxation:
             h_add, run.atom_cost, run.form_cost, run.atom_by, run.form_by, run.op_cost, state.values
         )
 
-    def explore(self, state: State, first: bool = False) -> Exploration:
+    def explore(self, state: State, first: int = 0) -> Exploration:
         """The relaxed exploration from ``state``, until the goal's atoms and forms are reached or none is left.
 
         What it reaches does not depend on the goal (only where it stops does): with
         the union of several goals as ``goal``, :meth:`Exploration.reached` tells for
         each of them, in one exploration, whether it is relaxed-reachable. With
-        ``first``, it stops as soon as one goal atom false in ``state`` is reached
-        (the nearest: no other can be cheaper).
+        ``first`` = k > 0, it stops as soon as k goal atoms false in ``state`` are
+        reached (the k nearest: no other can be cheaper).
         """
         ops, group_of, values = self.relaxed.operators, self.relaxed.group_of, state.values
         atom_cost = [INF] * self.natoms
@@ -295,7 +295,8 @@ class NumericRelaxation:
                     continue
                 if ident in goal_atoms:
                     goal_atoms_left -= 1
-                    if first:
+                    first -= 1
+                    if not first:
                         break
                 waiting = atom_to_ops[ident]
             else:

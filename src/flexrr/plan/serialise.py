@@ -38,19 +38,18 @@ from flexrr.plan.step import successor
 from flexrr.task.task import State
 
 
-def nearest_atom(heuristic: NumericRelaxation, state: State) -> int | None:
-    """The goal atom false in ``state`` with the least h_add cost from it (the lowest id of equals).
+def nearest_atoms(heuristic: NumericRelaxation, state: State, count: int = 1) -> tuple[int, ...]:
+    """The ``count`` goal atoms false in ``state`` with the least h_add costs from it (ties: lowest id).
 
-    One exploration that stops at the first such atom it reaches (a full
-    one takes 40 ms on DriverLog n30). None when every goal atom holds, or
-    when none can be reached.
+    One exploration that stops once it has reached that many (a full one
+    takes 40 ms on DriverLog n30). Fewer when fewer are false or can be
+    reached; none when every goal atom holds.
     """
     pending = tuple(a for a in heuristic.goal.atoms if a not in state.atoms)
     if not pending:
-        return None
-    cost = heuristic.for_goal(PlanningGoal(pending, (), (), ())).explore(state, first=True).atom_cost
-    nearest = min(pending, key=lambda a: (cost[a], a))
-    return nearest if cost[nearest] < math.inf else None
+        return ()
+    cost = heuristic.for_goal(PlanningGoal(pending, (), (), ())).explore(state, first=count).atom_cost
+    return tuple(sorted((a for a in pending if cost[a] < math.inf), key=lambda a: (cost[a], a))[:count])
 
 
 def serialised(
@@ -60,8 +59,9 @@ def serialised(
     heuristic: NumericRelaxation,
     options: SearchOptions,
     deadline: Deadline,
+    width: int = 1,
 ) -> SearchResult:
-    """Search for ``goal`` one goal atom at a time, nearest first (module docstring).
+    """Search for ``goal`` ``width`` goal atoms at a time, nearest first (module docstring).
 
     ``heuristic`` is the heuristic for the whole ``goal``; each stage uses
     it for its own goal (:meth:`NumericRelaxation.for_goal`). ``options``
@@ -76,10 +76,10 @@ def serialised(
         return replace(work, status=status, operators=operators, time_s=time.perf_counter() - t0)
 
     while True:
-        nearest = nearest_atom(heuristic, state)
-        if nearest is not None:
+        nearest = nearest_atoms(heuristic, state, width)
+        if nearest:
             kept = [a for a in goal.atoms if a in state.atoms]
-            stage = PlanningGoal(tuple(sorted({*kept, nearest})), (), (), ())
+            stage = PlanningGoal(tuple(sorted({*kept, *nearest})), (), (), ())
         elif all(a in state.atoms for a in goal.atoms):
             if is_goal(goal, state, relaxed.task.tolerance):
                 return result(SearchStatus.SOLVED, tuple(route))
