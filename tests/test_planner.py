@@ -630,6 +630,37 @@ def test_the_serialised_skeleton_reaches_the_nearest_goal_atom_first() -> None:
     assert predict(task, steps).status is Status.VALID  # 13 steps: within the time budget too
 
 
+def test_a_serialised_search_of_width_two_searches_for_both_atoms_at_once(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from dataclasses import replace
+
+    from flexrr.deadline import Deadline
+    from flexrr.plan import serialise
+    from flexrr.plan.heuristic import NumericRelaxation
+    from flexrr.plan.search import SearchOptions, SearchStatus
+
+    task = _line_task()
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, replace(task.goal, numeric=()))
+    stages: list[tuple[int, ...]] = []
+    search = serialise.best_first
+
+    def counted(relaxed: RelaxedTask, state: object, stage: PlanningGoal, *rest: object) -> object:
+        stages.append(stage.atoms)
+        return search(relaxed, state, stage, *rest)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(serialise, "best_first", counted)
+    for width, expected in ((1, 2), (2, 1)):
+        stages.clear()
+        heuristic = NumericRelaxation(relaxed, goal)
+        found = serialise.serialised(
+            relaxed, task.init, goal, heuristic, SearchOptions(), Deadline.none(), width
+        )
+        assert found.status is SearchStatus.SOLVED and len(stages) == expected, (width, stages)
+    assert stages == [tuple(sorted(goal.atoms))]
+
+
 def test_a_heuristic_for_a_sub_goal_shares_the_tables_and_answers_as_a_new_one() -> None:
     from flexrr.plan.heuristic import NumericRelaxation
 

@@ -1,4 +1,4 @@
-"""Goal serialisation: a skeleton reached one goal atom at a time, the nearest first.
+"""Goal serialisation: a skeleton reached a goal atom (or a few) at a time, the nearest first.
 
 Greedy search for a whole transport goal at once wanders: on the generated
 DriverLog n15 s0 problem h_FF with budget costs (``ff2``) needs 730
@@ -14,6 +14,10 @@ From the current state, the goal atom not yet true that h_add on the
 heuristic's costs puts nearest is searched for, together with the goal
 atoms already true (so a later stage keeps them); each such search is short,
 and each of its evaluations stops as soon as that small goal is reached.
+With a ``width`` of k, the k nearest at once: a truck then collects a
+second package on its way to the first one's destination (DriverLog n20 s0:
+77 steps at 0.81 of the fuel budget with every drive at its most frugal,
+which ReCon allocates; one at a time, 91 steps at 0.86 that it does not).
 When every goal atom holds, the whole goal (negative atoms, numeric
 conditions) is searched for from the state reached, if it does not hold
 yet.
