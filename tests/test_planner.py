@@ -400,30 +400,6 @@ def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -
     assert {name for name, _ in run.schedule(CONFIGS)} == {"ff2", "wa2", "wa5"}
 
 
-def test_serial_skeletons_that_come_close_run_again_before_the_others() -> None:
-    from flexrr.deadline import Deadline
-    from flexrr.plan.allocate import CONFIGS, SERIAL_CLOSE, SERIAL_SHARE, Budgeted, _Allocator
-    from flexrr.plan.costs import budgets
-
-    task = _generated("zenotravel", 8, 0)
-    relaxed = relaxed_task(task)
-    target = planning_goal(relaxed, task.goal)
-    spend = budgets(relaxed, target, task.init.values)
-    run = _Allocator(
-        Budgeted(task, relaxed, task.init, task.goal, target, spend), Deadline.after(5), None, None
-    )
-    run.ran, run.took, run.spent = {"ser", "ser2"}, {"ser": 0.2}, {"ser": 0.2}
-    run.closest = {"ser": SERIAL_CLOSE - 0.1}  # close: the serial configuration again, alone
-    assert [name for name, _ in run.schedule(CONFIGS)] == ["ser"]
-    run.closest = {"ser": SERIAL_CLOSE + 0.1}  # far: the others' turn
-    assert "ser" not in {name for name, _ in run.schedule(CONFIGS)}
-    run.closest = {"ser": 1.0}
-    run.spent = {"ser": SERIAL_SHARE * run.total + 0.01}  # close, but its share of the time is used up
-    assert "ser" not in {name for name, _ in run.schedule(CONFIGS)}
-    run.spent, run.stale = {"ser": 0.2}, {"ser"}  # close, but it found the same skeleton again
-    assert "ser" not in {name for name, _ in run.schedule(CONFIGS)}
-
-
 def test_a_generated_rover_case_without_a_reconfiguration_is_proved_unsolvable() -> None:
     """rover n5 s0: the rover generator has no witness, and here none exists; the answer is a proof.
 

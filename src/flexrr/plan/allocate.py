@@ -24,6 +24,8 @@ exactly and quickly. So:
      evaluations, so the large transport tasks get a skeleton (DriverLog
      n15-n30: 0.3-5 s where the others find none in 10 s), and a frugal one
      (n15 s0: 0.78 of the fuel budget where ``ff2``'s needs 1.42);
+   * ``ser2`` — the same two goal atoms at a time (a truck collects a
+     second package on its way: DriverLog n20 s0 allocates with it alone);
    * ``gc`` — goal count: with cost tie-breaking, a uniform-cost search from
      one goal reached to the next (on routing tasks, nearest goal first);
    * ``ff2`` — h_FF with unit costs and with budget costs, alternating;
@@ -38,14 +40,10 @@ exactly and quickly. So:
      cheapest skeletons where it finishes (a ZenoTravel skeleton at 1.84
      budget units where the greedy ones spend 3.0–3.9).
 
-   The configurations run one after the other in this order: ``ser``, ``gc``,
+   The configurations run one after the other in this order: ``ser`` and
+   ``ser2`` first (on the large tasks only they find a skeleton), then ``gc``,
    ``lac``, ``ff2``, ``wa2``, ``la``, ``wa5``, each with a share of the time
-   left, each with the plain costs. ``ser`` comes first and alone: while its
-   skeletons spend at most :data:`SERIAL_CLOSE` times a budget and it has
-   used less than :data:`SERIAL_SHARE` of the time, it runs again with
-   perturbed costs (below) before the others have their first turn; on
-   DriverLog its skeletons are near the budgets and the others' are far
-   (n20 s0: the sixth perturbed ``ser`` skeleton allocates).
+   left and the plain costs.
 
    Then the same again with each budget's weight in the costs changed,
    until the time is up: which budget binds is not known in advance, and
@@ -133,11 +131,6 @@ CONFIGS: tuple[tuple[str, float], ...] = (
 WEIGHTS = {"wa5": 5.0, "wa2": 2.0}
 #: Configurations that reach the goal a few goal atoms at a time (:mod:`flexrr.plan.serialise`): how many.
 SERIAL: dict[str, int] = {"ser": 1, "ser2": 2}
-#: The serial configurations run again, perturbed, before the others while their skeletons spend at most this
-#: many times a budget (the greatest fraction) ...
-SERIAL_CLOSE = 1.4
-#: ... for at most this share of plan-then-allocate's time.
-SERIAL_SHARE = 0.5
 #: Configurations whose search looks ahead along the relaxed plan.
 LOOKAHEAD = frozenset({"la", "lac"})
 #: Rounds of configurations, at most (the first with unit weights, the others perturbed); time ends them first.
@@ -330,8 +323,6 @@ class _Allocator:
         self.stale: set[str] = set()  # configurations that found a skeleton found before
         self.closest: dict[str, float] = {}  # per configuration: the least overspending of its skeletons
         self.ran: set[str] = set()  # the configurations that have searched at least once
-        self.spent: dict[str, float] = {}  # per configuration: the seconds its searches took in all
-        self.total = deadline.left()  # the seconds plan-then-allocate had at the start
 
     def summary(self) -> str:
         """The notes of the searches that did not allocate: the first :data:`NOTES` of them, then a count."""
@@ -359,7 +350,6 @@ class _Allocator:
             found = self.search(name, costs, spent, self.deadline.within(self.allowed(name, left * share)))
             took = self.deadline.clock() - t0
             self.ran.add(name)
-            self.spent[name] = self.spent.get(name, 0.0) + took
             if found.status is SearchStatus.SOLVED:
                 self.took[name] = max(self.took.get(name, 0.0), took)
                 route = tuple(op.index for op in found.operators)
@@ -403,35 +393,19 @@ class _Allocator:
     def schedule(self, configs: Sequence[tuple[str, float]]) -> Sequence[tuple[str, float]]:
         """The configurations of the next round (module docstring).
 
-        First the serial ones alone, then, while their skeletons come close
-        (:meth:`serial_close`), those again; then every configuration not yet
-        tried; then those that found a skeleton (all of them while none has),
-        fresh ones first, closest first.
+        First the serial ones alone, then every configuration not yet tried;
+        then those that found a skeleton (all of them while none has), fresh
+        ones first, closest first.
         """
         untried = [c for c in configs if c[0] not in self.ran]
         serial = [c for c in configs if c[0] in SERIAL]
         if any(c in untried for c in serial):
             return [c for c in serial if c in untried]
-        close = self.serial_close(configs)
-        if close:
-            return close
         if untried or not self.took:
             return untried or configs
         fresh = [(name, share) for name, share in configs if name in self.took and name not in self.stale]
         chosen = fresh or [(name, share) for name, share in configs if name in self.took]
         return sorted(chosen, key=lambda c: self.closest.get(c[0], math.inf))
-
-    def serial_close(self, configs: Sequence[tuple[str, float]]) -> list[tuple[str, float]]:
-        """The serial configurations that run again before the others: those whose skeletons came within
-        :data:`SERIAL_CLOSE` of the budgets and that have not returned a skeleton found before, while
-        together they have used less than :data:`SERIAL_SHARE` of the time."""
-        if sum(self.spent.get(name, 0.0) for name in SERIAL) >= SERIAL_SHARE * self.total:
-            return []
-        return [
-            (name, share)
-            for name, share in configs
-            if name in SERIAL and self.closest.get(name, math.inf) <= SERIAL_CLOSE and name not in self.stale
-        ]
 
     def allowed(self, name: str, share_s: float) -> float:
         """Seconds for a search of ``name``: its share at first, later a few times its longest one."""
