@@ -126,7 +126,7 @@ def test_scaling_and_kernel_rows_are_real(
             if campaign == "optimise" and r.outcome == "reconfigured":
                 assert r.optimal in (0, 1) and r.objective is not None
     kernel = rows(db, "kernel-replanning")
-    assert {r.config for r in kernel} == {"kernel", "scratch"}
+    assert {r.config for r in kernel} == {"kernel", "kernel+", "scratch"}
     for r in kernel:
         assert r.outcome in ("solved", "unsolved", "timeout"), r
         assert isinstance(r.stats, KernelStats), r

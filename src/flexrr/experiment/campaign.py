@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Protocol
 
 from flexrr.errors import UsageError
-from flexrr.experiment.cases import CAMPAIGNS, Job, Selection, jobs_for
+from flexrr.experiment.cases import CAMPAIGNS, KERNEL_CONFIGS, KERNEL_OVERHEAD, Job, Selection, jobs_for
 from flexrr.experiment.row import CompetenceStats, KernelStats, RowOutcome, RunRow
 from flexrr.experiment.store import Store, owner_id
 from flexrr.experiment.tables import Cell, Summary, SummaryTable, TableRow
@@ -451,12 +451,19 @@ def _kernel_entry(variant: str, config: str, mine: list[RunRow], rs: list[RunRow
             [float((s.repair_length if (s := _kernel_stats(r)) is not None else None) or 0) for r in ok]
         ),
     }
-    if config == "kernel":
+    if config in ("kernel", "kernel+"):
         entry["patched"] = sum(1 for r in ok if (s := _kernel_stats(r)) is not None and s.status == "patched")
         entry["faster_than_scratch"] = sum(
             1
             for r in ok
             if r.case_id in scratch_cpu and r.cpu_s is not None and r.cpu_s < scratch_cpu[r.case_id]
+        )
+        entry["within_price"] = sum(
+            1
+            for r in rs
+            if r.case_id in scratch_cpu
+            and r.cpu_s is not None
+            and r.cpu_s <= (1 + KERNEL_OVERHEAD) * scratch_cpu[r.case_id]
         )
     return entry
 
@@ -466,7 +473,7 @@ def _kernel_summary(rows: list[RunRow]) -> Summary:
     for variant in sorted({r.variant for r in rows}, key=lambda v: (v != "normal", v)):
         mine = [r for r in rows if r.variant == variant]
         needing = {r.case_id for r in mine if (s := _kernel_stats(r)) is not None and s.failed_at is not None}
-        for config in ("kernel", "scratch"):
+        for config in KERNEL_CONFIGS:
             rs = [r for r in mine if r.config == config and r.case_id in needing]
             if rs:
                 table.append(_kernel_entry(variant, config, mine, rs))
@@ -477,6 +484,7 @@ def _kernel_summary(rows: list[RunRow]) -> Summary:
         ("solved", "solved"),
         ("patched", "patched"),
         ("faster_than_scratch", "faster than scratch"),
+        ("within_price", "CPU ≤ scratch + 10 %"),
         ("median_cpu_s", "median CPU s"),
         ("max_cpu_s", "max CPU s"),
         ("under_1s", "< 1 s"),

@@ -67,7 +67,9 @@ COMPETENCE_CONFIGS = ("flex-rr", "flex-r", "flex-replan")
 SCALING_DOMAINS = ("rover", "driverlog")
 SCALING_BACKENDS = ("auto", "search", "smt", "milp")
 KERNEL_VARIANTS = ("normal", "hard")
-KERNEL_CONFIGS = ("kernel", "scratch")
+KERNEL_CONFIGS = ("kernel", "kernel+", "scratch")
+#: §8.5's bounded price: a kernel+ repair's CPU ≤ scratch's × (1 + this).
+KERNEL_OVERHEAD = 0.10
 KERNEL_PROBLEMS = tuple(range(14, 21))
 KERNEL_LEVELS = (0.10, 0.25, 0.50, 0.75, 1.00)
 
@@ -492,7 +494,8 @@ def kernel_jobs(selection: Selection) -> list[Job]:
 
     Each job finds the original plan (cached across jobs, not timed), runs it
     with extra fuel burnt by every flight until the kernels say it is not
-    valid, and repairs there by kernel replanning (``kernel``) or replanning
+    valid, and repairs there by kernel replanning (``kernel``: the thesis;
+    ``kernel+``: with the bounded price, :func:`flexrr.kernel.replan.bounded`) or replanning
     from scratch (``scratch``), as ``bench/kernel_replanning.py`` does.
     """
     domains_of("kernel-replanning", selection.domains)
@@ -508,6 +511,7 @@ def kernel_jobs(selection: Selection) -> list[Job]:
         cases = [c for v in KERNEL_VARIANTS for c in spread([c for c in cases if c[0] == v], selection.limit)]
     budgets = {
         "kernel": (KERNEL_PATCH_BUDGET_S * scale, KERNEL_SCRATCH_BUDGET_S * scale),
+        "kernel+": (KERNEL_PATCH_BUDGET_S * scale, KERNEL_SCRATCH_BUDGET_S * scale),
         "scratch": (0.0, KERNEL_SCRATCH_BUDGET_S * scale),
     }
     plan_budget = KERNEL_PLAN_BUDGET_S * max(scale, 0.2)

@@ -225,9 +225,9 @@ def scaling_job(job: Job) -> RunRow:
 
 
 def kernel_job(job: Job) -> RunRow:
-    """Kernel replanning (``kernel``) or replanning from scratch (``scratch``) at the first failure (§8.5)."""
+    """Kernel replanning (``kernel``, ``kernel+``) or replanning from scratch (``scratch``) at the first failure (§8.5)."""
     from flexrr.kernel.regress import compute_kernels
-    from flexrr.kernel.replan import RepairStatus, ReplanOptions, kernel_replan, replan_from_scratch
+    from flexrr.kernel.replan import RepairStatus, ReplanOptions, bounded, kernel_replan, replan_from_scratch
 
     params = job.params_as(KernelParams)
     problem = params.problem
@@ -253,14 +253,10 @@ def kernel_job(job: Job) -> RunRow:
             seed_info=seed_info,
         )
     step, state = found
-    if job.config == "kernel":
+    if job.config in ("kernel", "kernel+"):
+        options = ReplanOptions(timeout_s=params.patch_budget_s, scratch_timeout_s=params.scratch_budget_s)
         result = kernel_replan(
-            task,
-            plan,
-            step,
-            state,
-            kernels,
-            ReplanOptions(timeout_s=params.patch_budget_s, scratch_timeout_s=params.scratch_budget_s),
+            task, plan, step, state, kernels, options if job.config == "kernel" else bounded(options)
         )
     else:
         result = replan_from_scratch(task, state, timeout_s=params.scratch_budget_s)

@@ -28,19 +28,26 @@ import statistics
 from dataclasses import dataclass, replace
 from typing import IO, Any
 
-from flexrr.experiment.cases import KERNEL_LEVELS, KERNEL_PROBLEMS, KERNEL_VARIANTS, Job, kernel_case_id
+from flexrr.experiment.cases import (
+    KERNEL_LEVELS,
+    KERNEL_OVERHEAD,
+    KERNEL_PROBLEMS,
+    KERNEL_VARIANTS,
+    Job,
+    kernel_case_id,
+)
 from flexrr.experiment.params import KernelBenchParams
 from flexrr.experiment.row import KernelStats, RowOutcome, RunRow
-from flexrr.kernel.replan import ReplanOptions
+from flexrr.kernel.replan import ReplanOptions, bounded
 
 CAMPAIGN = "kernel-bench"
 CONFIGS = ("kernel", "kernel+", "scratch")
 THESIS = ReplanOptions(timeout_s=30.0, scratch_timeout_s=170.0)
-PLUS = replace(THESIS, lookahead=5, shortcut_window=8, race_share=0.1, head_start_s=0.5)
+PLUS = bounded(THESIS)
 PLAN_BUDGET_S = (
     900.0  # wall seconds for the original plan (not timed; cached); hard p20 needs minutes under load
 )
-OVERHEAD = 0.10  # the price bound: kernel+ CPU <= scratch CPU × (1 + OVERHEAD)
+OVERHEAD = KERNEL_OVERHEAD  # the price bound: kernel+ CPU <= scratch CPU × (1 + OVERHEAD)
 
 
 @dataclass(frozen=True, slots=True)

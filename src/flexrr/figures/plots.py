@@ -280,7 +280,7 @@ def bucket_figure(spec: FigureSpec, data: CampaignData, checks: Sequence[StatedC
 
 def _kernel_configs(data: CampaignData, variant: str) -> list[str]:
     configs = list(dict.fromkeys(r.config for r in data.runs if r.variant == variant))
-    return _ordered(configs, ("kernel", "scratch"))
+    return _ordered(configs, ("kernel", "kernel+", "scratch"))
 
 
 def kernel_figure(spec: FigureSpec, data: CampaignData, checks: Sequence[StatedCheck], path: Path) -> Path:

@@ -173,6 +173,15 @@ class ReplanOptions:
 THESIS = ReplanOptions()
 
 
+def bounded(options: ReplanOptions) -> ReplanOptions:
+    """``options`` as ``kernel+``: kernels Kⁱ … Kⁱ⁺⁵, the kernel shortcut, and a race against scratch.
+
+    The race (10 % of scratch's CPU after a 0.5 s head start) is what bounds
+    the price of a repair where every kernel is a dead end (§8.5 bench).
+    """
+    return replace(options, lookahead=5, shortcut_window=8, race_share=0.1, head_start_s=0.5)
+
+
 def kernel_replan(
     task: Task,
     plan: Plan,
