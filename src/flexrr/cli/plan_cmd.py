@@ -25,7 +25,7 @@ def add_parser(sub: Any) -> None:
         help="find a plan with modalities (the MMPP) from the initial or an observed state",
         description="Plan from the problem's initial state (or --state) to its goal. The built-in planner "
         "is a greedy best-first search with a numeric relaxation heuristic and helpful actions; 'enhsp' runs "
-        "ENHSP through Unified Planning (needs Java and 'pip install flexrr[enhsp]'); 'cmd' runs any planner "
+        "ENHSP's jar (shipped by up-enhsp: needs Java and 'pip install flexrr[enhsp]'); 'cmd' runs any planner "
         "given as a command template. Exit 0 solved, 1 unsolvable or timeout, 2 bad input.",
     )
     p.add_argument("domain", help="domain file or shipped domain name")
