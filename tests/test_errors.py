@@ -117,7 +117,7 @@ CASES: list[Case] = [
     ("problem/unknown_object_init.pddl", "problem", 8, 18, "unknown object 'd'"),
     ("problem/unknown_predicate_init.pddl", "problem", 7, 10, "unknown predicate 'path'"),
     ("problem/unknown_type.pddl", "problem", 4, 13, "unknown type 'rover'"),
-    ("problem/wrong_domain.pddl", "problem", 3, 12, "problem is for domain 'zeno'"),
+    ("problem/wrong_domain.pddl", "problem", 4, 13, "unknown type 'aircraft'"),
     # ---- plan files (with the base domain and problem)
     ("plan/action_arity.plan", "plan", 2, 1, "action 'drive' takes 3 argument(s), got 2"),
     ("plan/bad_at.plan", "plan", 2, 17, "'@' must be followed by a modality name"),
@@ -496,3 +496,12 @@ def test_bench_output_names_no_tracker_issue() -> None:
 
     doc = summarize("competence", [], 1.0)
     assert "issue" not in json.dumps(doc.as_json())
+
+
+def test_a_problem_naming_another_domain_is_read_with_a_warning(tmp_path: Path) -> None:
+    """The planners of the field read it (IPC-2023 fo-sailing p19 says 'sailing-ln' for 'sailing_ln')."""
+    path = tmp_path / "renamed.pddl"
+    path.write_text(BASE["problem"].read_text().replace("(:domain rovers)", "(:domain rovers-2)"))
+    code, _, err = _run(["validate", str(BASE["domain"]), str(path), str(BASE["plan"])])
+    assert code == 0, err
+    assert f"{path}:3:12: warning: problem is for domain 'rovers-2', but the domain is 'rovers'" in err

@@ -610,9 +610,11 @@ class _Checker:
     def problem(self, node: s.SProblem, domain: m.Domain) -> m.Problem:
         self.load_domain_names(domain)
         if node.domain_name != domain.name:
-            raise self.error(
+            # a warning, as in the planners of the field: IPC-2023 fo-sailing p19 names 'sailing-ln' for
+            # 'sailing_ln'; a problem truly for another domain fails on its names below
+            self.warn(
                 node.domain_pos,
-                f"problem is for domain '{node.domain_name}', but the domain is '{domain.name}'",
+                f"problem is for domain '{node.domain_name}', but the domain is '{domain.name}' (read with it)",
             )
         self.requirements(node.requirements)
         objects: dict[str, str] = dict(self.constants)

@@ -1,13 +1,8 @@
-; a problem for another domain
+; a problem for another domain: its name is only a warning, its types are the error
 (define (problem trip)
   (:domain zeno)
-  (:objects r1 - robot
-            a b c - site)
-  (:init (in r1 a)
-         (road a b)
-         (road b c)
-         (= (power r1) 100)
-         (= (cost a b) 10)
-         (= (cost b c) 5))
-  (:goal (and (in r1 c)
-              (>= (power r1) 50))))
+  (:objects p1 - aircraft
+            a b - city)
+  (:init (at p1 a)
+         (= (fuel p1) 100))
+  (:goal (at p1 b)))
