@@ -227,14 +227,9 @@ class NumericRelaxation:
         )
 
     def explore(self, state: State, first: int = 0) -> Exploration:
-        """The relaxed exploration from ``state``, until the goal's atoms and forms are reached or none is left.
-
-        What it reaches does not depend on the goal (only where it stops does): with
-        the union of several goals as ``goal``, :meth:`Exploration.reached` tells for
-        each of them, in one exploration, whether it is relaxed-reachable. With
-        ``first`` = k > 0, it stops as soon as k goal atoms false in ``state`` are
-        reached (the k nearest: no other can be cheaper).
-        """
+        """The relaxed exploration from ``state`` until the goal's atoms and forms are reached, none is left, or
+        (``first`` = k > 0) k goal atoms false in ``state`` are: the k nearest. Where it stops depends on the
+        goal, what it reaches does not: for a union of goals, :meth:`Exploration.reached` tells each one's."""
         ops, group_of, values = self.relaxed.operators, self.relaxed.group_of, state.values
         atom_cost = [INF] * self.natoms
         for a in state.atoms:
@@ -294,8 +289,7 @@ class NumericRelaxation:
                 if cost > atom_cost[ident]:
                     continue
                 if ident in goal_atoms:
-                    goal_atoms_left -= 1
-                    first -= 1
+                    goal_atoms_left, first = goal_atoms_left - 1, first - 1
                     if not first:
                         break
                 waiting = atom_to_ops[ident]
