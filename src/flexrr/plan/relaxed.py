@@ -26,7 +26,7 @@ from flexrr.task import expr as x
 from flexrr.task.expr import EffectOp
 from flexrr.task.task import GroundAction, GroundModality, Task
 
-Form = tuple[x.NumExpr, bool]
+Form = tuple[x.NumExpr, bool]  # (expr, strict): expr ≥ 0, or expr > 0 when strict
 
 
 @contextmanager
@@ -44,7 +44,7 @@ def gc_paused() -> Iterator[None]:
         yield
     finally:
         if enabled:
-            gc.enable()  # (expr, strict): expr ≥ 0, or expr > 0 when strict
+            gc.enable()
 
 
 def ge_forms(cond: x.NumCondition) -> list[Form]:
