@@ -133,6 +133,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs = pb.with_duplicates(runs, cases)
     wall = time.perf_counter() - t0
     notes += [why] if why else []
+    cases, left_out = pb.complete(cases, runs, planners)
+    if left_out:
+        notes.append(
+            f"{len(left_out)} problem(s) left out, a planner's row missing (another run holds it, or it was"
+            f" removed; the same command runs it): {', '.join(left_out[:5])}{' ...' if len(left_out) > 5 else ''}"
+        )
     meta = report.meta(planners, cases, notes, args.workers, (budget, gen_budget, args.grace), wall)
     result = report.result_doc(runs, cases, planners, meta)
     if args.out:

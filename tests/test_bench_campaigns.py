@@ -175,3 +175,13 @@ def test_forgotten_planner_rows_run_again_and_the_others_are_kept(tmp_path: Path
         runs = pb.run_planners(cases, ["builtin"], 1.0, store, LocalRunner(1), smoke=True)
         assert [r.planner for r in runs] == ["builtin"]  # run again, in a worker
         assert store.done(pb.CAMPAIGN, True) == {(kept.case_id, other), (first.case_id, "builtin")}
+
+
+def test_a_case_missing_a_planners_row_is_left_out_of_the_report(tmp_path: Path) -> None:
+    """A row another run holds (or one removed meanwhile) leaves its case out, not a KeyError in the report."""
+    cases, _ = pb.generated_cases(["gen-zenotravel", "gen-rover"], 1, 2.0, smoke=True)
+    row = pb.planner_jobs(cases[:1], ["builtin"], grace=1.0, smoke=True)[0].row(RowOutcome.SOLVED)
+    runs = [pb.run_from_row(cases[0], row)]
+    kept, left_out = pb.complete(cases, runs, ["builtin"])
+    assert kept == cases[:1] and left_out == [f"{cases[1].domain}/{cases[1].problem}"]
+    assert pb.complete(cases, runs, ["builtin", "enhsp"]) == ([], [f"{c.domain}/{c.problem}" for c in cases])

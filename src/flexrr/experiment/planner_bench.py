@@ -384,6 +384,21 @@ def with_duplicates(runs: Sequence[Run], cases: Sequence[Case]) -> list[Run]:
     return out
 
 
+def complete(
+    cases: Sequence[Case], runs: Sequence[Run], planners: Sequence[str]
+) -> tuple[list[Case], list[str]]:
+    """The cases every planner has a run of, and the names of the others.
+
+    A case lacks a run when another process sharing the store holds its
+    claim, or its row was removed while this run was going: the report
+    leaves it out rather than compare planners on different problems.
+    """
+    have = {(r.domain, r.problem, r.planner) for r in runs}
+    whole = [all((c.domain, c.problem, p) in have for p in planners) for c in cases]
+    kept = [c for c, ok in zip(cases, whole, strict=True) if ok]
+    return kept, [f"{c.domain}/{c.problem}" for c, ok in zip(cases, whole, strict=True) if not ok]
+
+
 def generated_cases(
     sets: Sequence[str], seeds: int, budget: float, smoke: bool
 ) -> tuple[list[Case], str | None]:
