@@ -67,6 +67,7 @@ class Exploration:
     atom_by: dict[int, int]
     form_by: dict[int, tuple[int, int]]
     op_cost: list[float]
+    applicable: list[int]  # the operators applicable in the state
 
     def reached(self, goal: PlanningGoal) -> bool:
         """Whether every atom and form of ``goal`` was reached (its negative atoms are relaxed away)."""
@@ -118,8 +119,18 @@ class NumericRelaxation:
         consumption: bool = False,
         costs: Sequence[float] | None = None,
         deadline: Deadline | None = None,
+        numeric_helpful: bool = False,
     ) -> None:
-        """``deadline``: checked while the achiever tables are built (~0.1 s on a large task)."""
+        """``deadline``: checked while the achiever tables are built (~0.1 s on a large task).
+
+        ``numeric_helpful``: every operator applicable now that raises a
+        failing numeric condition of the relaxed plan by a constant is helpful
+        too, not only the supporter the relaxed plan chose. Among supporters
+        of equal cost that choice is arbitrary, and on a chain of conditions
+        (IPC-2023 counters: ``c_i + 1 ≤ c_i+1``) it picks one direction for
+        every link (all increments), which pushes the counters into their
+        upper bound; with both directions helpful a pruned search gets out.
+        """
         if kind not in ("hadd", "hff"):
             raise ValueError(f"unknown heuristic {kind!r}")
         if costs is not None and len(costs) != len(relaxed.operators):
@@ -174,9 +185,12 @@ class NumericRelaxation:
         # application) and those its other effects may change: looked up when the group fires
         self.raises: dict[int, list[tuple[int, float]]] = {}
         self.changes: dict[int, list[int]] = {}
+        self.numeric_helpful = numeric_helpful
+        self.raised_by: dict[int, list[int]] = {}  # form → the operators whose constant increments raise it
         for f in watched if deadline is None else deadline.ticking(watched, 64):
             for g, delta in relaxed.achievers(f):
                 self.raises.setdefault(g, []).append((f, delta))
+                self.raised_by.setdefault(f, []).extend(self.members[g])
             for g, _ in relaxed.complex_achievers(f):
                 self.changes.setdefault(g, []).append(f)
 
@@ -222,9 +236,7 @@ class NumericRelaxation:
         h_add = self._h_add(run.atom_cost, run.form_cost)
         if h_add == INF:
             return Evaluation(INF)
-        return self._relaxed_plan(
-            h_add, run.atom_cost, run.form_cost, run.atom_by, run.form_by, run.op_cost, state.values
-        )
+        return self._relaxed_plan(h_add, run, state.values)
 
     def explore(self, state: State, first: int = 0) -> Exploration:
         """The relaxed exploration from ``state`` until the goal's atoms and forms are reached, none is left, or
@@ -304,7 +316,7 @@ class NumericRelaxation:
                 if remaining[o] == 0:
                     push(heap, (costs[o] + cost_sum[o], seq, 0, o))
                     seq += 1
-        return Exploration(atom_cost, form_cost, atom_by, form_by, op_cost)
+        return Exploration(atom_cost, form_cost, atom_by, form_by, op_cost, ready)
 
     def _ready(self, ready: Sequence[int]) -> list[tuple[float, int, int, int]]:
         """The heap of the operators ``ready`` (applicable at once), by cost (their index is their sequence
@@ -399,17 +411,15 @@ class NumericRelaxation:
                     return True
         return False
 
-    def _relaxed_plan(
-        self,
-        h_add: float,
-        atom_cost: list[float],
-        form_cost: dict[int, float],
-        atom_by: dict[int, int],
-        form_by: dict[int, tuple[int, int]],
-        op_cost: list[float],
-        values: Sequence[float],
-    ) -> Evaluation:
+    def _relaxed_plan(self, h_add: float, run: Exploration, values: Sequence[float]) -> Evaluation:
         ops = self.relaxed.operators
+        atom_cost, form_cost, atom_by, form_by, op_cost = (
+            run.atom_cost,
+            run.form_cost,
+            run.atom_by,
+            run.form_by,
+            run.op_cost,
+        )
         chosen: dict[int, int] = {}  # operator → repetitions
         stack_atoms = [a for a in self.goal.atoms if atom_cost[a] > 0]
         stack_forms = [f for f in self.goal.forms if form_cost.get(f, 0.0) > 0]
@@ -437,7 +447,11 @@ class NumericRelaxation:
                 stack_atoms.extend(p for p in op.pre_atoms if atom_cost[p] > 0)
                 stack_forms.extend(f for f in op.pre_conds if form_cost.get(f, 0.0) > 0)
         costs = self.costs
-        preferred = tuple(ops[o] for o in sorted(chosen) if op_cost[o] == costs[o])
+        helpful = {o for o in chosen if op_cost[o] == costs[o]}
+        if self.numeric_helpful:
+            ready = set(run.applicable)
+            helpful.update(o for f in seen_forms for o in self.raised_by.get(f, ()) if o in ready)
+        preferred = tuple(ops[o] for o in sorted(helpful))
         h = h_add if self.kind == "hadd" else float(sum(costs[o] * reps for o, reps in chosen.items()))
         if self.consumption:
             h += self._consumption_repairs(chosen, values, op_cost)

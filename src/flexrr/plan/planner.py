@@ -254,7 +254,8 @@ def _plan(
 
 @dataclass(frozen=True, slots=True)
 class Config:
-    """One complete search of the portfolio: lazy GBFS with helpful actions on this heuristic.
+    """One search of the portfolio: lazy GBFS with helpful actions on this heuristic (complete), or with
+    ``pruned`` eager GBFS on the helpful successors only (incomplete: never last).
 
     ``share``: the part of the time left it may use (the last one uses all of it).
     """
@@ -264,6 +265,8 @@ class Config:
     share: float
     lookahead: bool = False  # the relaxed plan applied as far as it goes, repetitions included
     walk: bool = False  # the relaxed plan's goal achievers applied, their preconditions reached
+    # eager, only helpful successors, every applicable raiser of a failing numeric condition helpful
+    pruned: bool = False
 
 
 #: The default search's portfolio (without budgets, or without modalities to allocate), measured on
@@ -280,16 +283,21 @@ PORTFOLIO: tuple[Config, ...] = (
 )
 
 
-#: For tasks whose operators delete no atom (counters, farmland, ext-plant-watering, sailing: the
-#: propositional part of the relaxation is exact, the numeric part is the problem): first the numeric walk
-#: (:func:`flexrr.plan.lookahead.walk`: ext-plant-watering p01-p20 in 6-125 expansions, where the lookahead
-#: needed ~10,000 for p03 and plain h_FF does not solve p03; farmland, sailing and fo-sailing p01-p04 in 1-2),
-#: then the same two as above in the other order: the lookahead solves farmland and fo-farmland p01 in 1-4
-#: expansions, counters p04 as fast as plain h_FF. The walk gets a tenth of the time: where it does not help
-#: (drone p10 at 20 s) a share of 0.3 made the lookahead's answer come 5 s later.
+#: For tasks whose operators delete no atom (counters, farmland, ext-plant-watering, sailing, drone,
+#: block-grouping: the propositional part of the relaxation is exact, the numeric part is the problem):
+#: first the numeric walk (:func:`flexrr.plan.lookahead.walk`: ext-plant-watering p01-p20 in 6-125
+#: expansions, where the lookahead needed ~10,000 for p03 and plain h_FF does not solve p03; farmland,
+#: sailing and fo-sailing in 1-7); then eager greedy search on helpful successors only, with every
+#: applicable operator that raises a failing numeric condition helpful (ENHSP's ``sat-hmrph`` setting,
+#: and more helpful operators than it has: IPC-2023 counters p07-p12 in 0.3-8 s and p18 in 35 s at load
+#: 6, where no other configuration solves p09-p20 in 60 s; drone p10 in 3.3 s); then the lookahead (drone
+#: p10 in 0.9 s, where plain h_FF needs 5.7) and plain h_FF (fo-counters p11: 8 s, 5,354 expansions, where
+#: the lookahead finds nothing in 40 s). The walk gets a tenth of the time: where it does not help (drone
+#: p10 at 20 s) a share of 0.3 made the lookahead's answer come 5 s later.
 NUMERIC_PORTFOLIO: tuple[Config, ...] = (
     Config("hff", True, 0.1, walk=True),
-    Config("hff", True, 0.55, lookahead=True),
+    Config("hff", False, 0.5, pruned=True),
+    Config("hff", True, 0.4, lookahead=True),
     Config("hff", False, 1.0),
 )
 
@@ -321,8 +329,9 @@ class _Complete:
     ) -> SearchResult:
         """The ``configs`` in turn, each until its share of the time left; the first answer stands.
 
-        Each is complete, so an exhausted one proves the goal unreachable;
-        the last runs until the deadline.
+        An exhausted complete one proves the goal unreachable (a pruned one
+        that runs out of states ends as a timeout: the next one runs); the
+        last runs until the deadline.
         """
         expanded = generated = evaluated = 0
         t0 = time.perf_counter()
@@ -362,12 +371,14 @@ class _Complete:
                     config.heuristic,
                     consumption=config.consumption,
                     deadline=self.budget,
+                    numeric_helpful=config.pruned,
                 )
             ],
             SearchOptions(
                 key=greedy,
-                lazy=True,
+                lazy=not config.pruned,
                 preferred=True,
+                prune=config.pruned,
                 max_nodes=max_nodes,
                 progress=self.progress,
                 dominance=self.dominance,

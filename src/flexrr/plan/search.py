@@ -16,7 +16,7 @@ import heapq
 import math
 import operator
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
@@ -172,6 +172,10 @@ class SearchOptions:
     it, and the walk stops on a repeated state rather than a repeated set of
     atoms.
     With ``walk`` the state :func:`flexrr.plan.lookahead.walk` reaches is one more such successor.
+    With ``prune`` only the helpful successors of a state are generated when
+    one of them is new (ENHSP's helpful-action pruning): incomplete, so a
+    pruned search that runs out of states ends as ``TIMEOUT`` (no answer),
+    never ``UNSOLVABLE``.
     ``step_cost(before, after, steps)``, when given, replaces ``costs`` in g
     with what the steps really spent (costs then only order the successors).
     """
@@ -188,6 +192,7 @@ class SearchOptions:
     repeat_lookahead: bool = False
     walk: bool = False
     step_cost: Callable[[State, State, int], float] | None = None
+    prune: bool = False
 
 
 #: The default: lazy greedy best-first search with helpful operators, no budget.
@@ -394,13 +399,36 @@ class _Search:
         return None
 
     def successors(self, state: State, g: float, evaluations: list[Evaluation]) -> None:
-        """Generate and queue the children of ``state`` (cheapest first with costs)."""
+        """Generate and queue the children of ``state`` (cheapest first with costs).
+
+        With ``prune``, the helpful ones only, unless none of them is new (a
+        helpful operator may change nothing yet: adding a rate of zero).
+        """
         options = self.options
         helpful = {op.index for e in evaluations for op in e.preferred} if options.preferred else set()
-        ops = applicable(self.relaxed, state)
+        ops: Iterable[Operator] = applicable(self.relaxed, state)
         costs = options.costs
         if costs is not None:
-            ops = iter(sorted(ops, key=lambda o: costs[o.index]))
+            ops = sorted(ops, key=lambda o: costs[o.index])
+        if options.prune and helpful:
+            ops = list(ops)
+            before = self.generated
+            self.generate(state, g, [op for op in ops if op.index in helpful], evaluations, helpful)
+            if self.generated > before:
+                return
+            ops = [op for op in ops if op.index not in helpful]
+        self.generate(state, g, ops, evaluations, helpful)
+
+    def generate(
+        self,
+        state: State,
+        g: float,
+        ops: Iterable[Operator],
+        evaluations: list[Evaluation],
+        helpful: set[int],
+    ) -> None:
+        """Queue the children of ``state`` by ``ops`` (one for the modalities of an action that no key fluent
+        tells apart)."""
         stood_for: set[int] = set()
         for op in ops:
             if self.keyless is not None and self.keyless[op.index]:
@@ -541,4 +569,5 @@ def best_first(
                 return search.result(SearchStatus.SOLVED, t0, h_init, search.extract(found))
     except _Budget:
         return search.result(SearchStatus.TIMEOUT, t0, h_init)
-    return search.result(SearchStatus.UNSOLVABLE, t0, h_init)
+    # a pruned search that runs out of states proves nothing: no answer, as if out of time
+    return search.result(SearchStatus.TIMEOUT if options.prune else SearchStatus.UNSOLVABLE, t0, h_init)
