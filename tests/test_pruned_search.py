@@ -55,11 +55,12 @@ def _rate_task() -> Task:
     return ground(domain, problem_from_text(text, domain, "p.pddl"))
 
 
-def _pruned(task: Task, max_nodes: int) -> tuple[SearchStatus, int, tuple[str, ...]]:
+def _pruned(task: Task, max_nodes: int, deep: bool = True) -> tuple[SearchStatus, int, tuple[str, ...]]:
+    """The portfolio's pruned search (with ``deep``, as the planner runs it); the plan's final state checked."""
     relaxed = relaxed_task(task)
     goal = planning_goal(relaxed, task.goal)
     h = NumericRelaxation(relaxed, goal, numeric_helpful=True)
-    options = SearchOptions(key=greedy, lazy=False, prune=True, max_nodes=max_nodes)
+    options = SearchOptions(key=greedy, lazy=False, prune=True, deep_ties=deep, max_nodes=max_nodes)
     result = best_first(relaxed, task.init, goal, [h], options)
     state = task.init
     for op in result.operators:
@@ -93,6 +94,14 @@ def test_pruned_search_solves_the_counters_chain_where_lazy_search_does_not() ->
         relaxed, task.init, goal, [NumericRelaxation(relaxed, goal)], SearchOptions(max_nodes=2000)
     )
     assert lazy.status is SearchStatus.TIMEOUT  # the node budget, not the clock
+
+
+def test_deeper_ties_in_turn_cross_plateaus_that_breadth_first_ties_do_not() -> None:
+    task = _counters(16, 32)  # IPC-2023 counters p09's size and start
+    deep, deep_nodes, _ = _pruned(task, 4000)
+    breadth, _, _ = _pruned(task, 4000, deep=False)
+    assert deep is SearchStatus.SOLVED and deep_nodes < 4000
+    assert breadth is SearchStatus.TIMEOUT  # the node budget: breadth-first ties need ~20,000 expansions
 
 
 def test_a_pruned_search_that_runs_out_of_states_proves_nothing() -> None:

@@ -265,7 +265,8 @@ class Config:
     share: float
     lookahead: bool = False  # the relaxed plan applied as far as it goes, repetitions included
     walk: bool = False  # the relaxed plan's goal achievers applied, their preconditions reached
-    # eager, only helpful successors, every applicable raiser of a failing numeric condition helpful
+    # eager, only helpful successors, every applicable raiser of a failing numeric condition helpful, and
+    # a second open list whose ties go to the deeper state
     pruned: bool = False
 
 
@@ -284,18 +285,22 @@ PORTFOLIO: tuple[Config, ...] = (
 
 
 #: For tasks whose operators delete no atom (counters, farmland, ext-plant-watering, sailing, drone,
-#: block-grouping: the propositional part of the relaxation is exact, the numeric part is the problem):
-#: first the numeric walk (:func:`flexrr.plan.lookahead.walk`: ext-plant-watering p01-p20 in 6-125
-#: expansions, where the lookahead needed ~10,000 for p03 and plain h_FF does not solve p03; farmland,
-#: sailing and fo-sailing in 1-7); then eager greedy search on helpful successors only, with every
-#: applicable operator that raises a failing numeric condition helpful (ENHSP's ``sat-hmrph`` setting,
-#: and more helpful operators than it has: IPC-2023 counters p07-p12 in 0.3-8 s and p18 in 35 s at load
-#: 6, where no other configuration solves p09-p20 in 60 s; drone p10 in 3.3 s); then the lookahead (drone
-#: p10 in 0.9 s, where plain h_FF needs 5.7) and plain h_FF (fo-counters p11: 8 s, 5,354 expansions, where
-#: the lookahead finds nothing in 40 s). The walk gets a tenth of the time: where it does not help (drone
-#: p10 at 20 s) a share of 0.3 made the lookahead's answer come 5 s later.
+#: block-grouping: the propositional part of the relaxation is exact, the numeric part is the problem),
+#: measured on IPC-2023 numeric (40 s a configuration, load 4-6 on 2 cores):
+#:
+#: 1. the numeric walk (:func:`flexrr.plan.lookahead.walk`): ext-plant-watering, farmland, sailing and
+#:    fo-sailing p01-p20 in 1-7 expansions and at most 0.9 s (where the lookahead needs ~10,000 expansions
+#:    for ext-plant-watering p03); a twentieth of the time, since it answers at once or not at all;
+#: 2. eager greedy search on helpful successors only, every applicable operator that raises a failing
+#:    numeric condition helpful, ties broken first-in-first-out and toward the deeper state in turn
+#:    (ENHSP's ``sat-hmrph`` setting, with more helpful operators and the second tie-break): counters
+#:    p09-p14, p16, p17, p19 in 4-22 s, where the other configurations solve none of p09-p20 in 60 s,
+#:    and first-in-first-out alone needs 30 s for p09 and does not solve p13, p14 or p19 in 40 (it solves
+#:    p18, in 32 s, which this does not);
+#: 3. the lookahead (drone p10 in 0.9 s, where plain h_FF needs 5.7);
+#: 4. plain h_FF (fo-counters p11: 8 s, 5,354 expansions, where the lookahead finds nothing in 40 s).
 NUMERIC_PORTFOLIO: tuple[Config, ...] = (
-    Config("hff", True, 0.1, walk=True),
+    Config("hff", True, 0.05, walk=True),
     Config("hff", False, 0.5, pruned=True),
     Config("hff", True, 0.4, lookahead=True),
     Config("hff", False, 1.0),
@@ -379,6 +384,7 @@ class _Complete:
                 lazy=not config.pruned,
                 preferred=True,
                 prune=config.pruned,
+                deep_ties=config.pruned,
                 max_nodes=max_nodes,
                 progress=self.progress,
                 dominance=self.dominance,

@@ -175,7 +175,13 @@ class SearchOptions:
     With ``prune`` only the helpful successors of a state are generated when
     one of them is new (ENHSP's helpful-action pruning): incomplete, so a
     pruned search that runs out of states ends as ``TIMEOUT`` (no answer),
-    never ``UNSOLVABLE``.
+    never ``UNSOLVABLE``. With ``deep_ties`` the second open list of each
+    heuristic holds every successor, ties broken toward the deeper state
+    (the first breaks them first in, first out), the two used in turn, and
+    a state is queued once (a cheaper path found later only becomes its
+    parent): on a plateau one list explores breadth-first and the other
+    follows one path through it (IPC-2023 counters p09: 4 s where breadth-first alone needs
+    30 s; p18 needs breadth-first).
     ``step_cost(before, after, steps)``, when given, replaces ``costs`` in g
     with what the steps really spent (costs then only order the successors).
     """
@@ -193,6 +199,7 @@ class SearchOptions:
     walk: bool = False
     step_cost: Callable[[State, State, int], float] | None = None
     prune: bool = False
+    deep_ties: bool = False
 
 
 #: The default: lazy greedy best-first search with helpful operators, no budget.
@@ -206,17 +213,23 @@ class _OpenLists:
     """Lists 2k and 2k+1: the regular and the preferred list of heuristic k, used in turn (FD's alternation).
 
     After progress on heuristic k its preferred list is favoured for a while
-    (``boost``, Fast Downward's boost of preferred successors).
+    (``boost``, Fast Downward's boost of preferred successors). With
+    ``deep``, list 2k+1 holds every entry instead, its ties going to the
+    deeper state (see ``SearchOptions.deep_ties``), and nothing is boosted.
     """
 
-    def __init__(self, heuristics: int) -> None:
+    def __init__(self, heuristics: int, deep: bool = False) -> None:
         self.lists: list[list[Entry]] = [[] for _ in range(2 * heuristics)]
         self.boost = [0] * heuristics
         self.turn = 0
+        self.deep = deep
 
     def push(self, k: int, entry: Entry, preferred: bool) -> None:
         heapq.heappush(self.lists[2 * k], entry)
-        if preferred:
+        if self.deep:
+            key, _, counter, g, state = entry
+            heapq.heappush(self.lists[2 * k + 1], (key, -g, counter, g, state))
+        elif preferred:
             heapq.heappush(self.lists[2 * k + 1], entry)
 
     def pick(self) -> int:
@@ -309,7 +322,7 @@ class _Search:
         self.dominance = _Dominance(self.relevant, options.dominance, options.key is greedy)
         self.parents: dict[object, tuple[State | None, tuple[Operator, ...], float]] = {}
         self.closed: set[object] = set()
-        self.open = _OpenLists(len(heuristics))
+        self.open = _OpenLists(len(heuristics), options.deep_ties)
         self.cached: dict[State, list[Evaluation]] = {}
         self.best: list[float] = []
         self.counter = 0
@@ -401,8 +414,9 @@ class _Search:
     def successors(self, state: State, g: float, evaluations: list[Evaluation]) -> None:
         """Generate and queue the children of ``state`` (cheapest first with costs).
 
-        With ``prune``, the helpful ones only, unless none of them is new (a
-        helpful operator may change nothing yet: adding a rate of zero).
+        With ``prune``, the helpful ones only, unless each of them leads back
+        to ``state`` (a helpful operator may change nothing yet: adding a rate
+        of zero).
         """
         options = self.options
         helpful = {op.index for e in evaluations for op in e.preferred} if options.preferred else set()
@@ -412,9 +426,7 @@ class _Search:
             ops = sorted(ops, key=lambda o: costs[o.index])
         if options.prune and helpful:
             ops = list(ops)
-            before = self.generated
-            self.generate(state, g, [op for op in ops if op.index in helpful], evaluations, helpful)
-            if self.generated > before:
+            if self.generate(state, g, [op for op in ops if op.index in helpful], evaluations, helpful):
                 return
             ops = [op for op in ops if op.index not in helpful]
         self.generate(state, g, ops, evaluations, helpful)
@@ -426,39 +438,55 @@ class _Search:
         ops: Iterable[Operator],
         evaluations: list[Evaluation],
         helpful: set[int],
-    ) -> None:
+    ) -> bool:
         """Queue the children of ``state`` by ``ops`` (one for the modalities of an action that no key fluent
-        tells apart)."""
+        tells apart); whether one of them is another state."""
         stood_for: set[int] = set()
+        here = self.key_of(state)
+        moved = False
         for op in ops:
             if self.keyless is not None and self.keyless[op.index]:
                 if id(op.action) in stood_for:
                     continue
                 stood_for.add(id(op.action))
-            self.child(state, g, op, evaluations, op.index in helpful)
+            moved |= self.child(state, here, g, op, evaluations, op.index in helpful)
+        return moved
 
     def child(
-        self, state: State, g: float, op: Operator, evaluations: list[Evaluation], helpful: bool
-    ) -> None:
+        self,
+        state: State,
+        here: StateKey,
+        g: float,
+        op: Operator,
+        evaluations: list[Evaluation],
+        helpful: bool,
+    ) -> bool:
+        """Queue the child of ``state`` (whose key is ``here``) by ``op``; whether it is another state."""
         child = successor(state, op, self.tol)
         child_key = self.key_of(child)
+        if child_key == here:
+            return False
         if child_key in self.closed or self.doomed(child):
-            return
+            return True
         child_g = self.path_g(g, state, child, (op,))
         known = self.parents.get(child_key)
         if known is not None and known[2] <= child_g:
-            return
+            return True
+        if known is not None and self.open.deep:  # queued once: a cheaper path only becomes its parent
+            self.parents[child_key] = (state, (op,), child_g)
+            return True
         if self.dominance.ranked and known is None and self.dominance.dominated(child, child_g):
-            return
+            return True
         self.parents[child_key] = (state, (op,), child_g)
         self.generated += 1
         self.counter += 1
         values = self.child_values(child, evaluations)
         if values is None:
-            return
+            return True
         tie = self.tie(state, op, child_g)
         for k, h in enumerate(values):
             self.open.push(k, (self.options.key(child_g, h), tie, self.counter, child_g, child), helpful)
+        return True
 
     def child_values(self, child: State, evaluations: list[Evaluation]) -> list[float] | None:
         """The child's heuristic values: the parent's when lazy, else its own (None: a dead end)."""
@@ -509,7 +537,7 @@ class _Search:
         for k, e in enumerate(evaluations):
             if e.h < self.best[k]:
                 self.best[k] = e.h
-                self.open.boost[k] = 1000
+                self.open.boost[k] = 0 if self.open.deep else 1000
                 if progress is not None and k == 0:
                     progress(self.expanded, e.h)
         if progress is not None and self.expanded % 1000 == 0:
