@@ -484,7 +484,7 @@ def _kernel_summary(rows: list[RunRow]) -> Summary:
         ("solved", "solved"),
         ("patched", "patched"),
         ("faster_than_scratch", "faster than scratch"),
-        ("within_price", "CPU ≤ scratch + 10 %"),
+        ("within_price", f"CPU ≤ scratch + {KERNEL_OVERHEAD * 100:g} %"),
         ("median_cpu_s", "median CPU s"),
         ("max_cpu_s", "max CPU s"),
         ("under_1s", "< 1 s"),
