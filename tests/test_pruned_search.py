@@ -34,6 +34,17 @@ RATE = """
 """
 
 
+# a goal atom behind a numeric precondition that two operators raise (as a goal action of a view is)
+GATE = """
+(define (domain gate)
+  (:predicates (open))
+  (:functions (a) (b))
+  (:action push-a :effect (and (increase (a) 1)))
+  (:action push-b :effect (and (increase (b) 1)))
+  (:action unlock :precondition (and (>= (+ (a) (b)) 2)) :effect (and (open))))
+"""
+
+
 def _counters(n: int, max_int: int, goal_value: int | None = None) -> Task:
     """``n`` counters in reverse order (the IPC instances' start), each to be below the next; or, with
     ``goal_value``, one counter that must reach it."""
@@ -82,6 +93,19 @@ def test_numeric_helpful_actions_name_every_raiser_of_a_failing_condition() -> N
     assert len(chosen) == 3
     assert chosen < every
     assert every == {f"(increment c{i})" for i in (1, 2, 3)} | {f"(decrement c{i})" for i in (0, 1, 2)}
+
+
+def test_numeric_helpful_actions_raise_failing_preconditions_too() -> None:
+    domain = domain_from_text(GATE, "gate.pddl")
+    text = "(define (problem p) (:domain gate) (:init (= (a) 0) (= (b) 0)) (:goal (open)))"
+    task = ground(domain, problem_from_text(text, domain, "p.pddl"))
+    relaxed = relaxed_task(task)
+    goal = planning_goal(relaxed, task.goal)
+    chosen = {op.action.name for op in NumericRelaxation(relaxed, goal)(task.init).preferred}
+    every = {
+        op.action.name for op in NumericRelaxation(relaxed, goal, numeric_helpful=True)(task.init).preferred
+    }
+    assert len(chosen) == 1 and every == {"(push-a)", "(push-b)"}
 
 
 def test_pruned_search_solves_the_counters_chain_where_lazy_search_does_not() -> None:

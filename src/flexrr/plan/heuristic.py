@@ -171,7 +171,6 @@ class NumericRelaxation:
             items.sort()
             self.thresholds[key] = ([tv for tv, _ in items], [f for _, f in items])
         self.goal_atoms = frozenset(goal.atoms)
-        self.goal_forms = frozenset(goal.forms)
         # forms of an equality (both e ≥ 0 and -e ≥ 0 are forms): positions, which a relaxed plan moves both
         # ways, rather than resources it consumes
         self.two_sided = {
@@ -207,7 +206,6 @@ class NumericRelaxation:
         other = copy.copy(self)
         other.goal = goal
         other.goal_atoms = frozenset(goal.atoms)
-        other.goal_forms = frozenset(goal.forms)
         return other
 
     def failing(self, values: Sequence[float]) -> dict[int, float]:
@@ -452,9 +450,7 @@ class NumericRelaxation:
         helpful = {o for o in chosen if op_cost[o] == costs[o]}
         if self.numeric_helpful:
             ready = set(run.applicable)
-            helpful.update(
-                o for f in seen_forms if f in self.goal_forms for o in self.raised_by.get(f, ()) if o in ready
-            )
+            helpful.update(o for f in seen_forms for o in self.raised_by.get(f, ()) if o in ready)
         preferred = tuple(ops[o] for o in sorted(helpful))
         h = h_add if self.kind == "hadd" else float(sum(costs[o] * reps for o, reps in chosen.items()))
         if self.consumption:
