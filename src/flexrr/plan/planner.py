@@ -48,7 +48,7 @@ from flexrr.deadline import Deadline, OutOfTime, deadline_of
 from flexrr.plan.allocate import Budgeted, plan_then_allocate
 from flexrr.plan.costs import Budgets, budgets
 from flexrr.plan.heuristic import NumericRelaxation, PlanningGoal, planning_goal
-from flexrr.plan.improve import eliminate
+from flexrr.plan.improve import cancel_pairs, eliminate
 from flexrr.plan.relaxed import RelaxedTask
 from flexrr.plan.search import (
     SearchOptions,
@@ -446,10 +446,12 @@ def _budgeted(
 def _shortened(
     found: SearchResult, start: State, target: PlanningGoal, tol: float, deadline: Deadline
 ) -> SearchResult:
-    """A solved search's plan after action elimination, within :data:`ELIMINATE_SHARE` of the time left."""
+    """A solved search's plan after action elimination and the pairs of steps that cancel, within
+    :data:`ELIMINATE_SHARE` of the time left."""
     if found.status is not SearchStatus.SOLVED or not found.operators:
         return found
-    shorter = eliminate(found.operators, start, target, tol, deadline.share(ELIMINATE_SHARE))
+    budget = deadline.share(ELIMINATE_SHARE)
+    shorter = cancel_pairs(eliminate(found.operators, start, target, tol, budget), start, tol, budget)
     return replace(found, operators=tuple(shorter))
 
 
