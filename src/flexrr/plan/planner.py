@@ -7,14 +7,16 @@ w = 2, eager), ``astar`` (w = 1 with h_add, not admissible).
 
 Without budgets (or with nothing to allocate: one modality per action)
 ``gbfs`` is a portfolio (:data:`PORTFOLIO`, :data:`NUMERIC_PORTFOLIO`) of
-complete lazy searches run in turn within the one time budget, each for its
-share of the time left: plain h_FF, and h_FF with consumption repairs whose
-relaxed plan is applied with its repetitions as a lookahead successor; for
-tasks without deletes first h_FF with the numeric walk as that successor
+searches run in turn within the one time budget, each for its share of the
+time left: plain h_FF, and h_FF with consumption repairs whose relaxed plan
+is applied with its repetitions as a lookahead successor; for tasks without
+deletes first h_FF with the numeric walk as that successor
 (:func:`flexrr.plan.lookahead.walk`: the relaxed plan's goal achievers with
-their numeric preconditions reached). An
-exhausted one proves the goal unreachable. The plan found is then shortened
-by action elimination (:func:`flexrr.plan.improve.eliminate`) within a
+their numeric preconditions reached), then an eager search on helpful
+successors only (incomplete, never last). An exhausted complete one proves
+the goal unreachable. The plan found is then shortened by action
+elimination (:func:`flexrr.plan.improve.eliminate`) and by dropping pairs of
+steps that cancel (:func:`flexrr.plan.improve.cancel_pairs`) within a
 quarter of the time left.
 
 A goal with *budgets* (bounds no step can help, such as ``(< (time) 50)``
@@ -316,7 +318,8 @@ def portfolio(relaxed: RelaxedTask) -> tuple[Config, ...]:
 
 @dataclass(frozen=True, slots=True)
 class _Complete:
-    """The complete greedy search: lazy GBFS on h_FF with helpful actions, and sound numeric dominance."""
+    """The greedy searches of a portfolio (lazy GBFS on h_FF with helpful actions, or the pruned eager one),
+    with sound numeric dominance."""
 
     relaxed: RelaxedTask
     target: PlanningGoal

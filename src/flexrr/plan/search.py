@@ -172,16 +172,16 @@ class SearchOptions:
     it, and the walk stops on a repeated state rather than a repeated set of
     atoms.
     With ``walk`` the state :func:`flexrr.plan.lookahead.walk` reaches is one more such successor.
-    With ``prune`` only the helpful successors of a state are generated when
-    one of them is new (ENHSP's helpful-action pruning): incomplete, so a
-    pruned search that runs out of states ends as ``TIMEOUT`` (no answer),
-    never ``UNSOLVABLE``. With ``deep_ties`` the second open list of each
+    With ``prune`` only the helpful successors of a state are generated,
+    unless each leads back to the state (ENHSP's helpful-action pruning):
+    incomplete, so a pruned search that runs out of states ends as
+    ``TIMEOUT`` (no answer), never ``UNSOLVABLE``. With ``deep_ties`` the second open list of each
     heuristic holds every successor, ties broken toward the deeper state
     (the first breaks them first in, first out), the two used in turn, and
     a state is queued once (a cheaper path found later only becomes its
     parent): on a plateau one list explores breadth-first and the other
-    follows one path through it (IPC-2023 counters p09: 4 s where breadth-first alone needs
-    30 s; p18 needs breadth-first).
+    follows one path through it (IPC-2023 counters p09: 4 s where
+    breadth-first alone needs 30 s; p18 needs breadth-first).
     ``step_cost(before, after, steps)``, when given, replaces ``costs`` in g
     with what the steps really spent (costs then only order the successors).
     """
