@@ -400,6 +400,103 @@ def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -
     assert {name for name, _ in run.schedule(CONFIGS)} == {"ff2", "wa2", "wa5"}
 
 
+HOP = """
+(define (domain hop)
+  (:requirements :typing :fluents :multi-modality)
+  (:types place)
+  (:predicates (at ?p - place) (link ?a ?b - place))
+  (:functions (time) (fuel))
+  (:action hop :parameters (?a ?b - place) :precondition (and (at ?a) (link ?a ?b))
+    :effect (and (not (at ?a)) (at ?b))
+    :modalities ((fast :effect (and (increase (time) 1) (increase (fuel) 3)))
+                 (slow :effect (and (increase (time) 3) (increase (fuel) 1))))))
+"""
+
+
+def _hops(n: int, time_bound: int, fuel_bound: int) -> Task:
+    places = " ".join(f"q{i}" for i in range(n + 1))
+    links = " ".join(f"(link q{i} q{i + 1})" for i in range(n))
+    goal = f"(at q{n}) (<= (time) {time_bound}) (<= (fuel) {fuel_bound})"
+    problem = (
+        f"(define (problem p) (:domain hop) (:objects {places} - place)"
+        f" (:init (at q0) {links} (= (time) 0) (= (fuel) 0)) (:goal (and {goal})))"
+    )
+    return _text_task(HOP, problem)
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(1, 5), time_bound=st.integers(0, 16), fuel_bound=st.integers(0, 16))
+def test_a_skeleton_is_overspent_only_when_no_modalities_keep_within_the_budgets(
+    n: int, time_bound: int, fuel_bound: int
+) -> None:
+    from flexrr.deadline import Deadline
+    from flexrr.plan.allocate import allocate, overspent
+    from flexrr.plan.costs import budgets
+    from flexrr.task.plan import Step
+
+    task = _hops(n, time_bound, fuel_bound)
+    relaxed = relaxed_task(task)
+    spend = budgets(relaxed, planning_goal(relaxed, task.goal), task.init.values)
+    assert len(spend.forms) == 2
+    ops = [next(op for op in relaxed.operators if op.action.name == f"(hop q{i} q{i + 1})") for i in range(n)]
+    # k fast hops and n - k slow ones: time 3n - 2k, fuel n + 2k
+    feasible = any(3 * n - 2 * k <= time_bound and n + 2 * k <= fuel_bound for k in range(n + 1))
+    if overspent(relaxed, spend, ops, task.tolerance):
+        assert not feasible
+        steps = tuple(Step(op.action, op.modality) for op in ops)
+        assert allocate(task, task.goal, task.init, steps, Deadline.after(10)) is None
+
+
+def test_the_mix_of_two_budgets_proves_an_overspending_neither_budget_alone_does() -> None:
+    from flexrr.plan.allocate import overspent
+    from flexrr.plan.costs import budgets
+
+    task = _hops(4, 7, 7)
+    relaxed = relaxed_task(task)
+    spend = budgets(relaxed, planning_goal(relaxed, task.goal), task.init.values)
+    ops = [next(op for op in relaxed.operators if op.action.name == f"(hop q{i} q{i + 1})") for i in range(4)]
+    # 4 hops: all fast keeps within the time, all slow within the fuel, but 12 - 2k <= 7 and 4 + 2k <= 7
+    # have no k in common
+    assert overspent(relaxed, spend, ops, task.tolerance)
+    assert not overspent(relaxed, spend, ops[:3], task.tolerance)  # 3 hops: 2 fast, 1 slow fit
+
+
+def test_only_a_skeleton_closer_to_the_budgets_than_those_thinned_before_is_thinned(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from flexrr.deadline import Deadline
+    from flexrr.plan import allocate
+    from flexrr.plan.costs import budgets
+    from flexrr.plan.search import SearchResult, SearchStatus
+
+    task = _hops(4, 7, 7)  # no modalities allocate: every skeleton is thinned or not
+    relaxed = relaxed_task(task)
+    target = planning_goal(relaxed, task.goal)
+    spend = budgets(relaxed, target, task.init.values)
+    run = allocate._Allocator(
+        allocate.Budgeted(task, relaxed, task.init, task.goal, target, spend), Deadline.after(10), None, None
+    )
+    thinned: list[int] = []
+    monkeypatch.setattr(allocate, "thin", lambda *args: thinned.append(len(thinned)))
+
+    def hops(*modalities: str) -> SearchResult:
+        ops = tuple(
+            next(
+                op
+                for op in relaxed.operators
+                if op.action.name == f"(hop q{i} q{i + 1})" and op.modality.name == name
+            )
+            for i, name in enumerate(modalities)
+        )
+        return SearchResult(SearchStatus.SOLVED, ops, 0, 0, 0, 0.0, 0.0)
+
+    costs = [1.0] * len(relaxed.operators)
+    for modalities in [("fast",) * 4, ("fast", "fast", "slow", "slow"), ("slow",) * 4, ("fast", "slow") * 2]:
+        assert run.allocated(hops(*modalities), "test/0", costs) is None
+    # 12/7 of the fuel, then 8/7 of both (thinned); 12/7 of the time, 8/7 again (not thinned)
+    assert thinned == [0, 1]
+
+
 def test_a_generated_rover_case_without_a_reconfiguration_is_proved_unsolvable() -> None:
     """rover n5 s0: the rover generator has no witness, and here none exists; the answer is a proof.
 

@@ -26,8 +26,6 @@ exactly and quickly. So:
      (n15 s0: 0.78 of the fuel budget where ``ff2``'s needs 1.42);
    * ``ser2`` — the same two goal atoms at a time (a truck collects a
      second package on its way: DriverLog n20 s0 allocates with it alone);
-   * ``gc`` — goal count: with cost tie-breaking, a uniform-cost search from
-     one goal reached to the next (on routing tasks, nearest goal first);
    * ``ff2`` — h_FF with unit costs and with budget costs, alternating;
    * ``wa2`` — lazy weighted A* (w = 2) on h_FF with budget costs: slower,
      and its skeletons spend less;
@@ -38,12 +36,18 @@ exactly and quickly. So:
      less frugal one;
    * ``wa5`` — lazy weighted A* with w = 5 on h_FF with budget costs: the
      cheapest skeletons where it finishes (a ZenoTravel skeleton at 1.84
-     budget units where the greedy ones spend 3.0–3.9).
+     budget units where the greedy ones spend 3.0–3.9);
+   * ``gc`` — goal count: with cost tie-breaking, a uniform-cost search from
+     one goal reached to the next (on routing tasks, nearest goal first;
+     ``ser`` now answers those first).
 
    The configurations run one after the other in this order: ``ser`` and
-   ``ser2`` first (on the large tasks only they find a skeleton), then ``gc``,
-   ``lac``, ``ff2``, ``wa2``, ``la``, ``wa5``, each with a share of the time
-   left and the plain costs.
+   ``ser2`` first (on the large tasks only they find a skeleton), then
+   ``lac``, ``ff2``, ``wa2``, ``la``, ``wa5`` and ``gc``, each with a share
+   of the time left and the plain costs. ``gc`` comes last with a tenth:
+   on ZenoTravel it never finds a skeleton, and its 1.3–1.5 s of the
+   round (a fifth of the time left, third in the order) were time the
+   perturbed rounds below need.
 
    Then the same again with each budget's weight in the costs changed,
    until the time is up: which budget binds is not known in advance, and
@@ -75,10 +79,17 @@ exactly and quickly. So:
 2. **Elimination.** Steps the skeleton goal does not need are dropped
    (:func:`flexrr.plan.improve.eliminate`), which spends less of every budget.
 3. **Allocation.** ReCon assigns the modalities against the full goal,
-   budgets included; its answer is checked by the predictor.
+   budgets included; its answer is checked by the predictor. A skeleton
+   that provably overspends whatever its modalities (:func:`overspent`:
+   the least each step can spend, of each budget and of mixes of two)
+   is not given to ReCon.
 4. **Thinning.** When that fails, costly steps are dropped as long as some
    modalities still reach the goal without its budgets (:func:`thin`), and
-   the allocation is tried again after each.
+   the allocation is tried again after each. Only a skeleton closer to the
+   budgets (the least greatest share of a budget spent) than every one
+   thinned before is thinned: on ZenoTravel no drop is ever kept, and
+   ReCon's proofs that the goal without budgets is out of reach took
+   1.5–2.3 s of the 7 s (20–28 of them, 0.02–0.85 s each).
 
 None of this can prove a task unsolvable; :func:`flexrr.plan.planner.plan`
 falls back on the complete search for that.
@@ -120,12 +131,12 @@ from flexrr.task.task import Goal, State, Task
 CONFIGS: tuple[tuple[str, float], ...] = (
     ("ser", 0.75),
     ("ser2", 0.5),
-    ("gc", 0.2),
     ("lac", 0.2),
     ("ff2", 0.35),
     ("wa2", 0.4),
     ("la", 0.3),
     ("wa5", 0.3),
+    ("gc", 0.1),
 )
 #: The weight of h in each weighted configuration (lazy weighted A*).
 WEIGHTS = {"wa5": 5.0, "wa2": 2.0}
@@ -148,6 +159,8 @@ NOTES = 12
 ALLOCATION_S = 2.0
 #: Steps :func:`thin` tries to drop, at most.
 THIN_TRIES = 40
+#: The mixes of two budgets :func:`overspent` bounds besides each budget alone (weights on their fractions).
+MIXES = (0.25, 0.5, 0.75)
 
 
 @dataclass(frozen=True, slots=True)
@@ -323,6 +336,7 @@ class _Allocator:
         self.stale: set[str] = set()  # configurations that found a skeleton found before
         self.closest: dict[str, float] = {}  # per configuration: the least overspending of its skeletons
         self.ran: set[str] = set()  # the configurations that have searched at least once
+        self.thinned = math.inf  # the least greatest share of a budget spent by a skeleton thinned so far
 
     def summary(self) -> str:
         """The notes of the searches that did not allocate: the first :data:`NOTES` of them, then a count."""
@@ -425,18 +439,25 @@ class _Allocator:
         for label, ops in candidates:
             if deadline.left() <= 0.05:
                 break
+            if overspent(problem.relaxed, problem.spend, ops, task.tolerance):
+                continue
             steps = tuple(Step(op.action, op.modality) for op in ops)
             allocated = allocate(task, goal, start, steps, deadline.within(ALLOCATION_S))
             if allocated is not None:
                 detail = f"skeleton ({tag}, {label}, {len(ops)} steps) with modalities allocated by ReCon"
                 return self.outcome(allocated, detail)
-        thinned = thin(problem, self.loose, candidates[0][1], costs, deadline)
-        if thinned is not None:
-            detail = f"skeleton ({tag}, thinned to {len(thinned)} steps) with modalities allocated by ReCon"
-            return self.outcome(thinned, detail)
         self.usage = _usage(problem.relaxed, problem.spend, start, candidates[0][1])
+        closest = max(self.usage, default=0.0)
+        if closest < self.thinned:
+            self.thinned = closest
+            thinned = thin(problem, self.loose, candidates[0][1], costs, deadline)
+            if thinned is not None:
+                detail = (
+                    f"skeleton ({tag}, thinned to {len(thinned)} steps) with modalities allocated by ReCon"
+                )
+                return self.outcome(thinned, detail)
         name = tag.split("/")[0]
-        self.closest[name] = min(self.closest.get(name, math.inf), max(self.usage, default=0.0))
+        self.closest[name] = min(self.closest.get(name, math.inf), closest)
         self.notes.append(f"{tag}: skeleton of {len(found.operators)} steps, no allocation")
         return None
 
@@ -476,10 +497,60 @@ def thin(
         if allocate(task, loose, start, steps, deadline.within(ALLOCATION_S)) is None:
             continue
         plan = shorter
+        if overspent(problem.relaxed, problem.spend, shorter, task.tolerance):
+            continue
         allocated = allocate(task, goal, start, steps, deadline.within(ALLOCATION_S))
         if allocated is not None:
             return allocated
     return None
+
+
+def overspent(relaxed: RelaxedTask, spend: Budgets, ops: Sequence[Operator], tol: float) -> bool:
+    """Whether no modalities of the steps ``ops`` can keep within the budgets (a proof, or False).
+
+    When every modality of each step changes the fluents of the budgets by
+    constants, a step spends at least the least any of its modalities
+    spends, of each budget, and of each weighted mix of two budgets
+    (:data:`MIXES`, on their fractions: a Lagrangian bound, which sees
+    that a flight can save time only by burning fuel). If that sum exceeds
+    the mix of the slacks, ReCon cannot allocate the skeleton, and need not
+    try (ZenoTravel n8 s0: 11 of the 13 skeletons of a 7 s run, each
+    a failed ReCon search otherwise). Steps with state-dependent
+    effects on a budget's fluents: no proof.
+    """
+    spent = _least_spending(relaxed, spend, ops)
+    if spent is None:
+        return False
+    count = len(spend.forms)
+    scale = [1.0 / max(abs(s), 1.0) for s in spend.slack]
+    mixes = [{b: 1.0} for b in range(count)]
+    mixes += [{b: t, c: 1.0 - t} for b in range(count) for c in range(b + 1, count) for t in MIXES]
+    for mix in mixes:
+        least = sum(min(sum(w * scale[b] * row[b] for b, w in mix.items()) for row in step) for step in spent)
+        allowed = sum(w * scale[b] * (spend.slack[b] + tol) for b, w in mix.items())
+        if least > allowed + 1e-9:
+            return True
+    return False
+
+
+def _least_spending(
+    relaxed: RelaxedTask, spend: Budgets, ops: Sequence[Operator]
+) -> list[list[list[float]]] | None:
+    """Per step, per modality of its action: what it spends of each budget; None unless all are constants."""
+    exprs = [relaxed.forms[f][0] for f in spend.forms]
+    if not all(isinstance(e, x.Linear) for e in exprs):
+        return None
+    read = set().union(*(e.fluents() for e in exprs))
+    coefs = [dict(e.terms) for e in exprs if isinstance(e, x.Linear)]
+    out: list[list[list[float]]] = []
+    for op in ops:
+        rows: list[list[float]] = []
+        for alt in relaxed.modalities_of[id(op.action)]:
+            if read.intersection(alt.complex_targets):
+                return None
+            rows.append([-sum(c.get(f, 0.0) * k for f, k in alt.increments) for c in coefs])
+        out.append(rows)
+    return out
 
 
 def _drop(plan: Sequence[Operator], i: int, start: State, goal: Goal) -> list[Operator] | None:
