@@ -45,7 +45,7 @@ exactly and quickly. So:
    ``ser2`` first (on the large tasks only they find a skeleton), then
    ``lac``, ``ff2``, ``wa2``, ``la``, ``wa5`` and ``gc``, each with a share
    of the time left and the plain costs. ``gc`` comes last with a tenth:
-   on ZenoTravel it never finds a skeleton, and its 1.3–1.5 s of the
+   on ZenoTravel it never found a skeleton, and its 1.4–1.8 s of the
    round (a fifth of the time left, third in the order) were time the
    perturbed rounds below need.
 
@@ -87,9 +87,11 @@ exactly and quickly. So:
    modalities still reach the goal without its budgets (:func:`thin`), and
    the allocation is tried again after each. Only a skeleton closer to the
    budgets (the least greatest share of a budget spent) than every one
-   thinned before is thinned: on ZenoTravel no drop is ever kept, and
-   ReCon's proofs that the goal without budgets is out of reach took
-   1.5–2.3 s of the 7 s (20–28 of them, 0.02–0.85 s each).
+   thinned before is thinned: thinning made 1 of the 108 generated
+   problems allocate (rover-hard n35 s0, its first skeleton), and on
+   ZenoTravel it took 1.3–2.3 s of a 7 s run (n8 s0, n11 s1, n12 s2),
+   mostly ReCon's failed searches for the goal without its budgets (21–28
+   of them, 0.02–0.85 s each).
 
 None of this can prove a task unsolvable; :func:`flexrr.plan.planner.plan`
 falls back on the complete search for that.
