@@ -156,20 +156,7 @@ class NumericRelaxation:
         self.no_atom_pre = [op.index for op in relaxed.operators if not op.pre_atoms]
         watched = sorted({*self.form_to_ops, *goal.forms})
         self.watched = frozenset(watched)
-        # single-fluent forms c·x + c0 ≥ 0 are found failing by a threshold search on x
-        self.thresholds: dict[tuple[int, bool], tuple[list[float], list[int]]] = {}
-        self.general: list[int] = []
-        by_key: dict[tuple[int, bool], list[tuple[float, int]]] = {}
-        for f in watched:
-            expr, _ = relaxed.forms[f]
-            if isinstance(expr, x.Linear) and len(expr.terms) == 1:
-                fluent, c = expr.terms[0]
-                by_key.setdefault((fluent, c > 0), []).append((-expr.const / c, f))
-            else:
-                self.general.append(f)
-        for key, items in by_key.items():
-            items.sort()
-            self.thresholds[key] = ([tv for tv, _ in items], [f for _, f in items])
+        self.thresholds, self.general = self._thresholds(watched)
         self.goal_atoms = frozenset(goal.atoms)
         # forms of an equality (both e ≥ 0 and -e ≥ 0 are forms): positions, which a relaxed plan moves both
         # ways, rather than resources it consumes
@@ -193,6 +180,26 @@ class NumericRelaxation:
                 self.raised_by.setdefault(f, []).extend(self.members[g])
             for g, _ in relaxed.complex_achievers(f):
                 self.changes.setdefault(g, []).append(f)
+
+    def _thresholds(
+        self, watched: Sequence[int]
+    ) -> tuple[dict[tuple[int, bool], tuple[list[float], list[int]]], list[int]]:
+        """Single-fluent forms ``c·x + c0 ≥ 0`` by (fluent, sign of c), sorted by the threshold of x (found failing
+        by a bisection on x), and the other (general) forms."""
+        thresholds: dict[tuple[int, bool], tuple[list[float], list[int]]] = {}
+        general: list[int] = []
+        by_key: dict[tuple[int, bool], list[tuple[float, int]]] = {}
+        for f in watched:
+            expr, _ = self.relaxed.forms[f]
+            if isinstance(expr, x.Linear) and len(expr.terms) == 1:
+                fluent, c = expr.terms[0]
+                by_key.setdefault((fluent, c > 0), []).append((-expr.const / c, f))
+            else:
+                general.append(f)
+        for key, items in by_key.items():
+            items.sort()
+            thresholds[key] = ([tv for tv, _ in items], [f for _, f in items])
+        return thresholds, general
 
     def for_goal(self, goal: PlanningGoal) -> NumericRelaxation:
         """This heuristic for another ``goal``, sharing the tables built once (tens of ms on a large task).
