@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from flexrr.lang.load import domain_from_text, problem_from_text
 from flexrr.plan.improve import cancel_pairs
 from flexrr.plan.planner import relaxed_task
-from flexrr.plan.relaxed import Operator, RelaxedTask
+from flexrr.plan.relaxed import Operator
 from flexrr.plan.step import successor
 from flexrr.task.ground import ground
 from flexrr.task.task import State, Task
@@ -26,33 +26,36 @@ PROBLEM = """(define (problem p) (:domain cnt) (:objects a b - counter)
   (:init (= (value a) 1) (= (value b) 1)) (:goal (and (lit))))"""
 
 
-def _task() -> tuple[Task, RelaxedTask, dict[str, Operator]]:
+def _task() -> tuple[Task, dict[str, Operator]]:
     domain = domain_from_text(DOMAIN, "cnt.pddl")
     task = ground(domain, problem_from_text(PROBLEM, domain, "p.pddl"))
-    relaxed = relaxed_task(task)
-    return task, relaxed, {op.action.name: op for op in relaxed.operators}
+    return task, {op.action.name: op for op in relaxed_task(task).operators}
+
+
+def _applies(task: Task, op: Operator, state: State) -> bool:
+    return op.action.pre_pos <= state.atoms and all(
+        c.holds(state.values, task.tolerance) for c in op.modality.preconditions
+    )
 
 
 def _replay(task: Task, plan: list[Operator]) -> State | None:
     """The final state, or None when a step does not apply."""
     state = task.init
     for op in plan:
-        if not op.action.pre_pos <= state.atoms or not all(
-            c.holds(state.values, task.tolerance) for c in op.modality.preconditions
-        ):
+        if not _applies(task, op, state):
             return None
         state = successor(state, op, task.tolerance)
     return state
 
 
 def test_an_increment_and_its_later_decrement_are_dropped_together() -> None:
-    task, _, ops = _task()
+    task, ops = _task()
     plan = [ops["(up b)"], ops["(up a)"], ops["(light a)"], ops["(down b)"]]
     assert cancel_pairs(plan, task.init, task.tolerance) == [ops["(up a)"], ops["(light a)"]]
 
 
 def test_a_pair_stays_when_a_step_between_needs_it() -> None:
-    task, _, ops = _task()
+    task, ops = _task()
     plan = [ops["(up a)"], ops["(light a)"], ops["(down a)"]]  # light a needs a ≥ 2, which up a made
     assert cancel_pairs(plan, task.init, task.tolerance) == plan
 
@@ -64,12 +67,12 @@ def test_a_pair_stays_when_a_step_between_needs_it() -> None:
     )
 )
 def test_the_shortened_plan_applies_and_ends_where_the_plan_did(names: list[str]) -> None:
-    task, _, ops = _task()
+    task, ops = _task()
     plan: list[Operator] = []
     state = task.init
-    for name in names:  # keep the applicable prefix-closed part: a valid plan
+    for name in names:  # the steps that apply where they come: a valid plan
         op = ops[name]
-        if _replay(task, [*plan, op]) is not None:
+        if _applies(task, op, state):
             plan.append(op)
             state = successor(state, op, task.tolerance)
     shorter = cancel_pairs(plan, task.init, task.tolerance)
