@@ -105,6 +105,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 from flexrr.deadline import Deadline
+from flexrr.plan.agents import Decomposition, agent_objects, decomposed
 from flexrr.plan.costs import Budgets, operator_costs, spending
 from flexrr.plan.heuristic import GoalCount, Heuristic, NumericRelaxation, PlanningGoal
 from flexrr.plan.improve import eliminate
@@ -131,6 +132,8 @@ from flexrr.task.task import Goal, State, Task
 
 #: Skeleton configurations in the order tried in each round, with the share of the remaining time each may use.
 CONFIGS: tuple[tuple[str, float], ...] = (
+    ("agf", 0.3),
+    ("agw", 0.3),
     ("ser", 0.75),
     ("ser2", 0.5),
     ("lac", 0.2),
@@ -144,6 +147,11 @@ CONFIGS: tuple[tuple[str, float], ...] = (
 WEIGHTS = {"wa5": 5.0, "wa2": 2.0}
 #: Configurations that reach the goal a few goal atoms at a time (:mod:`flexrr.plan.serialise`): how many.
 SERIAL: dict[str, int] = {"ser": 1, "ser2": 2}
+#: Configurations that plan each agent's part alone (:mod:`flexrr.plan.agents`), with which search per part;
+#: tasks without agents skip them.
+AGENTS = {"agf": "ff2", "agw": "wa5"}
+#: Where there are agents, their configurations run alone until this share of the time has passed.
+AGENT_SHARE = 0.5
 #: Configurations whose search looks ahead along the relaxed plan.
 LOOKAHEAD = frozenset({"la", "lac"})
 #: Rounds of configurations, at most (the first with unit weights, the others perturbed); time ends them first.
@@ -242,6 +250,8 @@ def skeleton_dominance(
 def _heuristics(
     name: str, relaxed: RelaxedTask, goal: PlanningGoal, costs: Sequence[float]
 ) -> list[Heuristic]:
+    if name in AGENTS:
+        return _heuristics(AGENTS[name], relaxed, goal, costs)
     if name == "gc":
         return [GoalCount(relaxed, goal)]
     if name in ("ff2", "la"):  # unit costs and budget costs, alternating
@@ -286,6 +296,8 @@ def plan_then_allocate(
     if deadline.left() <= 0.05:
         return Outcome(None, 0, 0, 0, "no time left for a skeleton")
     run = _Allocator(problem, deadline, progress, max_nodes)
+    if run.decomposition is None:
+        configs = [c for c in configs if c[0] not in AGENTS]
     weights: list[float] | None = None
     perturbed = 0  # the rounds with perturbed costs so far
     for _ in range(rounds):
@@ -339,6 +351,15 @@ class _Allocator:
         self.closest: dict[str, float] = {}  # per configuration: the least overspending of its skeletons
         self.ran: set[str] = set()  # the configurations that have searched at least once
         self.thinned = math.inf  # the least greatest share of a budget spent by a skeleton thinned so far
+        self.agents_until = deadline.clock() + AGENT_SHARE * deadline.left()
+        agents = agent_objects(problem.task)
+        self.decomposition = (
+            Decomposition(
+                relaxed, problem.start, skeleton, operator_costs(relaxed, spend, problem.start.values), agents
+            )
+            if agents
+            else None
+        )
 
     def summary(self) -> str:
         """The notes of the searches that did not allocate: the first :data:`NOTES` of them, then a count."""
@@ -363,7 +384,8 @@ class _Allocator:
             if left <= 0.05 or (self.max_nodes is not None and self.expanded >= self.max_nodes):
                 return self.outcome(None, self.summary())
             t0 = self.deadline.clock()
-            found = self.search(name, costs, spent, self.deadline.within(self.allowed(name, left * share)))
+            budget = self.deadline.within(self.allowed(name, left * share))
+            found = self.search(name, costs, spent, budget, round_)
             took = self.deadline.clock() - t0
             self.ran.add(name)
             if found.status is SearchStatus.SOLVED:
@@ -381,13 +403,18 @@ class _Allocator:
         return None
 
     def search(
-        self, name: str, costs: list[float], spent: Callable[[State, State, int], float], deadline: Deadline
+        self,
+        name: str,
+        costs: list[float],
+        spent: Callable[[State, State, int], float],
+        deadline: Deadline,
+        round_: int = 0,
     ) -> SearchResult:
         """One skeleton search of configuration ``name`` with these operator costs and step costs."""
         problem = self.problem
-        heuristics = _heuristics(name, problem.relaxed, self.skeleton, costs)
+        inner = AGENTS.get(name, name)
         options = SearchOptions(
-            key=weighted(WEIGHTS[name]) if name in WEIGHTS else greedy,
+            key=weighted(WEIGHTS[inner]) if inner in WEIGHTS else greedy,
             lazy=True,
             preferred=True,
             max_nodes=nodes_left(self.max_nodes, self.expanded),
@@ -398,6 +425,17 @@ class _Allocator:
             lookahead=name in LOOKAHEAD,
             step_cost=spent,
         )
+        if name in AGENTS and self.decomposition is not None:
+            return decomposed(
+                self.decomposition,
+                problem.start,
+                round_,
+                lambda relaxed, goal, sub_costs: _heuristics(inner, relaxed, goal, sub_costs),
+                options,
+                costs,
+                deadline,
+            )
+        heuristics = _heuristics(name, problem.relaxed, self.skeleton, costs)
         if name in SERIAL:
             (heuristic,) = heuristics
             assert isinstance(heuristic, NumericRelaxation)
@@ -409,10 +447,17 @@ class _Allocator:
     def schedule(self, configs: Sequence[tuple[str, float]]) -> Sequence[tuple[str, float]]:
         """The configurations of the next round (module docstring).
 
-        First the serial ones alone, then every configuration not yet tried;
-        then those that found a skeleton (all of them while none has), fresh
-        ones first, closest first.
+        Where there are agents, their configurations alone until
+        :data:`AGENT_SHARE` of the time has passed (or at once, when their
+        first searches found no skeleton); then the serial ones alone, then
+        every configuration not yet tried; then those that found a skeleton
+        (all of them while none has), fresh ones first, closest first.
         """
+        agents = [c for c in configs if c[0] in AGENTS]
+        tried = all(c[0] in self.ran for c in agents)
+        found = any(c[0] in self.took for c in agents)
+        if agents and self.deadline.clock() < self.agents_until and (found or not tried):
+            return agents
         untried = [c for c in configs if c[0] not in self.ran]
         serial = [c for c in configs if c[0] in SERIAL]
         if any(c in untried for c in serial):
