@@ -372,7 +372,7 @@ def test_perturbed_skeleton_costs_keep_achiever_groups_equal_and_repeat() -> Non
 
 def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -> None:
     from flexrr.deadline import Deadline
-    from flexrr.plan.allocate import CONFIGS, RERUN_MIN_S, SERIAL, Budgeted, _Allocator
+    from flexrr.plan.allocate import AGENTS, CONFIGS, RERUN_MIN_S, SERIAL, Budgeted, _Allocator
     from flexrr.plan.costs import budgets
 
     task = _generated("zenotravel", 8, 0)
@@ -382,22 +382,31 @@ def test_later_skeleton_rounds_rerun_only_fresh_configurations_closest_first() -
     run = _Allocator(
         Budgeted(task, relaxed, task.init, task.goal, target, spend), Deadline.after(5), None, None
     )
-    others = [c for c in CONFIGS if c[0] not in SERIAL]
-    serial = [c for c in CONFIGS if c[0] in SERIAL]
+    agents = [c for c in CONFIGS if c[0] in AGENTS]
+    assert [name for name, _ in agents] == ["agf", "agw"]
+    assert run.decomposition is not None  # the aircraft are agents
+    assert run.schedule(CONFIGS) == agents  # the agents' configurations alone first
+    run.ran, run.took = {"agf", "agw"}, {"agf": 0.1}
+    assert run.schedule(CONFIGS) == agents  # one found a skeleton: alone again, for half the time
+    run.took = {}
+    plain = [c for c in CONFIGS if c[0] not in AGENTS]
+    others = [c for c in plain if c[0] not in SERIAL]
+    serial = [c for c in plain if c[0] in SERIAL]
     assert [name for name, _ in serial] == ["ser", "ser2"]
-    assert run.schedule(CONFIGS) == serial  # the serial configurations alone first
+    assert run.schedule(CONFIGS) == serial  # none found one: then the serial configurations alone
     run.ran = {"ser", "ser2"}
-    assert run.schedule(CONFIGS) == others  # then every configuration not tried yet, with the plain costs
-    run.ran = {name for name, _ in CONFIGS}
-    assert run.schedule(CONFIGS) == CONFIGS  # no configuration has found a skeleton yet: all of them again
+    run.agents_until = 0.0  # the agents' share of the time is over
+    assert run.schedule(plain) == others  # then every configuration not tried yet, with the plain costs
+    run.ran = {name for name, _ in plain}
+    assert run.schedule(plain) == plain  # no configuration has found a skeleton yet: all of them again
     run.took = {"ff2": 0.1, "wa2": 0.5, "wa5": 0.2}
     run.stale = {"wa5"}  # it found a skeleton another configuration had found
     run.closest = {"ff2": 1.08, "wa2": 1.05}
-    assert [name for name, _ in run.schedule(CONFIGS)] == ["wa2", "ff2"]
+    assert [name for name, _ in run.schedule(plain)] == ["wa2", "ff2"]
     assert run.allowed("ff2", 9.0) == pytest.approx(max(RERUN_MIN_S, 0.4))
     assert run.allowed("gc", 9.0) == 9.0
     run.stale = {"ff2", "wa2", "wa5"}  # every one stale: they all run again rather than none
-    assert {name for name, _ in run.schedule(CONFIGS)} == {"ff2", "wa2", "wa5"}
+    assert {name for name, _ in run.schedule(plain)} == {"ff2", "wa2", "wa5"}
 
 
 HOP = """

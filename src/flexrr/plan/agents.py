@@ -104,17 +104,17 @@ class Decomposition:
             self.contact.append([_contact(agent.relaxed, task, a, reached, sub_costs) for a in self.pending])
 
     def assignment(self, round_: int) -> list[list[int]] | None:
-        """Per agent, the goal atoms it takes in this round (module docstring); None when an atom has no
-        agent that can reach it alone."""
+        """Per agent, the goal atoms it takes in this round (module docstring), each among the agents that
+        can reach it alone (a finite delivery cost); None when an atom has none."""
         scores = self.contact if round_ % 2 == 0 else self.delivery
         rng = random.Random(f"flexrr.plan.agents/{round_}")
         out: list[list[int]] = [[] for _ in self.agents]
         for k, atom in enumerate(self.pending):
             spread = [1.0 if round_ < 2 else rng.uniform(SPREAD_LOW, SPREAD_HIGH) for _ in self.agents]
-            best = min(range(len(self.agents)), key=lambda i: (scores[i][k] * spread[i], i))
-            if scores[best][k] == math.inf:
+            able = [i for i in range(len(self.agents)) if self.delivery[i][k] < math.inf]
+            if not able:
                 return None
-            out[best].append(atom)
+            out[min(able, key=lambda i: (scores[i][k] * spread[i], i))].append(atom)
         return out
 
     def parts(self, assigned: Sequence[Sequence[int]]) -> list[tuple[Agent, PlanningGoal]]:
@@ -185,10 +185,10 @@ def decomposed(
     deadline: Deadline,
 ) -> SearchResult:
     """The agents' parts of this round's assignment planned in turn; their concatenation, in the whole
-    task's operators (TIMEOUT when a part finds none in its share of the time)."""
+    task's operators (TIMEOUT when a goal atom has no agent, or a part finds none in its share of the time)."""
     assigned = decomposition.assignment(round_)
-    if assigned is None:
-        return SearchResult(SearchStatus.UNSOLVABLE, (), 0, 0, 0, 0.0, math.inf)
+    if assigned is None:  # no proof of anything: the whole fleet may still do it
+        return SearchResult(SearchStatus.TIMEOUT, (), 0, 0, 0, 0.0, math.inf)
     parts = decomposition.parts(assigned)
     main = decomposition.relaxed.operators
     state, plan = start, []
