@@ -185,3 +185,26 @@ def test_a_case_missing_a_planners_row_is_left_out_of_the_report(tmp_path: Path)
     kept, left_out = pb.complete(cases, runs, ["builtin"])
     assert kept == cases[:1] and left_out == [f"{cases[1].domain}/{cases[1].problem}"]
     assert pb.complete(cases, runs, ["builtin", "enhsp"]) == ([], [f"{c.domain}/{c.problem}" for c in cases])
+
+
+@pytest.mark.parametrize(
+    "sets,solved,verdict",
+    [
+        ({"gen-zenotravel": 30, "gen-driverlog": 18, "gen-rover": 30, "gen-rover-hard": 30}, 100, "met"),
+        ({"gen-zenotravel": 30, "gen-driverlog": 18, "gen-rover": 30, "gen-rover-hard": 30}, 99, "NOT met"),
+        ({"gen-zenotravel": 30}, 30, "info"),  # a part of the set is reported, not judged
+    ],
+)
+def test_the_generated_target_is_issue_18s_bar_on_the_whole_set(
+    sets: dict[str, int], solved: int, verdict: str
+) -> None:
+    from flexrr.experiment.planner_report import DomainLine, _generated_checks
+
+    lines, left = [], solved
+    for name, problems in sets.items():
+        mine = min(problems, left)
+        left -= mine
+        lines.append(DomainLine(name, problems, {"builtin": mine}, {}, {"builtin": mine}, {"builtin": None}))
+    first = _generated_checks(lines)[0]
+    assert first.verdict.value == verdict
+    assert first.line.startswith(f"generated: builtin {solved}/{sum(sets.values())}")

@@ -435,6 +435,11 @@ def checks(summary: PlannerSummary, planners: Sequence[str]) -> list[Target]:
     return out + _generated_checks(summary.per_domain) + ipc2023_checks(summary, planners)
 
 
+#: The generated §7.2 set run whole (four sets, three seeds a size) and issue 18's bar for it.
+GENERATED_TOTAL = 108
+GENERATED_TARGET = 100
+
+
 def _generated_checks(per_domain: Sequence[DomainLine]) -> list[Target]:
     gen = [r for r in per_domain if r.domain.startswith("gen-")]
     if not gen:
@@ -442,8 +447,15 @@ def _generated_checks(per_domain: Sequence[DomainLine]) -> list[Target]:
     solved = sum(r.coverage["builtin"] for r in gen)
     total = sum(r.problems for r in gen)
     decided = sum(r.decided["builtin"] for r in gen)
+    # issue 18: >= 100 of the 108 of the whole set (four of them have no plan: rover n5 s0 and n5 s2, medium
+    # and hard); a part of the set (one domain, --smoke, fewer seeds) is reported, not judged
+    whole = total == GENERATED_TOTAL
     out = [
-        Target(f"generated: builtin {solved}/{total} -> target (100 %)", _met(solved == total)),
+        Target(
+            f"generated: builtin {solved}/{total}"
+            + (f" -> target (>= {GENERATED_TARGET} of {GENERATED_TOTAL})" if whole else ""),
+            _met(solved >= GENERATED_TARGET) if whole else Verdict.INFO,
+        ),
         Target(
             f"generated, solved or declared unsolvable (not refuted): builtin {decided}/{total}", Verdict.INFO
         ),

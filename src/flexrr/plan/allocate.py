@@ -18,6 +18,16 @@ exactly and quickly. So:
    configurations are tried in turn, since which skeleton a heuristic
    yields matters more than how fast:
 
+   * ``agf``, ``agw`` — agent decomposition (:mod:`flexrr.plan.agents`),
+     where every action names exactly one object of some type (the
+     aircraft): each goal atom given to one agent, each agent's part
+     planned alone and in turn, with ``ff2``'s search (``agf``) or
+     ``wa5``'s (``agw``). A search over one aircraft and its passengers
+     finds routes as cheap as the generator's where every search over the
+     whole fleet spends 1.03–1.5 of a budget (ZenoTravel n11 s1, n12 s2,
+     n13 s2 and n11 s2 allocate in under a second); they run alone, round
+     after round, for :data:`AGENT_SHARE` of the time (unless their first
+     searches find no skeleton), each round with another assignment;
    * ``ser`` — goal serialisation (:mod:`flexrr.plan.serialise`): h_FF with
      budget costs for one goal atom at a time, the nearest first, as the
      generated DriverLog plans are built; short searches with cheap
@@ -41,8 +51,8 @@ exactly and quickly. So:
      one goal reached to the next (on routing tasks, nearest goal first;
      ``ser`` now answers those first).
 
-   The configurations run one after the other in this order: ``ser`` and
-   ``ser2`` first (on the large tasks only they find a skeleton), then
+   The configurations run one after the other in this order: the agents'
+   (where there are agents), then ``ser`` and ``ser2`` (on the large tasks only they find a skeleton), then
    ``lac``, ``ff2``, ``wa2``, ``la``, ``wa5`` and ``gc``, each with a share
    of the time left and the plain costs. ``gc`` comes last with a tenth:
    on ZenoTravel it never found a skeleton, and its 1.4–1.8 s of the
