@@ -24,7 +24,9 @@ or ``(> (power r1) 100)``, see :mod:`flexrr.plan.costs`) makes ``gbfs`` run
 in three phases within the one time budget: a short complete search (small
 tasks are solved or proved unsolvable at once); plan-then-allocate
 (:mod:`flexrr.plan.allocate`: a skeleton that spends little of the budgets,
-its modalities chosen by ReCon) until 3/4 of the budget; then the complete
+its modalities chosen by ReCon; where the task has agents, such as
+ZenoTravel's aircraft, the skeleton is first searched agent by agent,
+:mod:`flexrr.plan.agents`) until 3/4 of the budget; then the complete
 search again for the rest. Every plan returned reaches the goal (the search
 checks it, ReCon's answers are re-checked by the predictor); ``unsolvable``
 comes only from an exhausted complete search. The complete search prunes
