@@ -89,7 +89,8 @@ class Decomposition:
         self.relaxed = relaxed
         self.goal = goal
         task = relaxed.task
-        self.agents = tuple(_agent(relaxed, name) for name in names)
+        index = {(id(op.action), op.modality.name): op.index for op in relaxed.operators}
+        self.agents = tuple(_agent(relaxed, index, name) for name in names)
         self.pending = tuple(a for a in goal.atoms if a not in start.atoms)
         self.owned, self.shared = _owners(relaxed, goal.conditions, self.agents)
         self.contact: list[list[float]] = []
@@ -133,10 +134,11 @@ class Decomposition:
         return out
 
 
-def _agent(relaxed: RelaxedTask, name: str) -> Agent:
+def _agent(relaxed: RelaxedTask, index: dict[tuple[int, str], int], name: str) -> Agent:
+    """Agent ``name``'s operators as a task of their own; ``index`` maps (action id, modality) to the whole
+    task's operators."""
     actions = tuple(a for a in relaxed.task.actions if name in a.args)
     sub = RelaxedTask(replace(relaxed.task, actions=actions))
-    index = {(id(op.action), op.modality.name): op.index for op in relaxed.operators}
     return Agent(name, sub, tuple(index[(id(op.action), op.modality.name)] for op in sub.operators))
 
 
